@@ -1,0 +1,342 @@
+"""The machine description: geometry, joint and Cartesian limits, workspace, controller.
+
+A :class:`Machine` is a frozen dataclass of plain numbers in SI units (m, rad, s). It is read
+from TOML files whose keys carry their units in their names (mm and deg where a person types
+lengths and angles, SI for rates). The Orthoglide 5-axis default ships inside the package
+(``data/orthoglide5.toml``, each value with its source); a user file may set any subset of keys
+and the rest keep their defaults.
+
+>>> m = default_machine()
+>>> round(m.leg_length_m * 1e3, 4), m.tool_length_m, m.rate_hz
+(776.4571, 0.072, 1500.0)
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field, fields, replace
+from importlib import resources
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from .errors import MachineError
+
+__all__ = [
+    "Machine",
+    "default_machine",
+    "load_machine",
+    "machine_to_toml",
+    "machine_to_dict",
+    "JOINT_NAMES",
+]
+
+#: Joint order everywhere in this package: the two wrist motors, then the three sliders.
+JOINT_NAMES = ("theta1", "theta2", "rho1", "rho2", "rho3")
+
+_MM = 1e-3
+_DEG = math.pi / 180.0
+
+
+@dataclass(frozen=True)
+class Machine:
+    """An Orthoglide 5-axis-like machine, in SI units (m, rad, s).
+
+    Poses are ``(x, y, z, alpha, beta)``: tool tip in m, orientation in rad. Joints are
+    ``(theta1, theta2, rho1, rho2, rho3)`` in rad and m (:data:`JOINT_NAMES`).
+    """
+
+    name: str
+    leg_length_m: float
+    tool_length_m: float
+    rho_range_m: tuple[float, float]
+    theta1_range_rad: tuple[float, float]
+    theta2_range_rad: tuple[float, float]
+    wrist_speed_max_rad_s: float
+    wrist_accel_max_rad_s2: float
+    prismatic_speed_max_m_s: float
+    prismatic_accel_max_m_s2: float
+    wrist_centre_min_m: tuple[float, float, float]
+    wrist_centre_max_m: tuple[float, float, float]
+    alpha_range_rad: tuple[float, float]
+    beta_range_rad: tuple[float, float]
+    singularity_margin_min: float
+    speed_max_m_s: float
+    accel_max_m_s2: float
+    angular_speed_max_rad_s: float
+    angular_accel_max_rad_s2: float
+    rate_hz: float
+    home_pose: tuple[float, float, float, float, float]
+    tools_m: tuple[tuple[int, float], ...] = field(default=())
+
+    # Derived views, as arrays in joint order -------------------------------------------
+    @property
+    def joint_speed_max(self) -> np.ndarray:
+        """(5,) joint speed limits [rad/s, rad/s, m/s, m/s, m/s]."""
+        w, p = self.wrist_speed_max_rad_s, self.prismatic_speed_max_m_s
+        return np.array([w, w, p, p, p])
+
+    @property
+    def joint_accel_max(self) -> np.ndarray:
+        """(5,) joint acceleration limits [rad/s^2 x2, m/s^2 x3]."""
+        w, p = self.wrist_accel_max_rad_s2, self.prismatic_accel_max_m_s2
+        return np.array([w, w, p, p, p])
+
+    @property
+    def joint_min(self) -> np.ndarray:
+        """(5,) lower joint bounds [rad, rad, m, m, m]."""
+        return np.array([self.theta1_range_rad[0], self.theta2_range_rad[0], *[self.rho_range_m[0]] * 3])
+
+    @property
+    def joint_max(self) -> np.ndarray:
+        """(5,) upper joint bounds [rad, rad, m, m, m]."""
+        return np.array([self.theta1_range_rad[1], self.theta2_range_rad[1], *[self.rho_range_m[1]] * 3])
+
+    @property
+    def tools(self) -> dict[int, float]:
+        """Tool table: tool number -> tool length [m]."""
+        return dict(self.tools_m)
+
+    def kinematics(self, tool_length_m: float | None = None):
+        """The machine's :class:`~orthoglide_cam.kinematics.Kinematics` (optionally another tool)."""
+        from .kinematics import Kinematics
+
+        return Kinematics(self.leg_length_m, self.tool_length_m if tool_length_m is None else tool_length_m)
+
+
+# --- the TOML schema ------------------------------------------------------------------------
+# (section, key, field, kind, scale): kind says how the TOML value is checked and converted,
+# scale converts the file's unit (named in the key) into SI.
+_Kind = str
+_SCHEMA: tuple[tuple[str | None, str, str, _Kind, float], ...] = (
+    (None, "name", "name", "str", 1.0),
+    ("geometry", "leg_length_mm", "leg_length_m", "length", _MM),
+    ("geometry", "tool_length_mm", "tool_length_m", "length", _MM),
+    ("joints", "rho_range_mm", "rho_range_m", "range", _MM),
+    ("joints", "theta1_range_deg", "theta1_range_rad", "range", _DEG),
+    ("joints", "theta2_range_deg", "theta2_range_rad", "range", _DEG),
+    ("joints", "wrist_speed_max_rad_s", "wrist_speed_max_rad_s", "positive", 1.0),
+    ("joints", "wrist_accel_max_rad_s2", "wrist_accel_max_rad_s2", "positive", 1.0),
+    ("joints", "prismatic_speed_max_m_s", "prismatic_speed_max_m_s", "positive", 1.0),
+    ("joints", "prismatic_accel_max_m_s2", "prismatic_accel_max_m_s2", "positive", 1.0),
+    ("workspace", "wrist_centre_min_mm", "wrist_centre_min_m", "vec3", _MM),
+    ("workspace", "wrist_centre_max_mm", "wrist_centre_max_m", "vec3", _MM),
+    ("workspace", "alpha_range_deg", "alpha_range_rad", "range", _DEG),
+    ("workspace", "beta_range_deg", "beta_range_rad", "range", _DEG),
+    ("workspace", "singularity_margin_min", "singularity_margin_min", "fraction", 1.0),
+    ("cartesian", "speed_max_m_s", "speed_max_m_s", "positive", 1.0),
+    ("cartesian", "accel_max_m_s2", "accel_max_m_s2", "positive", 1.0),
+    ("cartesian", "angular_speed_max_rad_s", "angular_speed_max_rad_s", "positive", 1.0),
+    ("cartesian", "angular_accel_max_rad_s2", "angular_accel_max_rad_s2", "positive", 1.0),
+    ("controller", "rate_hz", "rate_hz", "positive", 1.0),
+    ("home", "pose", "home_pose", "pose", 1.0),
+)
+_SECTIONS = {s for s, *_ in _SCHEMA if s} | {"tools"}
+_POSE_SCALE = (_MM, _MM, _MM, _DEG, _DEG)
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _convert(kind: _Kind, value: Any, scale: float, where: str, err: Callable[[str], MachineError]):
+    if kind == "str":
+        if not isinstance(value, str):
+            raise err(f"{where}: expected a string, got {value!r}")
+        return value
+    if kind in ("length", "positive", "fraction"):
+        if not _is_number(value):
+            raise err(f"{where}: expected a number, got {value!r}")
+        if kind == "fraction" and not 0.0 <= value < 1.0:
+            raise err(f"{where}: must be in [0, 1), got {value!r}")
+        if kind != "fraction" and value <= 0:
+            raise err(f"{where}: must be positive, got {value!r}")
+        return float(value) * scale
+    n = {"range": 2, "vec3": 3, "pose": 5}[kind]
+    if not (isinstance(value, list) and len(value) == n and all(_is_number(v) for v in value)):
+        raise err(f"{where}: expected a list of {n} numbers, got {value!r}")
+    if kind == "range":
+        if not value[0] < value[1]:
+            raise err(f"{where}: range must be ordered [min, max] with min < max, got {value!r}")
+        return (float(value[0]) * scale, float(value[1]) * scale)
+    if kind == "pose":
+        return tuple(float(v) * s for v, s in zip(value, _POSE_SCALE))
+    return tuple(float(v) * scale for v in value)
+
+
+def _apply(base: dict[str, Any], data: dict[str, Any], source: str) -> dict[str, Any]:
+    def err(msg: str) -> MachineError:
+        return MachineError(msg, file=source)
+
+    out = dict(base)
+    by_key = {(s, k): (f, kind, scale) for s, k, f, kind, scale in _SCHEMA}
+    for top, value in data.items():
+        if isinstance(value, dict):
+            if top not in _SECTIONS:
+                raise err(f"unknown section [{top}] (known: {', '.join(sorted(_SECTIONS))})")
+            if top == "tools":
+                tools = dict(out.get("tools_m", ()))
+                for k, v in value.items():
+                    if not k.isdigit():
+                        raise err(f"[tools] {k}: tool numbers must be whole numbers, got {k!r}")
+                    tools[int(k)] = _convert("length", v, _MM, f"[tools] {k}", err)
+                out["tools_m"] = tuple(sorted(tools.items()))
+                continue
+            for key, v in value.items():
+                if (top, key) not in by_key:
+                    known = ", ".join(k for s, k, *_ in _SCHEMA if s == top)
+                    raise err(f"[{top}] {key}: unknown key (known in [{top}]: {known})")
+                f, kind, scale = by_key[(top, key)]
+                out[f] = _convert(kind, v, scale, f"[{top}] {key}", err)
+        else:
+            if (None, top) not in by_key:
+                raise err(f"{top}: unknown key")
+            f, kind, scale = by_key[(None, top)]
+            out[f] = _convert(kind, value, scale, top, err)
+    return out
+
+
+def _validate(m: Machine, source: str) -> Machine:
+    """Cross-field checks: a consistent workspace and a reachable home pose."""
+
+    def err(msg: str) -> MachineError:
+        return MachineError(msg, file=source)
+
+    lo, hi = np.array(m.wrist_centre_min_m), np.array(m.wrist_centre_max_m)
+    if np.any(lo >= hi):
+        raise err("[workspace] wrist_centre_min_mm must be below wrist_centre_max_mm on every axis")
+    corners = np.array(np.meshgrid(*zip(lo, hi))).reshape(3, -1).T
+    for i in range(3):
+        j, k = (i + 1) % 3, (i + 2) % 3
+        if np.any(corners[:, j] ** 2 + corners[:, k] ** 2 >= m.leg_length_m**2):
+            raise err("[workspace] the wrist-centre box reaches beyond the legs (c_j^2 + c_k^2 >= L^2)")
+    from .kinematics import Kinematics  # local: kinematics needs no machine
+
+    home = np.array(m.home_pose)[None, :]
+    kin = Kinematics(m.leg_length_m, m.tool_length_m)
+    sol = kin.solve_inverse(home)
+    a, b = home[0, 3], home[0, 4]
+    problems = []
+    if not sol.reachable[0]:
+        problems.append("out of reach of the legs")
+    else:
+        q = sol.q[0]
+        if np.any(q < m.joint_min - 1e-12) or np.any(q > m.joint_max + 1e-12):
+            problems.append("joints out of range")
+        c = sol.wrist_centre[0]
+        if np.any(c < lo - 1e-12) or np.any(c > hi + 1e-12):
+            problems.append("wrist centre outside the workspace box")
+    if not (m.alpha_range_rad[0] <= a <= m.alpha_range_rad[1] and m.beta_range_rad[0] <= b <= m.beta_range_rad[1]):
+        problems.append("orientation out of range")
+    if problems:
+        raise err(f"[home] pose: not a reachable pose ({'; '.join(problems)})")
+    return m
+
+
+def _read_toml(path: Path) -> dict[str, Any]:
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except OSError as e:
+        raise MachineError(f"cannot read machine file: {e.strerror or e}", file=str(path)) from None
+    except UnicodeDecodeError:
+        raise MachineError("machine file is not UTF-8 text", file=str(path)) from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        # tomllib says "... (at line L, column C)"; keep the message, surface the position.
+        msg = str(e)
+        line = col = None
+        if "(at line " in msg:
+            head, _, pos = msg.rpartition(" (at line ")
+            try:
+                l_s, c_s = pos.rstrip(")").split(", column ")
+                line, col, msg = int(l_s), int(c_s), head
+            except ValueError:
+                pass
+        raise MachineError(f"invalid TOML: {msg}", file=str(path), line=line, column=col) from None
+
+
+def _default_values() -> dict[str, Any]:
+    text = resources.files("orthoglide_cam").joinpath("data/orthoglide5.toml").read_text("utf-8")
+    return _apply({"tools_m": ()}, tomllib.loads(text), "orthoglide5.toml")
+
+
+_DEFAULT: Machine | None = None
+
+
+def default_machine() -> Machine:
+    """The embedded Orthoglide 5-axis (``orthoglide_cam/data/orthoglide5.toml``)."""
+    global _DEFAULT
+    if _DEFAULT is None:
+        _DEFAULT = _validate(Machine(**_default_values()), "orthoglide5.toml")
+    return _DEFAULT
+
+
+def load_machine(path: str | Path | None = None) -> Machine:
+    """The default machine with the values of the TOML file ``path`` laid over it.
+
+    Raises :class:`~orthoglide_cam.errors.MachineError` (one line, naming the file and the key)
+    on an unknown section or key, a wrong type, or an impossible value.
+    """
+    if path is None:
+        return default_machine()
+    path = Path(path)
+    values = _apply(
+        {f.name: getattr(default_machine(), f.name) for f in fields(Machine)}, _read_toml(path), str(path)
+    )
+    return _validate(Machine(**values), str(path))
+
+
+def with_overrides(m: Machine, **changes: Any) -> Machine:
+    """A copy of ``m`` with some fields replaced, validated again."""
+    return _validate(replace(m, **changes), "<options>")
+
+
+def _fmt(v: float) -> str:
+    return repr(float(v))
+
+
+def machine_to_dict(m: Machine) -> dict[str, Any]:
+    """The description as nested plain data in the TOML layout (file units: mm, deg, SI rates)."""
+    out: dict[str, Any] = {}
+    for section, key, f, kind, scale in _SCHEMA:
+        v = getattr(m, f)
+        if kind == "str":
+            val: Any = v
+        elif kind == "pose":
+            val = [x / s for x, s in zip(v, _POSE_SCALE)]
+        elif kind in ("range", "vec3"):
+            val = [x / scale for x in v]
+        else:
+            val = v / scale
+        if section is None:
+            out[key] = val
+        else:
+            out.setdefault(section, {})[key] = val
+    out["tools"] = {str(n): length / _MM for n, length in m.tools_m}
+    return out
+
+
+def machine_to_toml(m: Machine) -> str:
+    """TOML text that :func:`load_machine` reads back to an equal machine."""
+    d = machine_to_dict(m)
+    lines = [
+        "# orthoglide-cam machine description. Units are in the key names; edit and pass with",
+        "# --machine FILE (any subset of keys may be given).",
+        f"name = {_toml_str(d.pop('name'))}",
+    ]
+    for section, values in d.items():
+        lines.append("")
+        lines.append(f"[{section}]")
+        for key, v in values.items():
+            if isinstance(v, list):
+                lines.append(f"{key} = [{', '.join(_fmt(x) for x in v)}]")
+            else:
+                lines.append(f"{key} = {_fmt(v)}")
+    return "\n".join(lines) + "\n"
+
+
+def _toml_str(s: str) -> str:
+    return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'

@@ -1,0 +1,378 @@
+"""The main job, end to end: program -> stretches -> time laws -> samples -> checks -> table.
+
+:func:`run` plans the stretches one after the other (each starts at rest where the previous one
+ended), samples each at the controller's instants, projects the samples through the inverse
+models, checks every sample, and hands the table to a sink in chunks, so memory stays bounded
+however long the program runs. It returns a :class:`Result` with the summary.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from .kinematics import Kinematics, UnreachableError
+from .machine import JOINT_NAMES, Machine, machine_to_dict
+from .path import PathBuilder, PrimKind, StretchKind
+from .planning import Limits, PlannedStretch, plan_stretch, sample_stretch
+
+__all__ = ["Settings", "Result", "run", "COLUMNS", "DEFAULT_TOLERANCE_M"]
+
+#: Path tolerance of corner blends where the program's G64 gives no P [m].
+DEFAULT_TOLERANCE_M = 0.05e-3
+#: Samples per chunk handed to the sink.
+CHUNK_SAMPLES = 65536
+#: At most this many violation records are kept (the count of all is kept too).
+MAX_VIOLATIONS = 200
+#: A cutting sample runs "at the programmed feed" at or above this share of it.
+FEED_ADHERENCE_SHARE = 0.99
+#: Relative slack on speed and acceleration limits when checking samples (round-off).
+LIMIT_SLACK = 1e-9
+
+COLUMNS = (
+    "t_s", "line",
+    "x_m", "y_m", "z_m", "alpha_rad", "beta_rad",
+    "x_dot_m_s", "y_dot_m_s", "z_dot_m_s", "alpha_dot_rad_s", "beta_dot_rad_s",
+    "x_ddot_m_s2", "y_ddot_m_s2", "z_ddot_m_s2", "alpha_ddot_rad_s2", "beta_ddot_rad_s2",
+    "theta1_rad", "theta2_rad", "rho1_m", "rho2_m", "rho3_m",
+    "theta1_dot_rad_s", "theta2_dot_rad_s", "rho1_dot_m_s", "rho2_dot_m_s", "rho3_dot_m_s",
+    "theta1_ddot_rad_s2", "theta2_ddot_rad_s2", "rho1_ddot_m_s2", "rho2_ddot_m_s2", "rho3_ddot_m_s2",
+)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Options of a conversion. Units in the names; ``rate_hz=None`` takes the machine's."""
+
+    planner: str = "optimal"
+    rate_hz: float | None = None
+    speed_scale: float = 1.0
+    tolerance_m: float = DEFAULT_TOLERANCE_M
+    approach: bool = True
+
+
+@dataclass
+class Result:
+    """What a run found: the summary (JSON-able) and whether the program is feasible."""
+
+    summary: dict
+    feasible: bool
+    violations: list = field(default_factory=list)
+
+
+class _Checks:
+    """Per-sample checks and statistics, accumulated chunk by chunk."""
+
+    def __init__(self, m: Machine, rate_hz: float, speed_scale: float):
+        self.m = m
+        self.dt = 1.0 / rate_hz
+        self.vmax = m.joint_speed_max
+        self.amax = m.joint_accel_max
+        self.qmin, self.qmax = m.joint_min, m.joint_max
+        self.cmin, self.cmax = np.array(m.wrist_centre_min_m), np.array(m.wrist_centre_max_m)
+        self.peak_v = np.zeros(5)
+        self.peak_a = np.zeros(5)
+        self.peak_v_line = np.zeros(5, dtype=np.int64)
+        self.peak_a_line = np.zeros(5, dtype=np.int64)
+        self.violations: dict[tuple[int, str], dict] = {}
+        self.n_violating = 0
+        self.path_length = 0.0
+        self.cut_length = 0.0
+        self.cut_at_feed = 0.0
+        self.scale = speed_scale
+        self.slowed: list[dict] = []
+        self._open: dict | None = None
+
+    def _flag(self, mask, quantity, value, limit, unit, lines, t):
+        if not mask.any():
+            return
+        self.n_violating += int(mask.sum())
+        for i in np.flatnonzero(mask)[:64]:
+            key = (int(lines[i]), quantity)
+            v = float(value[i])
+            rec = self.violations.get(key)
+            if rec is None:
+                if len(self.violations) >= MAX_VIOLATIONS:
+                    continue
+                self.violations[key] = dict(line=int(lines[i]), quantity=quantity, value=v, limit=float(limit),
+                                            unit=unit, time_s=float(t[i]))
+            elif abs(v - limit) > abs(rec["value"] - limit):
+                rec["value"], rec["time_s"] = v, float(t[i])
+
+    def add(self, t, lines, X, V, A, sol, qd, qdd, feed, cutting, ratios):
+        """Check one chunk of samples."""
+        m = self.m
+        ok = sol.reachable
+        if not ok.all():
+            bad = ~ok
+            self._flag(bad, "reach", np.zeros(bad.size), 0.0, "", lines, t)
+        q = sol.q
+        with np.errstate(invalid="ignore"):
+            for j, name in enumerate(JOINT_NAMES):
+                unit, k = ("deg", 180 / math.pi) if j < 2 else ("mm", 1e3)
+                lo = ok & (q[:, j] < self.qmin[j] - 1e-12)
+                hi = ok & (q[:, j] > self.qmax[j] + 1e-12)
+                self._flag(lo, f"{name} range", q[:, j] * k, self.qmin[j] * k, unit, lines, t)
+                self._flag(hi, f"{name} range", q[:, j] * k, self.qmax[j] * k, unit, lines, t)
+            c = sol.wrist_centre
+            for i, ax in enumerate("xyz"):
+                self._flag(c[:, i] < self.cmin[i] - 1e-12, f"wrist centre {ax}", c[:, i] * 1e3, self.cmin[i] * 1e3, "mm", lines, t)
+                self._flag(c[:, i] > self.cmax[i] + 1e-12, f"wrist centre {ax}", c[:, i] * 1e3, self.cmax[i] * 1e3, "mm", lines, t)
+            for i, (name, rng) in enumerate((("alpha", m.alpha_range_rad), ("beta", m.beta_range_rad))):
+                ang = X[:, 3 + i]
+                deg = 180 / math.pi
+                self._flag(ang < rng[0] - 1e-12, name, ang * deg, rng[0] * deg, "deg", lines, t)
+                self._flag(ang > rng[1] + 1e-12, name, ang * deg, rng[1] * deg, "deg", lines, t)
+            self._flag(ok & (sol.leg_margin < m.singularity_margin_min), "singularity margin", sol.leg_margin,
+                       m.singularity_margin_min, "", lines, t)
+            rv = np.abs(qd) / self.vmax
+            ra = np.abs(qdd) / self.amax
+            for j, name in enumerate(JOINT_NAMES):
+                unit_v = "rad/s" if j < 2 else "m/s"
+                unit_a = "rad/s^2" if j < 2 else "m/s^2"
+                self._flag(ok & (rv[:, j] > 1 + LIMIT_SLACK), f"{name} speed", np.abs(qd[:, j]), self.vmax[j], unit_v, lines, t)
+                self._flag(ok & (ra[:, j] > 1 + LIMIT_SLACK), f"{name} acceleration", np.abs(qdd[:, j]), self.amax[j], unit_a, lines, t)
+        rv = np.where(ok[:, None], rv, 0.0)
+        ra = np.where(ok[:, None], ra, 0.0)
+        iv, ia = rv.argmax(axis=0), ra.argmax(axis=0)
+        for j in range(5):
+            if rv[iv[j], j] > self.peak_v[j]:
+                self.peak_v[j], self.peak_v_line[j] = rv[iv[j], j], lines[iv[j]]
+            if ra[ia[j], j] > self.peak_a[j]:
+                self.peak_a[j], self.peak_a_line[j] = ra[ia[j], j], lines[ia[j]]
+        speed = np.linalg.norm(V[:, :3], axis=1)
+        self.path_length += float(speed.sum() * self.dt)
+        target = feed * self.scale
+        cut = cutting & np.isfinite(target)
+        at_feed = speed >= FEED_ADHERENCE_SHARE * target
+        w = speed * self.dt
+        self.cut_length += float(w[cut].sum())
+        self.cut_at_feed += float(w[cut & at_feed].sum())
+        self._slowed(t, lines, cut & ~at_feed, ratios)
+
+    def _slowed(self, t, lines, slow, ratios):
+        """Group cutting samples below the feed into stretches, naming the limit that binds."""
+        if not slow.any() and self._open is None:
+            return
+        names = list(ratios)
+        R = np.column_stack([ratios[k] for k in names])
+        edges = np.diff(np.concatenate([[0], slow.astype(np.int8), [0]]))
+        starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+        if self._open is not None and (starts.size == 0 or starts[0] != 0):
+            self._close()
+        for s, e in zip(starts, ends):
+            seg = R[s:e]
+            j, col = np.unravel_index(np.argmax(seg), seg.shape)
+            peak = float(seg[j, col])
+            rec = self._open if (s == 0 and self._open is not None) else None
+            if rec is None:
+                rec = dict(first_line=int(lines[s]), last_line=int(lines[e - 1]), start_s=float(t[s]),
+                           end_s=float(t[e - 1]), limit=names[col], ratio=peak)
+            else:
+                rec["last_line"] = int(lines[e - 1])
+                rec["end_s"] = float(t[e - 1])
+                if peak > rec["ratio"]:
+                    rec["limit"], rec["ratio"] = names[col], peak
+            rec["first_line"] = min(rec["first_line"], int(lines[s:e].min()))
+            rec["last_line"] = max(rec["last_line"], int(lines[s:e].max()))
+            self._open = rec
+            if e < slow.size:
+                self._close()
+
+    def _close(self):
+        if self._open is not None:
+            self.slowed.append(self._open)
+            self._open = None
+
+    def finish(self):
+        self._close()
+
+
+def _ratio_names(lim: Limits):
+    return [f"{n} speed" for n in JOINT_NAMES] + [f"{n} acceleration" for n in JOINT_NAMES] + [
+        "cartesian acceleration", "angular speed", "angular acceleration"]
+
+
+def run(program, machine: Machine, settings: Settings = Settings(),
+        sink: Callable[[np.ndarray], None] | None = None,
+        progress: Callable[[float], None] | None = None) -> Result:
+    """Plan, sample, check and (if ``sink`` is given) emit the table of a read program.
+
+    ``sink`` receives chunks (n, 32) in :data:`COLUMNS` order. A program found infeasible still
+    streams to the sink: the caller discards the output (the writers do that safely).
+    """
+    rate = float(settings.rate_hz or machine.rate_hz)
+    lim = Limits.from_machine(machine, settings.speed_scale)
+    builder = PathBuilder(accel_m_s2=machine.accel_max_m_s2, tolerance_m=settings.tolerance_m,
+                          speed_scale=settings.speed_scale, default_tool_length_m=machine.tool_length_m)
+    stretches = builder.stretches(program, home_pose=machine.home_pose, approach=settings.approach)
+    checks = _Checks(machine, rate, settings.speed_scale)
+    warnings: list[str] = list(getattr(program, "warnings", []) or [])
+    buf: list[np.ndarray] = []
+    buffered = 0
+
+    def emit(rows: np.ndarray):
+        nonlocal buffered
+        if sink is None:
+            return
+        buf.append(rows)
+        buffered += rows.shape[0]
+        if buffered >= CHUNK_SAMPLES:
+            flush()
+
+    def flush():
+        nonlocal buffered
+        if buf and sink is not None:
+            sink(np.concatenate(buf))
+        buf.clear()
+        buffered = 0
+
+    t0 = 0.0
+    planned: list[PlannedStretch] = []
+    blends = slowed_corners = 0
+    corners: list[dict] = []
+    total_len = sum(s.path.length for s in stretches if s.path is not None) or 1.0
+    done_len = 0.0
+    last_pose = np.asarray(machine.home_pose, float)
+    last_line = 0
+    last_kin = machine.kinematics()
+    for st in stretches:
+        kin = Kinematics(machine.leg_length_m, st.tool_length_m)
+        try:
+            ps = plan_stretch(st, planner=settings.planner, lim=lim, rate_hz=rate, t0=t0,
+                              leg_length_m=machine.leg_length_m, joints=True)
+        except UnreachableError:
+            ps = plan_stretch(st, planner=settings.planner, lim=lim, rate_hz=rate, t0=t0,
+                              leg_length_m=machine.leg_length_m, joints=False)
+        planned.append(ps)
+        if st.path is not None:
+            isb = st.path.kind == PrimKind.BLEND
+            blends += int(isb.sum())
+            slowed_corners += int((isb & st.path.slowed).sum())
+            if isb.any() and len(corners) < 5000:
+                ub = 0.5 * (st.path.u0[:-1] + st.path.u0[1:])[isb]
+                Xb = st.path.evaluate(ub)[0]
+                for k, lno, sl in zip(range(Xb.shape[0]), st.path.line[isb], st.path.slowed[isb]):
+                    corners.append(dict(line=int(lno), x_m=float(Xb[k, 0]), y_m=float(Xb[k, 1]), z_m=float(Xb[k, 2]),
+                                        slowed=bool(sl)))
+        _emit_stretch(ps, t0, rate, kin, lim, checks, emit)
+        t0 += ps.duration
+        if st.path is not None:
+            last_pose = st.path.evaluate(np.array([st.path.length]))[0][0]
+            done_len += st.path.length
+            if progress:
+                progress(done_len / total_len)
+        else:
+            last_pose = st.pose
+        last_line = st.last_line
+        last_kin = kin
+    # Rest at the end until the next whole sample, so the last sample is at rest.
+    k_end = math.ceil(t0 * rate - 1e-9)
+    k_first_pad = math.ceil(t0 * rate - 1e-9) if t0 > 0 else 0
+    pad_t = np.arange(k_first_pad, k_end + 1) / rate
+    if pad_t.size:
+        n = pad_t.size
+        X = np.broadcast_to(last_pose, (n, 5)).copy()
+        z = np.zeros((n, 5))
+        lines = np.full(n, last_line, dtype=np.int64)
+        _emit_rows(pad_t, lines, X, z, z, last_kin, checks, emit, np.full(n, np.inf), np.zeros(n, bool),
+                   {k: np.zeros(n) for k in _ratio_names(lim)})
+    flush()
+    checks.finish()
+    n_samples = k_end + 1
+    viol = sorted(checks.violations.values(), key=lambda r: (r["time_s"], r["quantity"]))
+    feasible = checks.n_violating == 0
+    peak = {
+        name: dict(speed=float(checks.peak_v[j]), acceleration=float(checks.peak_a[j]),
+                   speed_line=int(checks.peak_v_line[j]), acceleration_line=int(checks.peak_a_line[j]))
+        for j, name in enumerate(JOINT_NAMES)
+    }
+    gammas = [ps.gamma for ps in planned if ps.gamma > 1.0]
+    if settings.planner == "paper" and gammas:
+        warnings.append(f"{len(gammas)} stretch(es) slowed by the joint limits (time scaling up to x{max(gammas):.3f})")
+    summary = dict(
+        program=getattr(program, "source", ""),
+        planner=settings.planner,
+        feasible=feasible,
+        cycle_time_s=(n_samples - 1) / rate,
+        samples=n_samples,
+        rate_hz=rate,
+        speed_scale=settings.speed_scale,
+        tolerance_m=settings.tolerance_m,
+        path_length_m=checks.path_length,
+        cutting_length_m=checks.cut_length,
+        blends=blends,
+        slowed_corners=slowed_corners,
+        feed_adherence=(checks.cut_at_feed / checks.cut_length) if checks.cut_length > 0 else None,
+        peak_ratio=peak,
+        slowed_stretches=checks.slowed[:MAX_VIOLATIONS],
+        slowed_stretch_count=len(checks.slowed),
+        stretches=len(stretches),
+        time_scaled_stretches=len(gammas),
+        violations=viol,
+        violating_samples=checks.n_violating,
+        warnings=warnings,
+        corners=corners,
+        machine=machine_to_dict(machine),
+        settings=asdict(settings),
+    )
+    return Result(summary=summary, feasible=feasible, violations=viol)
+
+
+def _emit_stretch(ps: PlannedStretch, t0, rate, kin, lim, checks, emit):
+    st = ps.stretch
+    k0 = math.ceil(t0 * rate - 1e-9)
+    k1 = math.ceil((t0 + ps.duration) * rate - 1e-9)
+    for a in range(k0, k1, CHUNK_SAMPLES):
+        b = min(a + CHUNK_SAMPLES, k1)
+        t = np.arange(a, b) / rate
+        X, V, A, lines, idx = sample_stretch(ps, t - t0)
+        if st.path is not None:
+            feed = st.path.feed_tip_m_s[idx]
+            cutting = st.path.cutting[idx]
+        else:
+            feed = np.full(t.size, np.inf)
+            cutting = np.zeros(t.size, bool)
+        _emit_rows(t, lines, X, V, A, kin, checks, emit, feed, cutting, None, lim)
+
+
+def _emit_rows(t, lines, X, V, A, kin, checks, emit, feed, cutting, ratios=None, lim=None):
+    sol = kin.solve_inverse(X)
+    ok = sol.reachable
+    n = t.size
+    qd = np.zeros((n, 5))
+    qdd = np.zeros((n, 5))
+    q = sol.q
+    if ok.any():
+        jm = kin.joint_motion(X[ok], V[ok], A[ok])
+        qd[ok], qdd[ok] = jm.qdot, jm.qddot
+    if ratios is None:
+        ratios = _ratios(V, A, qd, qdd, checks, lim)
+    checks.add(t, lines, X, V, A, sol, qd, qdd, feed, cutting, ratios)
+    rows = np.empty((n, 32))
+    rows[:, 0] = t
+    rows[:, 1] = lines
+    rows[:, 2:7] = X
+    rows[:, 7:12] = V
+    rows[:, 12:17] = A
+    rows[:, 17:22] = q
+    rows[:, 22:27] = qd
+    rows[:, 27:32] = qdd
+    emit(rows)
+
+
+def _ratios(V, A, qd, qdd, checks, lim):
+    out = {}
+    rv = np.abs(qd) / lim.joint_speed
+    ra = np.abs(qdd) / lim.joint_accel
+    for j, name in enumerate(JOINT_NAMES):
+        out[f"{name} speed"] = rv[:, j]
+    for j, name in enumerate(JOINT_NAMES):
+        out[f"{name} acceleration"] = ra[:, j]
+    out["cartesian acceleration"] = np.linalg.norm(A[:, :3], axis=1) / lim.tip_accel
+    out["angular speed"] = np.abs(V[:, 3:]).max(axis=1) / lim.ang_speed
+    out["angular acceleration"] = np.abs(A[:, 3:]).max(axis=1) / lim.ang_accel
+    return out

@@ -1,0 +1,628 @@
+"""Time laws along the path: the paper's planner and the time-optimal one.
+
+Both planners work on the same geometry (``path``) and produce, for every stretch, a time law
+``u(t)`` with its rates ``udot`` and ``uddot``. The tip pose then follows as ``X(u)``, its velocity
+``X' udot`` and its acceleration ``X' uddot + X'' udot^2``; the joints follow the same way,
+``qdot = q' udot`` and ``qddot = q' uddot + q'' udot^2`` (``q'``, ``q''`` from the inverse models).
+
+``paper`` (after Caro et al. 2015)
+    Rest-to-rest moves follow the quintic ``r(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5`` with the
+    corrected duration of the notes. Blended runs hold the programmed feed, with look-ahead over
+    the whole run: the fastest speed profile under the feed, the Cartesian acceleration (tangential
+    and normal together) and the angular limits. Then the paper's time scaling: where a joint's
+    speed or acceleration limit is exceeded, the whole stretch is slowed by
+    ``max(gamma_V, sqrt(gamma_A))``, which is exact on a fixed path.
+
+``optimal`` (the default)
+    The fastest time law under all of those limits *and* every joint's speed and acceleration,
+    by reachability analysis (TOPP-RA style) on a grid of the path: a backward pass computes the
+    largest controllable ``udot^2`` at each grid point, a forward pass takes the largest
+    admissible ``uddot``. Each grid interval has a constant ``uddot``, and its constraints are
+    imposed at both of its ends. The law is then sampled at the controller's instants and checked
+    there; any sample over a limit tightens the grid intervals around it and the run is planned
+    again, and a last exact time scaling guarantees every limit at every written sample.
+
+See ``docs/planning.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .kinematics import Kinematics
+from .path import Path, PrimKind, Stretch, StretchKind
+
+__all__ = ["Limits", "QuinticLaw", "GridLaw", "PlannedStretch", "plan_stretch", "quintic_duration", "topp"]
+
+#: Edges of the polygon inscribed in the (tangential, normal) acceleration half-disc that stands
+#: for ``|tip acceleration| <= a_max``: with 8 edges over 180 deg, at worst 1.9 % of a_max is lost
+#: (the pure tangential and pure normal directions are vertices, so they keep all of it).
+ACCEL_POLYGON_EDGES = 8
+#: The optimal planner plans to this fraction of each limit, to absorb what varies between grid
+#: points; samples are then checked against the full limits.
+PLAN_MARGIN = 0.998
+#: Grid spacing along u [m] and the fewest intervals per primitive kind.
+GRID_STEP_M = 2e-3
+MIN_INTERVALS = {PrimKind.LINE: 2, PrimKind.ARC: 4, PrimKind.BLEND: 6}
+#: Angular step [rad] for arcs' grids.
+ARC_GRID_RAD = math.pi / 16
+#: Rounds of local tightening before the exact time scaling is applied.
+REPAIR_ROUNDS = 6
+
+
+@dataclass(frozen=True)
+class Limits:
+    """What a stretch may ask, with speeds already multiplied by the speed scale.
+
+    Joint arrays (5,) in joint order [rad/s or m/s, rad/s^2 or m/s^2]; tip [m/s, m/s^2];
+    orientation per angle [rad/s, rad/s^2].
+    """
+
+    joint_speed: np.ndarray
+    joint_accel: np.ndarray
+    tip_speed: float
+    tip_accel: float
+    ang_speed: float
+    ang_accel: float
+    speed_scale: float = 1.0
+
+    @classmethod
+    def from_machine(cls, m, speed_scale: float = 1.0) -> "Limits":
+        k = float(speed_scale)
+        return cls(
+            joint_speed=m.joint_speed_max * k,
+            joint_accel=m.joint_accel_max.copy(),
+            tip_speed=m.speed_max_m_s * k,
+            tip_accel=m.accel_max_m_s2,
+            ang_speed=m.angular_speed_max_rad_s * k,
+            ang_accel=m.angular_accel_max_rad_s2,
+            speed_scale=k,
+        )
+
+
+# --- time laws -----------------------------------------------------------------------------
+
+
+@dataclass
+class QuinticLaw:
+    """``u = U r(t / tf)``: the paper's rest-to-rest law over a path of length U [m]."""
+
+    length: float
+    tf: float
+
+    @property
+    def duration(self) -> float:
+        return self.tf
+
+    def sample(self, t: np.ndarray):
+        tau = np.clip(t / self.tf, 0.0, 1.0)
+        t2 = tau * tau
+        r = t2 * tau * (10.0 - 15.0 * tau + 6.0 * t2)
+        rd = 30.0 * t2 * (1.0 - tau) ** 2 / self.tf
+        rdd = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau) / self.tf**2
+        return self.length * r, self.length * rd, self.length * rdd
+
+    def scaled(self, k: float) -> "QuinticLaw":
+        return QuinticLaw(self.length, self.tf * k)
+
+
+@dataclass
+class GridLaw:
+    """Piecewise-constant ``uddot`` on a grid: nodes ``u`` (N,) [m], ``x = udot^2`` (N,) [m^2/s^2].
+
+    ``k`` stretches time by a factor (rates / k, accelerations / k^2).
+    """
+
+    u: np.ndarray
+    x: np.ndarray
+    k: float = 1.0
+    t: np.ndarray = field(init=False)
+
+    def __post_init__(self):
+        du = np.diff(self.u)
+        sq = np.sqrt(np.maximum(self.x, 0.0))
+        denom = sq[:-1] + sq[1:]
+        if np.any(denom <= 0.0) and du.size:
+            bad = np.flatnonzero(denom <= 0.0)
+            raise PlanningError(f"the speed falls to zero inside the path at u = {self.u[bad[0]]:.6g} m")
+        dt = 2.0 * du / denom
+        self.t = np.concatenate([[0.0], np.cumsum(dt)])
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1]) * self.k
+
+    def sample(self, t: np.ndarray):
+        tt = np.asarray(t, dtype=float) / self.k
+        i = np.clip(np.searchsorted(self.t, tt, side="right") - 1, 0, self.u.size - 2)
+        tau = np.clip(tt - self.t[i], 0.0, None)
+        du = self.u[i + 1] - self.u[i]
+        a = (self.x[i + 1] - self.x[i]) / (2.0 * du)
+        v0 = np.sqrt(np.maximum(self.x[i], 0.0))
+        u = np.minimum(self.u[i] + v0 * tau + 0.5 * a * tau * tau, self.u[i + 1])
+        ud = np.maximum(v0 + a * tau, 0.0)
+        end = tt >= self.t[-1]
+        u = np.where(end, self.u[-1], u)
+        ud = np.where(end, 0.0, ud)
+        a = np.where(end, 0.0, a)
+        return u, ud / self.k, a / self.k**2
+
+    def scaled(self, k: float) -> "GridLaw":
+        law = GridLaw.__new__(GridLaw)
+        law.u, law.x, law.k, law.t = self.u, self.x, self.k * k, self.t
+        return law
+
+
+class PlanningError(RuntimeError):
+    """The planner could not find a time law (a bug or a degenerate path)."""
+
+
+def quintic_duration(D_T: float, D_R: float, kV_T: float, kA_T: float, kV_R: float, kA_R: float,
+                     kappa_max: float = 0.0) -> float:
+    """Rest-to-rest duration [s] of the quintic law within Cartesian limits (notes, corrected).
+
+    ``t_f = max(15 D_T / (8 kV_T), 15 D_R / (8 kV_R), sqrt(10 D_T / (sqrt 3 kA_T)),
+    sqrt(10 D_R / (sqrt 3 kA_R)))``, and on a curved path also ``15 D_T / 8 sqrt(kappa / kA_T)``,
+    which keeps the normal acceleration at the peak speed within kA_T.
+
+    >>> round(quintic_duration(0.2003, 0.349, 1.2, 11.77, 3.27, 270.0), 4)
+    0.3131
+    """
+    terms = [
+        15.0 * D_T / (8.0 * kV_T),
+        15.0 * D_R / (8.0 * kV_R),
+        math.sqrt(10.0 * D_T / (math.sqrt(3.0) * kA_T)),
+        math.sqrt(10.0 * D_R / (math.sqrt(3.0) * kA_R)),
+    ]
+    if kappa_max > 0:
+        terms.append(15.0 * D_T / 8.0 * math.sqrt(kappa_max / kA_T))
+    return max(terms)
+
+
+# --- the grid and its constraints ----------------------------------------------------------
+
+
+def make_grid(path: Path, step_m: float = GRID_STEP_M) -> np.ndarray:
+    """Grid nodes (N,) along ``u``: every primitive boundary, and at most ``step_m`` apart."""
+    lengths = np.diff(path.u0)
+    n = np.ceil(lengths / step_m).astype(np.int64)
+    mins = np.array([MIN_INTERVALS[PrimKind(k)] for k in range(3)])[path.kind]
+    n = np.maximum(n, mins)
+    is_arc = path.kind == PrimKind.ARC
+    if is_arc.any():
+        sweep = np.abs(path.arcs[path.ref[is_arc], 9]) * (lengths[is_arc] / path.arcs[path.ref[is_arc], 16])
+        n[is_arc] = np.maximum(n[is_arc], np.ceil(sweep / ARC_GRID_RAD).astype(np.int64))
+    total = int(n.sum())
+    owner = np.repeat(np.arange(len(path)), n)
+    first = np.concatenate([[0], np.cumsum(n)[:-1]])
+    frac = (np.arange(total) - first[owner]) / n[owner]
+    u = path.u0[owner] + frac * lengths[owner]
+    return np.concatenate([u, [path.u0[-1]]])
+
+
+@dataclass
+class _Rows:
+    """Constraints ``A uddot + B udot^2 <= C`` (n, R) and ``udot^2 <= xv`` (n,) at n points."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    xv: np.ndarray
+
+
+def _point_rows(path: Path, u: np.ndarray, idx: np.ndarray, kin: Kinematics | None, lim: Limits,
+                margin: float) -> _Rows:
+    """The constraints at points u (n,) of primitives idx (n,)."""
+    X, D1, D2 = _evaluate_on(path, u, idx)
+    n = u.shape[0]
+    cols_A, cols_B, cols_C = [], [], []
+    inf = np.full(n, np.inf)
+    xv = inf.copy()
+
+    def vel_bound(rate, vmax):
+        with np.errstate(divide="ignore"):
+            return np.where(rate > 0, (vmax / np.maximum(rate, 1e-300)) ** 2, np.inf)
+
+    # Tip: programmed feed, Cartesian speed, and |acceleration| <= a via the inscribed polygon.
+    p1, p2 = D1[:, :3], D2[:, :3]
+    sp = np.linalg.norm(p1, axis=1)
+    xv = np.minimum(xv, vel_bound(sp, np.minimum(path.feed_tip_m_s[idx] * lim.speed_scale, lim.tip_speed) * margin))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        g = np.where(sp > 0, np.einsum("ij,ij->i", p1, p2) / sp, 0.0)
+        tang = np.where(sp[:, None] > 0, p1 / np.where(sp > 0, sp, 1.0)[:, None], 0.0)
+    nrm = np.linalg.norm(p2 - g[:, None] * tang, axis=1)
+    K = ACCEL_POLYGON_EDGES
+    half = math.pi / (2 * K)
+    for e in range(K):
+        psi = (2 * e + 1) * half
+        cols_A.append(math.cos(psi) * sp)
+        cols_B.append(math.cos(psi) * g + math.sin(psi) * nrm)
+        cols_C.append(np.full(n, lim.tip_accel * math.cos(half) * margin))
+    # Orientation, per angle.
+    th1, th2 = D1[:, 3:], D2[:, 3:]
+    angr = np.linalg.norm(th1, axis=1)
+    xv = np.minimum(xv, vel_bound(angr, path.feed_ang_rad_s[idx] * lim.speed_scale * margin))
+    for m in range(2):
+        xv = np.minimum(xv, vel_bound(np.abs(th1[:, m]), lim.ang_speed * margin))
+        for sgn in (1.0, -1.0):
+            cols_A.append(sgn * th1[:, m])
+            cols_B.append(sgn * th2[:, m])
+            cols_C.append(np.full(n, lim.ang_accel * margin))
+    # Joints, through the inverse models: q' and q'' are qdot and qddot with u for time.
+    if kin is not None:
+        jm = kin.joint_motion(X, D1, D2)
+        for j in range(5):
+            xv = np.minimum(xv, vel_bound(np.abs(jm.qdot[:, j]), lim.joint_speed[j] * margin))
+            for sgn in (1.0, -1.0):
+                cols_A.append(sgn * jm.qdot[:, j])
+                cols_B.append(sgn * jm.qddot[:, j])
+                cols_C.append(np.full(n, lim.joint_accel[j] * margin))
+    return _Rows(np.column_stack(cols_A), np.column_stack(cols_B), np.column_stack(cols_C), xv)
+
+
+def _evaluate_on(path: Path, u: np.ndarray, idx: np.ndarray):
+    """Path.evaluate with the primitive given (so a node on a boundary takes a chosen side)."""
+    s = path.s0[idx] + (u - path.u0[idx])
+    n = u.shape[0]
+    X = np.empty((n, 5))
+    D1 = np.empty((n, 5))
+    D2 = np.empty((n, 5))
+    kinds = path.kind[idx]
+    for kind, fn in ((PrimKind.LINE, path._lines), (PrimKind.ARC, path._arcs), (PrimKind.BLEND, path._blends)):
+        m = kinds == kind
+        if m.any():
+            X[m], D1[m], D2[m] = fn(path.ref[idx[m]], s[m])
+    return X, D1, D2
+
+
+@dataclass
+class GridProblem:
+    """Constraints of the intervals of a grid, in terms of the interval's start ``x_i``.
+
+    For interval i with ``uddot = w``: ``Au[i] w + Bu[i] x_i <= Cu[i]``; rows of both its end
+    points (the end's ``x_{i+1} = x_i + 2 du_i w`` is substituted). ``xmax`` (N,) bounds ``x``.
+    """
+
+    u: np.ndarray
+    du: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    xmax: np.ndarray
+    n_rows_point: int
+
+
+def build_problem(path: Path, u: np.ndarray, kin: Kinematics | None, lim: Limits, margin: float) -> GridProblem:
+    du = np.diff(u)
+    mid = 0.5 * (u[:-1] + u[1:])
+    idx = path.locate(mid)
+    start = _point_rows(path, u[:-1], idx, kin, lim, margin)
+    end = _point_rows(path, u[1:], idx, kin, lim, margin)
+    A = np.concatenate([start.A, end.A + 2.0 * du[:, None] * end.B], axis=1)
+    B = np.concatenate([start.B, end.B], axis=1)
+    C = np.concatenate([start.C, end.C], axis=1)
+    xmax = np.empty(u.shape[0])
+    xmax[:-1] = start.xv
+    xmax[-1] = end.xv[-1]
+    xmax[1:-1] = np.minimum(xmax[1:-1], end.xv[:-1])
+    return GridProblem(u, du, A, B, C, xmax, start.A.shape[1])
+
+
+def topp(prob: GridProblem, x_start: float = 0.0, x_end: float = 0.0, scale: np.ndarray | None = None) -> np.ndarray:
+    """Largest ``x = udot^2`` (N,) at the grid nodes: backward then forward reachability passes.
+
+    ``scale`` (N - 1,) optionally tightens each interval's acceleration rows (C * scale) and its
+    end points' speed bounds (xmax * scale^2): the planner's repair.
+    """
+    du = prob.du
+    A, B, C = prob.A, prob.B, prob.C
+    xmax = prob.xmax.copy()
+    if scale is not None:
+        C = C * scale[:, None]
+        s2 = scale**2
+        xmax[:-1] = np.minimum(xmax[:-1], prob.xmax[:-1] * s2)
+        xmax[1:] = np.minimum(xmax[1:], prob.xmax[1:] * s2)
+    tiny = 1e-12
+    upper = A > tiny
+    lower = A < -tiny
+    flat = ~(upper | lower)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        # rows with no uddot term bound x directly
+        xflat = np.where(flat & (B > 0), C / np.where(B > 0, B, 1.0), np.inf).min(axis=1)
+        c = np.where(upper | lower, C / np.where(upper | lower, A, 1.0), 0.0)
+        b = np.where(upper | lower, B / np.where(upper | lower, A, 1.0), 0.0)
+    xmax[:-1] = np.minimum(xmax[:-1], xflat)
+    # uddot bounds are w in [max_lower (c - b x), min_upper (c - b x)]; the interval is not empty
+    # where x (b_k - b_m) <= c_k - c_m for every upper k and lower m.
+    cu = np.where(upper, c, np.inf)
+    bu = np.where(upper, b, 0.0)
+    cl = np.where(lower, c, -np.inf)
+    bl = np.where(lower, b, 0.0)
+    # The feasible x form an interval [0, x*]: only where the speed bound itself is infeasible
+    # (sharp blends, mostly) is x* worth computing.
+    xm0 = np.where(np.isfinite(xmax[:-1]), xmax[:-1], 1e6)[:, None]
+    infeasible = (cl - bl * xm0).max(axis=1) > (cu - bu * xm0).min(axis=1)
+    if infeasible.any():
+        sel = np.flatnonzero(infeasible)
+        xmax[sel] = np.minimum(xmax[sel], _chunked(_pair_bound, *_compact(cu[sel], bu[sel], cl[sel], bl[sel])))
+    xmax = np.maximum(xmax, 0.0)
+    # Backward pass: K_i = max x <= xmax_i with x + 2 du w_lo(x) <= K_{i+1}, i.e. for each lower
+    # row: x (1 - 2 du b) <= K_{i+1} - 2 du c  ->  x <= G K_{i+1} - H.
+    two = 2.0 * du[:, None]
+    alpha = 1.0 - two * bl
+    ok = lower & (alpha > 0)
+    G = np.where(ok, 1.0 / np.where(ok, alpha, 1.0), 0.0)
+    H = np.where(ok, two * cl / np.where(ok, alpha, 1.0), -np.inf)
+    G, H = _compact_cols(G, H, ok)
+    Gl, Hl = _pruned_lists(_prune, G, H, xmax[1:])
+    n = prob.u.shape[0]
+    K = np.empty(n)
+    K[-1] = min(x_end, xmax[-1])
+    xm = xmax.tolist()
+    k = K[-1]
+    Kl = [0.0] * n
+    Kl[-1] = k
+    for i in range(n - 2, -1, -1):
+        best = xm[i]
+        for gj, hj in zip(Gl[i], Hl[i]):
+            v = gj * k - hj
+            if v < best:
+                best = v
+        k = best if best > 0.0 else 0.0
+        Kl[i] = k
+    # Forward pass: the largest admissible uddot that stays controllable.
+    cu, bu = _compact_cols(cu, bu, upper)
+    cul, bul = _pruned_lists(_prune_upper, cu, bu, xmax[:-1])
+    dul = du.tolist()
+    x = min(x_start, Kl[0])
+    xs_out = [0.0] * n
+    xs_out[0] = x
+    for i in range(n - 1):
+        w = (Kl[i + 1] - x) / (2.0 * dul[i])
+        for cj, bj in zip(cul[i], bul[i]):
+            v = cj - bj * x
+            if v < w:
+                w = v
+        x = x + 2.0 * dul[i] * w
+        if x < 0.0:
+            x = 0.0
+        xs_out[i + 1] = x
+    return np.array(xs_out)
+
+
+_CHUNK = 2048
+
+
+def _chunked(fn, *arrays):
+    """Apply fn to blocks of rows (bounded memory for the (n, R, R) temporaries)."""
+    n = arrays[0].shape[0]
+    outs = [fn(*(a[i : i + _CHUNK] for a in arrays)) for i in range(0, n, _CHUNK)]
+    if isinstance(outs[0], tuple):
+        return tuple(np.concatenate(parts) for parts in zip(*outs))
+    return np.concatenate(outs)
+
+
+def _compact_cols(P, Q, live):
+    """Move each row's live columns first and drop the columns no row needs."""
+    order = np.argsort(~live, axis=1, kind="stable")
+    width = max(int(live.sum(axis=1).max()), 1) if live.size else 1
+    rows = np.arange(P.shape[0])[:, None]
+    take = order[:, :width]
+    return P[rows, take], Q[rows, take]
+
+
+def _compact(cu, bu, cl, bl):
+    cu2, bu2 = _compact_cols(cu, bu, np.isfinite(cu))
+    cl2, bl2 = _compact_cols(cl, bl, np.isfinite(cl))
+    return cu2, bu2, cl2, bl2
+
+
+def _pruned_lists(fn, *arrays):
+    """Rows of fn's two outputs as Python lists, computed block by block (widths may differ)."""
+    P: list = []
+    Q: list = []
+    n = arrays[0].shape[0]
+    for i in range(0, n, _CHUNK):
+        a, b = fn(*(x[i : i + _CHUNK] for x in arrays))
+        P.extend(a.tolist())
+        Q.extend(b.tolist())
+    return P, Q
+
+
+def _pair_bound(cu, bu, cl, bl):
+    """Largest x with a non-empty uddot interval, per row."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        num = cu[:, :, None] - cl[:, None, :]
+        den = bu[:, :, None] - bl[:, None, :]
+        xs = np.where((den > 0) & np.isfinite(num), num / np.where(den > 0, den, 1.0), np.inf)
+    return xs.reshape(xs.shape[0], -1).min(axis=1) if xs.size else np.full(cu.shape[0], np.inf)
+
+
+def _prune(G: np.ndarray, H: np.ndarray, kmax: np.ndarray):
+    """Drop rows that never give the minimum of ``G K - H`` for K in [0, kmax] (exactly)."""
+    k1 = np.where(np.isfinite(kmax), kmax, 1e6)[:, None]
+    f0 = -H  # value at K = 0
+    f1 = G * k1 - H
+    return _keep_envelope(f0, f1, G, H)
+
+
+def _prune_upper(c: np.ndarray, b: np.ndarray, xmax: np.ndarray):
+    """Same for the forward pass's ``min_k (c_k - b_k x)`` over x in [0, xmax]."""
+    x1 = np.where(np.isfinite(xmax), xmax, 1e6)[:, None]
+    f0 = c
+    f1 = c - b * x1
+    return _keep_envelope(f0, f1, c, b)
+
+
+def _keep_envelope(f0, f1, P, Q):
+    """Keep, per row i, the columns not dominated at both ends; pad with dominated ones."""
+    n, r = f0.shape
+    if r == 0:
+        return P, Q
+    # column m dominated if some other column is <= at both ends and < at one of them
+    with np.errstate(invalid="ignore"):
+        le0 = f0[:, :, None] <= f0[:, None, :]
+        le1 = f1[:, :, None] <= f1[:, None, :]
+        lt = (f0[:, :, None] < f0[:, None, :]) | (f1[:, :, None] < f1[:, None, :])
+    dom = (le0 & le1 & lt).any(axis=1)  # [i, m]: some column beats m
+    # identical columns: keep the first
+    keep = ~dom
+    finite = np.isfinite(f0) | np.isfinite(f1)
+    keep &= finite
+    order = np.argsort(~keep, axis=1, kind="stable")
+    width = max(int(keep.sum(axis=1).max()), 1)
+    take = order[:, :width]
+    rows = np.arange(n)[:, None]
+    # Padding columns are dominated (redundant) or inert (infinite value) rows: harmless.
+    return P[rows, take], Q[rows, take]
+
+
+# --- planning one stretch ------------------------------------------------------------------
+
+
+@dataclass
+class PlannedStretch:
+    """A stretch with its time law; ``gamma`` is the paper's scaling factor applied (1 if none)."""
+
+    stretch: Stretch
+    law: object | None
+    duration: float
+    gamma: float = 1.0
+    repairs: int = 0
+
+
+def sample_stretch(ps: PlannedStretch, t_local: np.ndarray):
+    """Pose, velocity, acceleration (n, 5 each) and line (n,) at local times of a stretch."""
+    st = ps.stretch
+    n = t_local.shape[0]
+    if st.kind == StretchKind.DWELL:
+        X = np.broadcast_to(st.pose, (n, 5)).copy()
+        z = np.zeros((n, 5))
+        return X, z, z.copy(), np.full(n, st.line, dtype=np.int64), np.zeros(n, dtype=np.int64)
+    u, ud, udd = ps.law.sample(t_local)
+    idx = st.path.locate(u)
+    X, D1, D2 = _evaluate_on(st.path, u, idx)
+    V = D1 * ud[:, None]
+    Acc = D1 * udd[:, None] + D2 * (ud * ud)[:, None]
+    return X, V, Acc, st.path.line[idx], idx
+
+
+def sample_ratios(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, lim: Limits, joints: bool = True):
+    """Largest ratio of each limit over the samples: dict name -> (ratio (n,)), and u (n,)."""
+    X, V, Acc, _, idx = sample_stretch(ps, t_local)
+    path = ps.stretch.path
+    out = {}
+    sp = np.linalg.norm(V[:, :3], axis=1)
+    feed = np.minimum(path.feed_tip_m_s[idx] * lim.speed_scale, lim.tip_speed)
+    out["tip_speed"] = sp / feed
+    out["tip_accel"] = np.linalg.norm(Acc[:, :3], axis=1) / lim.tip_accel
+    angfeed = np.minimum(path.feed_ang_rad_s[idx] * lim.speed_scale, np.inf)
+    out["ang_feed"] = np.linalg.norm(V[:, 3:], axis=1) / angfeed
+    out["ang_speed"] = np.abs(V[:, 3:]).max(axis=1) / lim.ang_speed
+    out["ang_accel"] = np.abs(Acc[:, 3:]).max(axis=1) / lim.ang_accel
+    if joints:
+        jm = kin.joint_motion(X, V, Acc)
+        out["joint_speed"] = (np.abs(jm.qdot) / lim.joint_speed).max(axis=1)
+        out["joint_accel"] = (np.abs(jm.qddot) / lim.joint_accel).max(axis=1)
+    return out
+
+
+def _sample_times(t0: float, duration: float, rate_hz: float) -> np.ndarray:
+    """Local times of the controller samples that fall in [t0, t0 + duration)."""
+    k0 = math.ceil(t0 * rate_hz - 1e-9)
+    k1 = math.ceil((t0 + duration) * rate_hz - 1e-9)
+    return np.arange(k0, max(k1, k0)) / rate_hz - t0
+
+
+def plan_stretch(st: Stretch, *, planner: str, lim: Limits, rate_hz: float, t0: float, leg_length_m: float,
+                 joints: bool = True) -> PlannedStretch:
+    """Time law of one stretch starting at global time t0, checked at its controller samples.
+
+    ``joints=False`` plans with the Cartesian limits only (for a stretch that leaves the reach of
+    the legs: it is infeasible anyway, but still gets a time law for the report).
+    """
+    if st.kind == StretchKind.DWELL:
+        return PlannedStretch(st, None, st.dwell_s)
+    kin = Kinematics(leg_length_m, st.tool_length_m)
+    path = st.path
+    if planner == "paper":
+        if st.kind == StretchKind.REST:
+            law = _paper_rest_law(st, lim)
+        else:
+            u = make_grid(path)
+            prob = build_problem(path, u, None, lim, 1.0)
+            law = GridLaw(u, topp(prob))
+        ps = PlannedStretch(st, law, law.duration)
+        _gamma_scale(ps, kin, lim, rate_hz, t0, cartesian=True, joints=joints)
+        return ps
+    if planner != "optimal":
+        raise ValueError(f"unknown planner {planner!r}")
+    u = make_grid(path)
+    prob = build_problem(path, u, kin if joints else None, lim, PLAN_MARGIN)
+    scale = np.ones(u.size - 1)
+    law = GridLaw(u, topp(prob))
+    ps = PlannedStretch(st, law, law.duration)
+    for rnd in range(REPAIR_ROUNDS):
+        t = _sample_times(t0, ps.duration, rate_hz)
+        if t.size == 0:
+            break
+        r = sample_ratios(ps, t, kin, lim, joints)
+        worst = np.max(np.column_stack(list(r.values())), axis=1)
+        bad = worst > 1.0
+        if not bad.any():
+            break
+        uu = law.sample(t[bad])[0]
+        iv = np.clip(np.searchsorted(u, uu, side="right") - 1, 0, u.size - 2)
+        f = np.ones(u.size - 1)
+        np.minimum.at(f, iv, 1.0 / worst[bad] * 0.999)
+        # neighbours too: a violation near a node may belong to either interval
+        f[1:] = np.minimum(f[1:], f[:-1] ** 0.5)
+        f[:-1] = np.minimum(f[:-1], f[1:] ** 0.5)
+        scale = scale * f
+        law = GridLaw(u, topp(prob, scale=scale))
+        ps = PlannedStretch(st, law, law.duration, repairs=rnd + 1)
+    _gamma_scale(ps, kin, lim, rate_hz, t0, cartesian=True, joints=joints)
+    return ps
+
+
+def _paper_rest_law(st: Stretch, lim: Limits) -> QuinticLaw:
+    path = st.path
+    uu = np.linspace(0.0, path.length, 65)
+    _, D1, D2 = path.evaluate(uu)
+    tip_len = float(np.trapezoid(np.linalg.norm(D1[:, :3], axis=1), uu))
+    ang_len = float(np.trapezoid(np.linalg.norm(D1[:, 3:], axis=1), uu))
+    from .path import tip_curvature
+
+    kappa = float(tip_curvature(D1, D2).max())
+    if st.rapid:
+        vT, vR = lim.tip_speed, lim.ang_speed
+    else:
+        vT = min(float(path.feed_tip_m_s[0]) * lim.speed_scale, lim.tip_speed)
+        vR = min(float(path.feed_ang_rad_s[0]) * lim.speed_scale, lim.ang_speed)
+    tf = quintic_duration(tip_len, ang_len, vT, lim.tip_accel, vR, lim.ang_accel, kappa)
+    # D_R is the norm of the angular motion: the per-angle limits then hold as well.
+    return QuinticLaw(path.length, tf)
+
+
+def _gamma_scale(ps: PlannedStretch, kin: Kinematics, lim: Limits, rate_hz: float, t0: float,
+                 cartesian: bool, joints: bool = True) -> None:
+    """The paper's time scaling, repeated until every sample of the stretch is within limits."""
+    for _ in range(8):
+        t = _sample_times(t0, ps.duration, rate_hz)
+        if t.size == 0:
+            return
+        r = sample_ratios(ps, t, kin, lim, joints)
+        gv = [r[k].max() for k in ("tip_speed", "ang_feed", "ang_speed") if cartesian] + (
+            [r["joint_speed"].max()] if joints else [])
+        ga = [r[k].max() for k in ("tip_accel", "ang_accel") if cartesian] + ([r["joint_accel"].max()] if joints else [])
+        gamma = max(max(gv, default=0.0), math.sqrt(max(max(ga, default=0.0), 0.0)))
+        if not gamma > 1.0:
+            return
+        gamma = gamma * (1.0 + 1e-9) + 1e-12
+        ps.law = ps.law.scaled(gamma)
+        ps.duration = ps.law.duration
+        ps.gamma *= gamma
+    raise PlanningError("time scaling did not converge")

@@ -12,7 +12,7 @@ The wrist centre is ``c = p + l d(alpha, beta)`` with ``d = [sin b, -sin a cos b
 
 >>> kin = Kinematics(leg_length_m=0.7764571353075622, tool_length_m=0.072)
 >>> q = kin.inverse([0.140, 0.130, 0.060, math.radians(20), 0.0])
->>> [round(v * 1e3, 4) for v in q[0, 2:]]
+>>> (q[0, 2:] * 1e3).round(4).tolist()
 [898.6075, 858.3614, 884.0849]
 """
 
@@ -146,8 +146,10 @@ class Kinematics:
         S = np.sum(1.0 / rho**2, axis=1)
         R = np.sum(rho**2, axis=1)
         D = 1.0 - S * (R - 4.0 * self.leg_length_m**2)
-        if np.any(~(D >= 0.0)):
-            bad = np.flatnonzero(~(D >= 0.0))
+        # A non-finite wrist angle would pass D and come out as a NaN pose: report it instead.
+        ok = (D >= 0.0) & np.isfinite(th1) & np.isfinite(th2)
+        if not np.all(ok):
+            bad = np.flatnonzero(~ok)
             raise UnreachableError(f"{bad.size} joint vector(s) with no assembly, first at sample {bad[0]}", bad)
         t = (-1.0 - np.sqrt(D)) / (2.0 * S)
         c = rho / 2.0 + t[:, None] / rho
@@ -258,8 +260,16 @@ class Kinematics:
         n = p.shape[0]
         if n <= _BLOCK:
             return self._joint_motion(p, v, acc, 0)
-        # Blocks that fit in cache are about twice as fast as whole-array passes.
-        parts = [self._joint_motion(p[i : i + _BLOCK], v[i : i + _BLOCK], acc[i : i + _BLOCK], i) for i in range(0, n, _BLOCK)]
+        # Blocks that fit in cache are about 1.6x as fast as one whole-array pass (benchmarks/).
+        parts, bad = [], []
+        for i in range(0, n, _BLOCK):
+            try:
+                parts.append(self._joint_motion(p[i : i + _BLOCK], v[i : i + _BLOCK], acc[i : i + _BLOCK], i))
+            except UnreachableError as e:  # keep going: the error names every sample, not one block's
+                bad.append(e.indices)
+        if bad:
+            idx = np.concatenate(bad)
+            raise UnreachableError(f"{idx.size} pose(s) out of reach of the legs, first at sample {idx[0]}", idx)
         return JointMotion(*(np.concatenate([getattr(r, f) for r in parts]) for f in ("q", "qdot", "qddot", "wrist_centre")))
 
     def _joint_motion(self, p, v, acc, offset: int) -> JointMotion:

@@ -7,8 +7,8 @@ lengths and angles, SI for rates). The Orthoglide 5-axis default ships inside th
 and the rest keep their defaults.
 
 >>> m = default_machine()
->>> round(m.leg_length_m * 1e3, 4), m.tool_length_m, m.rate_hz
-(776.4571, 0.072, 1500.0)
+>>> round(m.leg_length_m * 1e3, 4), round(m.tool_length_m * 1e3, 4), m.rate_hz
+(776.4571, 72.0, 1500.0)
 """
 
 from __future__ import annotations

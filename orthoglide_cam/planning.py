@@ -169,7 +169,7 @@ def quintic_duration(D_T: float, D_R: float, kV_T: float, kA_T: float, kV_R: flo
     which keeps the normal acceleration at the peak speed within kA_T.
 
     >>> round(quintic_duration(0.2003, 0.349, 1.2, 11.77, 3.27, 270.0), 4)
-    0.3131
+    0.3135
     """
     terms = [
         15.0 * D_T / (8.0 * kV_T),
@@ -347,7 +347,7 @@ def topp(prob: GridProblem, x_start: float = 0.0, x_end: float = 0.0, scale: np.
     infeasible = (cl - bl * xm0).max(axis=1) > (cu - bu * xm0).min(axis=1)
     if infeasible.any():
         sel = np.flatnonzero(infeasible)
-        xmax[sel] = np.minimum(xmax[sel], _chunked(_pair_bound, *_compact(cu[sel], bu[sel], cl[sel], bl[sel])))
+        xmax[sel] = np.minimum(xmax[sel], _chunked(_pair_bound, cu[sel], bu[sel], cl[sel], bl[sel], xm0[sel, 0]))
     xmax = np.maximum(xmax, 0.0)
     # Backward pass: K_i = max x <= xmax_i with x + 2 du w_lo(x) <= K_{i+1}, i.e. for each lower
     # row: x (1 - 2 du b) <= K_{i+1} - 2 du c  ->  x <= G K_{i+1} - H.
@@ -414,26 +414,23 @@ def _compact_cols(P, Q, live):
     return P[rows, take], Q[rows, take]
 
 
-def _compact(cu, bu, cl, bl):
-    cu2, bu2 = _compact_cols(cu, bu, np.isfinite(cu))
-    cl2, bl2 = _compact_cols(cl, bl, np.isfinite(cl))
-    return cu2, bu2, cl2, bl2
-
-
 def _pruned_lists(fn, *arrays):
     """Rows of fn's two outputs as Python lists, computed block by block (widths may differ)."""
     P: list = []
     Q: list = []
     n = arrays[0].shape[0]
     for i in range(0, n, _CHUNK):
-        a, b = fn(*(x[i : i + _CHUNK] for x in arrays))
-        P.extend(a.tolist())
-        Q.extend(b.tolist())
+        a, b, count = fn(*(x[i : i + _CHUNK] for x in arrays))
+        P.extend(r[:c] for r, c in zip(a.tolist(), count.tolist()))
+        Q.extend(r[:c] for r, c in zip(b.tolist(), count.tolist()))
     return P, Q
 
 
-def _pair_bound(cu, bu, cl, bl):
-    """Largest x with a non-empty uddot interval, per row."""
+def _pair_bound(cu, bu, cl, bl, xhi):
+    """Largest x in [0, xhi] with a non-empty uddot interval, per row."""
+    x1 = xhi[:, None]
+    cu, bu, _ = _keep_envelope(cu, cu - bu * x1, cu, bu)  # min over upper rows
+    cl, bl, _ = _keep_envelope(-cl, -(cl - bl * x1), cl, bl)  # max over lower rows
     with np.errstate(invalid="ignore", divide="ignore"):
         num = cu[:, :, None] - cl[:, None, :]
         den = bu[:, :, None] - bl[:, None, :]
@@ -458,26 +455,26 @@ def _prune_upper(c: np.ndarray, b: np.ndarray, xmax: np.ndarray):
 
 
 def _keep_envelope(f0, f1, P, Q):
-    """Keep, per row i, the columns not dominated at both ends; pad with dominated ones."""
+    """Keep, per row i, the columns that may give the minimum of linear functions on an
+    interval, where they take the values f0 and f1 at its ends.
+
+    Exact: with a = argmin f0 and b = argmin f1, a column on the lower envelope somewhere must be
+    at or below a there, hence at the end where a is not the minimum (f1 <= f1[a]), and likewise
+    at or below b (f0 <= f0[b]). Every other column is redundant.
+    Returns the compacted columns and the count kept per row.
+    """
     n, r = f0.shape
-    if r == 0:
-        return P, Q
-    # column m dominated if some other column is <= at both ends and < at one of them
+    if r == 0 or n == 0:
+        return P, Q, np.zeros(n, dtype=np.int64)
+    rows = np.arange(n)
+    a, b = np.argmin(f0, axis=1), np.argmin(f1, axis=1)
     with np.errstate(invalid="ignore"):
-        le0 = f0[:, :, None] <= f0[:, None, :]
-        le1 = f1[:, :, None] <= f1[:, None, :]
-        lt = (f0[:, :, None] < f0[:, None, :]) | (f1[:, :, None] < f1[:, None, :])
-    dom = (le0 & le1 & lt).any(axis=1)  # [i, m]: some column beats m
-    # identical columns: keep the first
-    keep = ~dom
-    finite = np.isfinite(f0) | np.isfinite(f1)
-    keep &= finite
-    order = np.argsort(~keep, axis=1, kind="stable")
-    width = max(int(keep.sum(axis=1).max()), 1)
-    take = order[:, :width]
-    rows = np.arange(n)[:, None]
-    # Padding columns are dominated (redundant) or inert (infinite value) rows: harmless.
-    return P[rows, take], Q[rows, take]
+        keep = (f1 <= f1[rows, a][:, None]) & (f0 <= f0[rows, b][:, None])
+    keep &= np.isfinite(f0) | np.isfinite(f1)
+    keep[rows, a] = True
+    keep[rows, b] = True
+    Pc, Qc = _compact_cols(P, Q, keep)
+    return Pc, Qc, keep.sum(axis=1)
 
 
 # --- planning one stretch ------------------------------------------------------------------

@@ -18,7 +18,7 @@ Both planners work on the same geometry (``path``) and produce, for every stretc
     by reachability analysis (TOPP-RA style) on a grid of the path: a backward pass computes the
     largest controllable ``udot^2`` at each grid point, a forward pass takes the largest
     admissible ``uddot``. Each grid interval has a constant ``uddot``, and its constraints are
-    imposed at both of its ends. The law is then sampled at the controller's instants and checked
+    imposed at its start, middle and end. The law is then sampled at the controller's instants and checked
     there; any sample over a limit tightens the grid intervals around it and the run is planned
     again, and a last exact time scaling guarantees every limit at every written sample.
 
@@ -282,8 +282,9 @@ def _evaluate_on(path: Path, u: np.ndarray, idx: np.ndarray):
 class GridProblem:
     """Constraints of the intervals of a grid, in terms of the interval's start ``x_i``.
 
-    For interval i with ``uddot = w``: ``Au[i] w + Bu[i] x_i <= Cu[i]``; rows of both its end
-    points (the end's ``x_{i+1} = x_i + 2 du_i w`` is substituted). ``xmax`` (N,) bounds ``x``.
+    For interval i with ``uddot = w``: ``A[i] w + B[i] x_i <= C[i]``; rows of its start, middle
+    and end (where ``x = x_i + du_i w`` and ``x_i + 2 du_i w`` are substituted), and the speed
+    bound at the middle. ``xmax`` (N,) bounds ``x`` at the nodes.
     """
 
     u: np.ndarray
@@ -300,10 +301,13 @@ def build_problem(path: Path, u: np.ndarray, kin: Kinematics | None, lim: Limits
     mid = 0.5 * (u[:-1] + u[1:])
     idx = path.locate(mid)
     start = _point_rows(path, u[:-1], idx, kin, lim, margin)
+    midp = _point_rows(path, mid, idx, kin, lim, margin)
     end = _point_rows(path, u[1:], idx, kin, lim, margin)
-    A = np.concatenate([start.A, end.A + 2.0 * du[:, None] * end.B], axis=1)
-    B = np.concatenate([start.B, end.B], axis=1)
-    C = np.concatenate([start.C, end.C], axis=1)
+    # x is linear in u over an interval: x(mid) = x_i + du w, x(end) = x_i + 2 du w.
+    d = du[:, None]
+    A = np.concatenate([start.A, midp.A + d * midp.B, end.A + 2.0 * d * end.B, d], axis=1)
+    B = np.concatenate([start.B, midp.B, end.B, np.ones_like(d)], axis=1)
+    C = np.concatenate([start.C, midp.C, end.C, midp.xv[:, None]], axis=1)
     xmax = np.empty(u.shape[0])
     xmax[:-1] = start.xv
     xmax[-1] = end.xv[-1]
@@ -347,7 +351,7 @@ def topp(prob: GridProblem, x_start: float = 0.0, x_end: float = 0.0, scale: np.
     infeasible = (cl - bl * xm0).max(axis=1) > (cu - bu * xm0).min(axis=1)
     if infeasible.any():
         sel = np.flatnonzero(infeasible)
-        xmax[sel] = np.minimum(xmax[sel], _chunked(_pair_bound, cu[sel], bu[sel], cl[sel], bl[sel], xm0[sel, 0]))
+        xmax[sel] = np.minimum(xmax[sel], _mvc(cu[sel], bu[sel], cl[sel], bl[sel], xm0[sel, 0]))
     xmax = np.maximum(xmax, 0.0)
     # Backward pass: K_i = max x <= xmax_i with x + 2 du w_lo(x) <= K_{i+1}, i.e. for each lower
     # row: x (1 - 2 du b) <= K_{i+1} - 2 du c  ->  x <= G K_{i+1} - H.
@@ -358,39 +362,46 @@ def topp(prob: GridProblem, x_start: float = 0.0, x_end: float = 0.0, scale: np.
     H = np.where(ok, two * cl / np.where(ok, alpha, 1.0), -np.inf)
     G, H = _compact_cols(G, H, ok)
     Gl, Hl = _pruned_lists(_prune, G, H, xmax[1:])
-    n = prob.u.shape[0]
-    K = np.empty(n)
-    K[-1] = min(x_end, xmax[-1])
-    xm = xmax.tolist()
-    k = K[-1]
-    Kl = [0.0] * n
-    Kl[-1] = k
+    # Forward pass: x_{i+1} = min(K_{i+1}, min_k (P_k x_i + Q_k)) with P = 1 - 2 du b, Q = 2 du c:
+    # the largest admissible uddot that stays controllable. (Some of these maps decrease in x_i,
+    # e.g. the speed bound at the middle, so the passes stay sequential.)
+    cu, bu = _compact_cols(cu, bu, upper)
+    P = 1.0 - 2.0 * du[:, None] * bu
+    Q = 2.0 * du[:, None] * cu
+    Ql, mPl = _pruned_lists(_prune_upper, Q, -P, xmax[:-1])  # lines Q - (-P) x
+    return _passes(Gl, Hl, Ql, mPl, xmax.tolist(), x_start, x_end)
+
+
+def _passes(Gl, Hl, Ql, mPl, xm, x_start, x_end) -> np.ndarray:
+    """The backward and forward passes over rows of (ragged) Python lists.
+
+    Backward: ``K_i = min(xmax_i, max(0, min_m (G_m K_{i+1} - H_m)))`` from ``K_{N-1} = x_end``.
+    Forward: ``x_{i+1} = min(K_{i+1}, max(0, min_k (Q_k - mP_k x_i)))`` from ``x_0 = x_start``.
+    """
+    n = len(xm)
+    K = [0.0] * n
+    k = min(x_end, xm[-1])
+    K[-1] = k
     for i in range(n - 2, -1, -1):
         best = xm[i]
-        for gj, hj in zip(Gl[i], Hl[i]):
-            v = gj * k - hj
+        for g, h in zip(Gl[i], Hl[i]):
+            v = g * k - h
             if v < best:
                 best = v
         k = best if best > 0.0 else 0.0
-        Kl[i] = k
-    # Forward pass: the largest admissible uddot that stays controllable.
-    cu, bu = _compact_cols(cu, bu, upper)
-    cul, bul = _pruned_lists(_prune_upper, cu, bu, xmax[:-1])
-    dul = du.tolist()
-    x = min(x_start, Kl[0])
-    xs_out = [0.0] * n
-    xs_out[0] = x
+        K[i] = k
+    x = min(x_start, K[0])
+    out = [0.0] * n
+    out[0] = x
     for i in range(n - 1):
-        w = (Kl[i + 1] - x) / (2.0 * dul[i])
-        for cj, bj in zip(cul[i], bul[i]):
-            v = cj - bj * x
-            if v < w:
-                w = v
-        x = x + 2.0 * dul[i] * w
-        if x < 0.0:
-            x = 0.0
-        xs_out[i + 1] = x
-    return np.array(xs_out)
+        best = K[i + 1]
+        for q, mp in zip(Ql[i], mPl[i]):
+            v = q - mp * x
+            if v < best:
+                best = v
+        x = best if best > 0.0 else 0.0
+        out[i + 1] = x
+    return np.array(out)
 
 
 _CHUNK = 2048
@@ -426,20 +437,30 @@ def _pruned_lists(fn, *arrays):
     return P, Q
 
 
-def _pair_bound(cu, bu, cl, bl, xhi):
-    """Largest x in [0, xhi] with a non-empty uddot interval, per row."""
-    x1 = xhi[:, None]
-    cu, bu, _ = _keep_envelope(cu, cu - bu * x1, cu, bu)  # min over upper rows
-    cl, bl, _ = _keep_envelope(-cl, -(cl - bl * x1), cl, bl)  # max over lower rows
-    with np.errstate(invalid="ignore", divide="ignore"):
-        num = cu[:, :, None] - cl[:, None, :]
-        den = bu[:, :, None] - bl[:, None, :]
-        xs = np.where((den > 0) & np.isfinite(num), num / np.where(den > 0, den, 1.0), np.inf)
-    return xs.reshape(xs.shape[0], -1).min(axis=1) if xs.size else np.full(cu.shape[0], np.inf)
+def _mvc(cu, bu, cl, bl, xhi, rounds: int = 16):
+    """Largest x in [0, xhi] where the uddot interval is not empty, per row.
+
+    ``g(x) = min_k (cu_k - bu_k x) - max_m (cl_m - bl_m x)`` is concave and piecewise linear
+    with g(0) > 0 and g(xhi) < 0; Newton's steps from xhi land on its root from above, exactly
+    after as many steps as the envelope has kinks on the way.
+    """
+    x = xhi.astype(float).copy()
+    rows = np.arange(x.size)
+    for _ in range(rounds):
+        up = cu - bu * x[:, None]
+        lo = cl - bl * x[:, None]
+        k, m = np.argmin(up, axis=1), np.argmax(lo, axis=1)
+        g = up[rows, k] - lo[rows, m]
+        slope = bl[rows, m] - bu[rows, k]
+        todo = (g < 0) & (slope < 0)
+        if not todo.any():
+            break
+        x = np.where(todo, np.maximum(x - g / np.where(todo, slope, -1.0), 0.0), x)
+    return x
 
 
 def _prune(G: np.ndarray, H: np.ndarray, kmax: np.ndarray):
-    """Drop rows that never give the minimum of ``G K - H`` for K in [0, kmax] (exactly)."""
+    """Columns that may give the minimum of ``G K - H`` for K in [0, kmax] (exactly), compacted."""
     k1 = np.where(np.isfinite(kmax), kmax, 1e6)[:, None]
     f0 = -H  # value at K = 0
     f1 = G * k1 - H

@@ -141,6 +141,11 @@ def _is_number(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
+def _si(v: float, scale: float) -> float:
+    """File units to SI; millimetres by division so that 72 mm is exactly 0.072 m."""
+    return float(v) / 1000.0 if scale == _MM else float(v) * scale
+
+
 def _convert(kind: _Kind, value: Any, scale: float, where: str, err: Callable[[str], MachineError]):
     if kind == "str":
         if not isinstance(value, str):
@@ -153,17 +158,17 @@ def _convert(kind: _Kind, value: Any, scale: float, where: str, err: Callable[[s
             raise err(f"{where}: must be in [0, 1), got {value!r}")
         if kind != "fraction" and value <= 0:
             raise err(f"{where}: must be positive, got {value!r}")
-        return float(value) * scale
+        return _si(value, scale)
     n = {"range": 2, "vec3": 3, "pose": 5}[kind]
     if not (isinstance(value, list) and len(value) == n and all(_is_number(v) for v in value)):
         raise err(f"{where}: expected a list of {n} numbers, got {value!r}")
     if kind == "range":
         if not value[0] < value[1]:
             raise err(f"{where}: range must be ordered [min, max] with min < max, got {value!r}")
-        return (float(value[0]) * scale, float(value[1]) * scale)
+        return (_si(value[0], scale), _si(value[1], scale))
     if kind == "pose":
-        return tuple(float(v) * s for v, s in zip(value, _POSE_SCALE))
-    return tuple(float(v) * scale for v in value)
+        return tuple(_si(v, s) for v, s in zip(value, _POSE_SCALE))
+    return tuple(_si(v, scale) for v in value)
 
 
 def _apply(base: dict[str, Any], data: dict[str, Any], source: str) -> dict[str, Any]:
@@ -294,6 +299,17 @@ def with_overrides(m: Machine, **changes: Any) -> Machine:
     return _validate(replace(m, **changes), "<options>")
 
 
+def _file(v: float, scale: float) -> float:
+    """SI to file units, chosen so that reading the file back gives exactly ``v``."""
+    if scale != _MM:
+        return v / scale
+    c = v * 1000.0
+    for cand in (c, math.nextafter(c, math.inf), math.nextafter(c, -math.inf)):
+        if cand / 1000.0 == v:
+            return cand
+    return c
+
+
 def _fmt(v: float) -> str:
     return repr(float(v))
 
@@ -306,16 +322,16 @@ def machine_to_dict(m: Machine) -> dict[str, Any]:
         if kind == "str":
             val: Any = v
         elif kind == "pose":
-            val = [x / s for x, s in zip(v, _POSE_SCALE)]
+            val = [_file(x, s) for x, s in zip(v, _POSE_SCALE)]
         elif kind in ("range", "vec3"):
-            val = [x / scale for x in v]
+            val = [_file(x, scale) for x in v]
         else:
-            val = v / scale
+            val = _file(v, scale)
         if section is None:
             out[key] = val
         else:
             out.setdefault(section, {})[key] = val
-    out["tools"] = {str(n): length / _MM for n, length in m.tools_m}
+    out["tools"] = {str(n): _file(length, _MM) for n, length in m.tools_m}
     return out
 
 

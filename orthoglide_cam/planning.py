@@ -223,7 +223,7 @@ def _point_rows(path: Path, u: np.ndarray, idx: np.ndarray, kin: Kinematics | No
     xv = inf.copy()
 
     def vel_bound(rate, vmax):
-        with np.errstate(divide="ignore"):
+        with np.errstate(divide="ignore", over="ignore"):
             return np.where(rate > 0, (vmax / np.maximum(rate, 1e-300)) ** 2, np.inf)
 
     # Tip: programmed feed, Cartesian speed, and |acceleration| <= a via the inscribed polygon.

@@ -30,7 +30,7 @@ from orthoglide_cam.machine import (
     with_overrides,
 )
 
-MM = 1e-3
+MM = 1e-3  # for rounding checks; the loader converts mm by division, exactly as x / 1000
 DEG = math.pi / 180.0
 G = 9.80665  # m/s^2, standard gravity
 
@@ -130,7 +130,7 @@ def write(tmp_path: Path, text: str, name: str = "machine.toml") -> Path:
 def test_partial_file_overrides_only_its_keys(tmp_path):
     path = write(tmp_path, "[geometry]\ntool_length_mm = 100\n\n[controller]\nrate_hz = 1000\n")
     m = load_machine(path)
-    assert m == dataclasses.replace(default_machine(), tool_length_m=100 * MM, rate_hz=1000.0)
+    assert m == dataclasses.replace(default_machine(), tool_length_m=100 / 1000, rate_hz=1000.0)
 
 
 def test_empty_file_is_the_default(tmp_path):
@@ -229,7 +229,7 @@ rate_hz = {rate!r}
 [tools]
 """ + "".join(f"{n} = {v!r}\n" for n, v in tools.items())
     m = load_machine(write(tmp_path, text))
-    assert m.leg_length_m == leg * MM and m.theta1_range_rad == (-half_angle * DEG, half_angle * DEG)
+    assert m.leg_length_m == leg / 1000 and m.theta1_range_rad == (-half_angle * DEG, half_angle * DEG)
     again = load_machine(write(tmp_path, machine_to_toml(m), "again.toml"))
     assert again == m
 

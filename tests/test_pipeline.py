@@ -1,0 +1,185 @@
+"""The main job end to end: the table against the kinematic models, the limits, the checks."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from programs import PAPER_LINEAR, convert_text, zigzag
+from orthoglide_cam.pipeline import COLUMNS
+
+DT = 1.0 / 1500.0
+POS = slice(2, 7)
+VEL = slice(7, 12)
+ACC = slice(12, 17)
+Q, QD, QDD = slice(17, 22), slice(22, 27), slice(27, 32)
+
+
+@pytest.fixture(scope="module", params=["optimal", "paper"])
+def zig(request):
+    return request.param, *convert_text(zigzag(60), planner=request.param)
+
+
+def test_columns_are_the_contract():
+    assert len(COLUMNS) == 32 and COLUMNS[:2] == ("t_s", "line") and COLUMNS[-1] == "rho3_ddot_m_s2"
+
+
+def test_samples_equally_spaced_first_and_last_at_rest(zig):
+    _, res, T = zig
+    t = T[:, 0]
+    assert t[0] == 0.0
+    np.testing.assert_allclose(np.diff(t), DT, rtol=0, atol=1e-12)
+    assert res.summary["samples"] == T.shape[0]
+    assert res.summary["cycle_time_s"] == pytest.approx(t[-1], abs=1e-12)
+    for row in (T[0], T[-1]):
+        assert np.all(row[VEL] == 0) and np.all(row[QD] == 0)
+    np.testing.assert_allclose(T[0, POS], [0, 0, -0.072, 0, 0], atol=1e-15)  # home
+    np.testing.assert_allclose(T[-1, POS], [0, 0, -0.072, 0, 0], atol=1e-12)  # back home
+
+
+def test_joints_are_the_inverse_model_of_the_pose(zig, machine):
+    _, _, T = zig
+    q = machine.kinematics().inverse(T[:, POS])
+    np.testing.assert_allclose(T[:, Q], q, rtol=0, atol=1e-9)
+
+
+def test_joint_rates_are_the_jacobian_of_the_tip_rates(zig, machine):
+    _, _, T = zig
+    kin = machine.kinematics()
+    J = kin.jacobian_inverse(T[:, POS])
+    Jd = kin.jacobian_inverse_dot(T[:, POS], T[:, VEL])
+    tw = T[:, VEL][:, [3, 4, 0, 1, 2]]
+    twd = T[:, ACC][:, [3, 4, 0, 1, 2]]
+    np.testing.assert_allclose(T[:, QD], np.einsum("nij,nj->ni", J, tw), rtol=0, atol=1e-10)
+    np.testing.assert_allclose(T[:, QDD], np.einsum("nij,nj->ni", J, twd) + np.einsum("nij,nj->ni", Jd, tw),
+                               rtol=0, atol=1e-8)
+
+
+def _check_rates(pos, vel, acc):
+    """Finite differences of the table's own columns, with the tolerance of docs/planning.md.
+
+    Positions against velocities everywhere: the trapezoid rule is exact to dt^2/8 times the
+    step of acceleration inside the sample interval, plus dt^2/12 times a jerk bound.
+    Velocities against accelerations, to 1 % of the column's peak, where the acceleration does
+    not step at the neighbouring samples (the time law's
+    acceleration is piecewise constant along the grid), to a jerk bound.
+    """
+    dpos = np.diff(pos, axis=0)
+    trap = DT * 0.5 * (vel[1:] + vel[:-1])
+    step = np.abs(np.diff(acc, axis=0))
+    scale_a = np.abs(acc).max(axis=0) + 1e-12
+    jerk_bound = 2000.0 * scale_a  # generous: the acceleration changes by at most 2x its peak in 1 ms
+    tol_v = DT**2 * (step / 8.0 + jerk_bound / 12.0) + 1e-15
+    assert np.all(np.abs(dpos - trap) <= tol_v)
+    smooth = (step[1:] < 1e-3 * scale_a) & (step[:-1] < 1e-3 * scale_a)
+    fd = (vel[2:] - vel[:-2]) / (2 * DT)
+    err = np.abs(fd - acc[1:-1])
+    bound = np.broadcast_to(1e-2 * scale_a, err.shape)  # 1 % of the column's peak
+    assert np.all(err[smooth] <= bound[smooth])
+    assert smooth.mean() > 0.3  # the check sees a good share of the samples
+
+
+def test_tip_rates_agree_with_finite_differences(zig):
+    _, _, T = zig
+    _check_rates(T[:, POS], T[:, VEL], T[:, ACC])
+
+
+def test_joint_rates_agree_with_finite_differences(zig):
+    _, _, T = zig
+    _check_rates(T[:, Q], T[:, QD], T[:, QDD])
+
+
+def test_no_limit_exceeded_at_any_sample(zig, machine):
+    _, res, T = zig
+    assert res.feasible and res.summary["violations"] == []
+    assert np.all(np.abs(T[:, QD]) <= machine.joint_speed_max * (1 + 1e-9))
+    assert np.all(np.abs(T[:, QDD]) <= machine.joint_accel_max * (1 + 1e-9))
+    tip_speed = np.linalg.norm(T[:, 7:10], axis=1)
+    assert tip_speed.max() <= machine.speed_max_m_s * (1 + 1e-9)
+    assert np.linalg.norm(T[:, 12:15], axis=1).max() <= machine.accel_max_m_s2 * (1 + 1e-9)
+
+
+def test_cutting_feed_never_exceeded(zig):
+    _, res, T = zig
+    cutting = T[:, 1] > 3  # after the G00 (line 2) and the F line
+    tip_speed = np.linalg.norm(T[cutting, 7:10], axis=1)
+    assert tip_speed.max() <= 0.05 * (1 + 1e-9)  # F3000 mm/min
+
+
+def test_lines_are_the_blocks_being_run(zig):
+    _, _, T = zig
+    lines = T[:, 1]
+    assert lines[0] == 0 and lines[-1] == 0  # approach and return
+    assert set(np.unique(lines)) <= {0, 2} | set(range(4, 64))
+    assert np.all(np.diff(lines[lines > 0]) >= 0)  # blocks run in order
+
+
+def test_optimal_never_slower_than_paper():
+    for text in (PAPER_LINEAR, zigzag(60), zigzag(30, seed=5, tilt_deg=25)):
+        t_opt = convert_text(text, planner="optimal")[0].summary["cycle_time_s"]
+        t_pap = convert_text(text, planner="paper")[0].summary["cycle_time_s"]
+        assert t_opt <= t_pap
+
+
+def test_paper_linear_golden():
+    """The paper's Table 1 under exact stop: figures explained in docs/planning.md."""
+    res, T = convert_text(PAPER_LINEAR, planner="paper")
+    s = res.summary
+    assert s["feasible"]
+    # P1 -> P2 is the approach (rapid), P2 -> P3 and P3 -> P4 run at F = 1.2 m/s, quintic.
+    # Fastest tip speed on P2 -> P3 (the longest move): 15/8 D / tf with tf from the limits.
+    seg = T[:, 1] == 3
+    v = np.linalg.norm(T[seg, 7:10], axis=1)
+    D = math.dist((140, 130, 60), (-240, -230, -180)) / 1e3
+    tf_cart = max(15 * D / (8 * 1.2), math.sqrt(10 * D / (math.sqrt(3) * 11.76798)))
+    assert v.max() <= 15 / 8 * D / tf_cart + 1e-9
+    assert s["cycle_time_s"] == pytest.approx(golden_paper_linear(), rel=1e-6)
+
+
+def golden_paper_linear():
+    """Cycle time of the paper's linear trajectory under --planner paper [s] (docs/planning.md)."""
+    return 1.8093333333333332
+
+
+def test_leaving_the_workspace_is_infeasible_naming_the_line():
+    text = "G21 G90 G61\nG01 X0 Y0 Z-100 F3000\nG01 X300 Y0 Z-100\nG01 X0 Y0 Z-100\nM30\n"
+    res, _ = convert_text(text)
+    assert not res.feasible
+    v = res.summary["violations"]
+    assert v and v[0]["line"] == 3 and v[0]["quantity"] in ("wrist centre x", "rho1 range")
+
+
+def test_tool_orientation_beyond_45_deg_is_infeasible_naming_the_line():
+    text = "G21 G90 G61\nG01 X0 Y0 Z-100 F3000\nG01 A60\nG01 A0\nM30\n"
+    res, _ = convert_text(text)
+    assert not res.feasible
+    qs = {(r["line"], r["quantity"]) for r in res.summary["violations"]}
+    assert (3, "alpha") in qs and all(line in (3, 4) for line, _ in qs)
+
+
+def test_speed_scale_slows_everything(machine):
+    fast = convert_text(PAPER_LINEAR)[0].summary
+    slow = convert_text(PAPER_LINEAR, speed_scale=0.1)[0].summary
+    assert slow["cycle_time_s"] > 5 * fast["cycle_time_s"]
+    for j in slow["peak_ratio"].values():
+        assert j["speed"] <= 0.1 * (1 + 1e-6)
+
+
+def test_rate_option_changes_the_sampling():
+    res, T = convert_text(PAPER_LINEAR, rate_hz=1000.0)
+    np.testing.assert_allclose(np.diff(T[:, 0]), 1e-3, atol=1e-12)
+    assert res.summary["rate_hz"] == 1000.0
+
+
+def test_no_approach_starts_at_the_first_pose():
+    res, T = convert_text(PAPER_LINEAR, approach=False)
+    np.testing.assert_allclose(T[0, POS], [0.14, 0.13, 0.06, math.radians(20), 0], atol=1e-12)
+    assert 0 not in set(T[:, 1])
+
+
+def test_deterministic():
+    a = convert_text(zigzag(30))[1]
+    b = convert_text(zigzag(30))[1]
+    assert np.array_equal(a, b)

@@ -195,6 +195,20 @@ def make_grid(path: Path, step_m: float = GRID_STEP_M) -> np.ndarray:
     if is_arc.any():
         sweep = np.abs(path.arcs[path.ref[is_arc], 9]) * (lengths[is_arc] / path.arcs[path.ref[is_arc], 16])
         n[is_arc] = np.maximum(n[is_arc], np.ceil(sweep / ARC_GRID_RAD).astype(np.int64))
+    is_blend = path.kind == PrimKind.BLEND
+    if is_blend.any():
+        # A sharp blend slows down along u (|X'| dips in its middle): cut it finer where |X'|
+        # varies, so that it changes by about 5 % per interval at most.
+        probe = np.linspace(0.0, 1.0, 17)
+        rows = path.ref[is_blend]
+        w = np.broadcast_to(probe, (rows.size, probe.size))
+        c = path.blends[rows][:, None]
+        ww = w[..., None]
+        dX = c[:, :, 1] + ww * (2 * c[:, :, 2] + ww * (3 * c[:, :, 3] + ww * (4 * c[:, :, 4] + ww * 5 * c[:, :, 5])))
+        sp = np.linalg.norm(dX, axis=2)
+        ratio = sp.max(axis=1) / np.maximum(sp.min(axis=1), 1e-12 * sp.max(axis=1) + 1e-300)
+        extra = np.ceil(np.log(np.maximum(ratio, 1.0)) / np.log(1.05)).astype(np.int64)
+        n[is_blend] = np.maximum(n[is_blend], np.minimum(MIN_INTERVALS[PrimKind.BLEND] + extra, 96))
     total = int(n.sum())
     owner = np.repeat(np.arange(len(path)), n)
     first = np.concatenate([[0], np.cumsum(n)[:-1]])
@@ -555,6 +569,47 @@ def _sample_times(t0: float, duration: float, rate_hz: float) -> np.ndarray:
     return np.arange(k0, max(k1, k0)) / rate_hz - t0
 
 
+#: Samples per block when checking a stretch (bounded memory on long stretches).
+CHECK_BLOCK = 65536
+_SPEEDS = ("tip_speed", "ang_feed", "ang_speed", "joint_speed")
+_ACCELS = ("tip_accel", "ang_accel", "joint_accel")
+
+
+@dataclass
+class _Check:
+    """Worst ratio of each limit over a stretch's samples, and the samples over a limit."""
+
+    peak: dict
+    bad_t: np.ndarray  # local times of samples over a limit
+    bad_worst: np.ndarray  # their worst ratio
+
+    def gamma(self) -> float:
+        """The paper's factor max(gamma_V, sqrt(gamma_A)) over these samples."""
+        gv = max((self.peak.get(k, 0.0) for k in _SPEEDS), default=0.0)
+        ga = max((self.peak.get(k, 0.0) for k in _ACCELS), default=0.0)
+        return max(gv, math.sqrt(max(ga, 0.0)))
+
+
+def check_samples(ps: PlannedStretch, t0: float, rate_hz: float, kin: Kinematics, lim: Limits,
+                  joints: bool = True) -> _Check:
+    """Every controller sample of a stretch against every limit, block by block."""
+    t_all = _sample_times(t0, ps.duration, rate_hz)
+    peak: dict[str, float] = {}
+    bad_t, bad_w = [], []
+    for a in range(0, t_all.size, CHECK_BLOCK):
+        t = t_all[a : a + CHECK_BLOCK]
+        r = sample_ratios(ps, t, kin, lim, joints)
+        for k, v in r.items():
+            peak[k] = max(peak.get(k, 0.0), float(v.max()))
+        worst = np.max(np.column_stack(list(r.values())), axis=1)
+        bad = worst > 1.0
+        if bad.any():
+            bad_t.append(t[bad])
+            bad_w.append(worst[bad])
+    cat = (lambda xs: np.concatenate(xs) if xs else np.zeros(0))
+    return _Check(peak, cat(bad_t), cat(bad_w))
+
+
 def plan_stretch(st: Stretch, *, planner: str, lim: Limits, rate_hz: float, t0: float, leg_length_m: float,
                  joints: bool = True) -> PlannedStretch:
     """Time law of one stretch starting at global time t0, checked at its controller samples.
@@ -574,7 +629,7 @@ def plan_stretch(st: Stretch, *, planner: str, lim: Limits, rate_hz: float, t0: 
             prob = build_problem(path, u, None, lim, 1.0)
             law = GridLaw(u, topp(prob))
         ps = PlannedStretch(st, law, law.duration)
-        _gamma_scale(ps, kin, lim, rate_hz, t0, cartesian=True, joints=joints)
+        _gamma_scale(ps, kin, lim, rate_hz, t0, joints)
         return ps
     if planner != "optimal":
         raise ValueError(f"unknown planner {planner!r}")
@@ -583,26 +638,22 @@ def plan_stretch(st: Stretch, *, planner: str, lim: Limits, rate_hz: float, t0: 
     scale = np.ones(u.size - 1)
     law = GridLaw(u, topp(prob))
     ps = PlannedStretch(st, law, law.duration)
+    chk = check_samples(ps, t0, rate_hz, kin, lim, joints)
     for rnd in range(REPAIR_ROUNDS):
-        t = _sample_times(t0, ps.duration, rate_hz)
-        if t.size == 0:
+        if chk.bad_t.size == 0:
             break
-        r = sample_ratios(ps, t, kin, lim, joints)
-        worst = np.max(np.column_stack(list(r.values())), axis=1)
-        bad = worst > 1.0
-        if not bad.any():
-            break
-        uu = law.sample(t[bad])[0]
+        uu = law.sample(chk.bad_t)[0]
         iv = np.clip(np.searchsorted(u, uu, side="right") - 1, 0, u.size - 2)
         f = np.ones(u.size - 1)
-        np.minimum.at(f, iv, 1.0 / worst[bad] * 0.999)
+        np.minimum.at(f, iv, 1.0 / chk.bad_worst * 0.999)
         # neighbours too: a violation near a node may belong to either interval
         f[1:] = np.minimum(f[1:], f[:-1] ** 0.5)
         f[:-1] = np.minimum(f[:-1], f[1:] ** 0.5)
         scale = scale * f
         law = GridLaw(u, topp(prob, scale=scale))
         ps = PlannedStretch(st, law, law.duration, repairs=rnd + 1)
-    _gamma_scale(ps, kin, lim, rate_hz, t0, cartesian=True, joints=joints)
+        chk = check_samples(ps, t0, rate_hz, kin, lim, joints)
+    _gamma_scale(ps, kin, lim, rate_hz, t0, joints, first=chk)
     return ps
 
 
@@ -625,22 +676,23 @@ def _paper_rest_law(st: Stretch, lim: Limits) -> QuinticLaw:
     return QuinticLaw(path.length, tf)
 
 
-def _gamma_scale(ps: PlannedStretch, kin: Kinematics, lim: Limits, rate_hz: float, t0: float,
-                 cartesian: bool, joints: bool = True) -> None:
-    """The paper's time scaling, repeated until every sample of the stretch is within limits."""
+def _gamma_scale(ps: PlannedStretch, kin: Kinematics, lim: Limits, rate_hz: float, t0: float, joints: bool = True,
+                 first: _Check | None = None) -> None:
+    """The paper's time scaling, repeated until every sample of the stretch is within limits.
+
+    Scaling time by k divides rates by k and accelerations by k^2 on the same path, so one step
+    is exact at the old samples; the new samples fall elsewhere, hence the check again.
+    """
+    chk = first
     for _ in range(8):
-        t = _sample_times(t0, ps.duration, rate_hz)
-        if t.size == 0:
-            return
-        r = sample_ratios(ps, t, kin, lim, joints)
-        gv = [r[k].max() for k in ("tip_speed", "ang_feed", "ang_speed") if cartesian] + (
-            [r["joint_speed"].max()] if joints else [])
-        ga = [r[k].max() for k in ("tip_accel", "ang_accel") if cartesian] + ([r["joint_accel"].max()] if joints else [])
-        gamma = max(max(gv, default=0.0), math.sqrt(max(max(ga, default=0.0), 0.0)))
+        if chk is None:
+            chk = check_samples(ps, t0, rate_hz, kin, lim, joints)
+        gamma = chk.gamma()
         if not gamma > 1.0:
             return
         gamma = gamma * (1.0 + 1e-9) + 1e-12
         ps.law = ps.law.scaled(gamma)
         ps.duration = ps.law.duration
         ps.gamma *= gamma
+        chk = None
     raise PlanningError("time scaling did not converge")

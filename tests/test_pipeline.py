@@ -63,8 +63,8 @@ def _check_rates(pos, vel, acc):
     Positions against velocities everywhere: the trapezoid rule is exact to dt^2/8 times the
     step of acceleration inside the sample interval, plus dt^2/12 times a jerk bound.
     Velocities against accelerations, to 1 % of the column's peak, where the acceleration does
-    not step at the neighbouring samples (the time law's
-    acceleration is piecewise constant along the grid), to a jerk bound.
+    not step at the neighbouring samples (the time law's acceleration is piecewise constant
+    along the planning grid, so a central difference across a step averages the two sides).
     """
     dpos = np.diff(pos, axis=0)
     trap = DT * 0.5 * (vel[1:] + vel[:-1])

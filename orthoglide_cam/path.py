@@ -30,7 +30,7 @@ from enum import IntEnum
 
 import numpy as np
 
-__all__ = ["PrimKind", "Path", "Stretch", "StretchKind", "line_path", "PathBuilder"]
+__all__ = ["PrimKind", "Path", "Stretch", "StretchKind", "PathBuilder", "build_prims", "size_blends"]
 
 
 class PrimKind(IntEnum):
@@ -186,84 +186,114 @@ def _blend_eval(coef: np.ndarray, length: np.ndarray, s: np.ndarray):
 # --- building ------------------------------------------------------------------------------
 
 
-@dataclass
-class _Prim:
-    """A move before blending: evaluated by the same code as a Path primitive."""
-
-    kind: int
-    line: int
-    length: float
-    params: np.ndarray  # line: (2, 5) start, direction; arc: (18,)
-    feed_tip: float
-    feed_ang: float
-    cutting: bool
-    s0: float = 0.0  # trimmed start
-    s1: float = field(default=0.0)  # trimmed end (set to length)
-
-    def eval(self, s: np.ndarray):
-        s = np.asarray(s, dtype=float)
-        if self.kind == PrimKind.LINE:
-            p0, d = self.params
-            return p0 + d * s[:, None], np.broadcast_to(d, (s.size, 5)).copy(), np.zeros((s.size, 5))
-        return _arc_eval(np.broadcast_to(self.params, (s.size, 18)), s)
-
-
-def metric_length(delta: np.ndarray, angle_scale_m: float) -> float:
-    """Length of a pose difference (5,) in the path metric [m]."""
-    return float(math.sqrt(delta[0] ** 2 + delta[1] ** 2 + delta[2] ** 2 + angle_scale_m**2 * (delta[3] ** 2 + delta[4] ** 2)))
-
-
-def make_line(p0, p1, *, line: int, feed_tip: float, feed_ang: float, cutting: bool, angle_scale_m: float) -> _Prim | None:
-    """A straight move from pose p0 to p1 (None if it has no length)."""
-    p0, p1 = np.asarray(p0, float), np.asarray(p1, float)
-    delta = p1 - p0
-    length = metric_length(delta, angle_scale_m)
-    if length < MIN_MOVE_M:
-        return None
-    return _Prim(PrimKind.LINE, line, length, np.stack([p0, delta / length]), feed_tip, feed_ang, cutting, 0.0, length)
-
-
 _PLANE_AXES = {17: (0, 1, 2), 18: (2, 0, 1), 19: (1, 2, 0)}
 
 
-def make_arc(p0, p1, centre, *, plane: int, clockwise: bool, turns: int, line: int, feed_tip: float,
-             feed_ang: float, cutting: bool, angle_scale_m: float) -> _Prim | None:
-    """A circular (helical) move from pose p0 to p1 about ``centre`` (3,) in the given plane.
+@dataclass
+class _Prims:
+    """All straight and circular moves of a program, as arrays (M rows), before blending.
 
-    Planes: 17 = XY (normal +Z), 18 = ZX (normal +Y), 19 = YZ (normal +X); clockwise as seen
-    from the normal's positive end. A start and end at the same angle is a full circle;
-    ``turns`` > 1 adds whole turns. The radius is interpolated linearly from start to end so
-    that both end points are met exactly (the reader bounds their difference).
+    ``s0``/``s1`` are the trimmed ends of each move in its own parameter (a blend takes ``d``
+    from each side); ``ref`` indexes ``lines_p`` or ``arcs``; ``row`` is the program row.
     """
-    p0, p1, centre = np.asarray(p0, float), np.asarray(p1, float), np.asarray(centre, float)
-    i, j, k = _PLANE_AXES[plane]
-    r0 = math.hypot(p0[i] - centre[i], p0[j] - centre[j])
-    r1 = math.hypot(p1[i] - centre[i], p1[j] - centre[j])
-    phi0 = math.atan2(p0[j] - centre[j], p0[i] - centre[i])
-    phi1 = math.atan2(p1[j] - centre[j], p1[i] - centre[i])
-    two_pi = 2.0 * math.pi
-    if clockwise:
-        sweep = -((phi0 - phi1) % two_pi)
-    else:
-        sweep = (phi1 - phi0) % two_pi
-    if abs(sweep) < 1e-12:
-        sweep = -two_pi if clockwise else two_pi
-    extra = max(int(turns), 1) - 1
-    sweep += (-two_pi if clockwise else two_pi) * extra
-    dh = p1[k] - p0[k]
-    dth = p1[3:] - p0[3:]
-    rm = 0.5 * (r0 + r1)
-    length = math.sqrt((rm * sweep) ** 2 + dh**2 + angle_scale_m**2 * float(dth @ dth))
-    if length < MIN_MOVE_M:
-        return None
-    params = np.zeros(18)
-    params[0:3] = centre
-    params[3:6] = (i, j, k)
-    params[6:12] = (r0, r1 - r0, phi0, sweep, p0[k], dh)
-    params[12:14] = p0[3:]
-    params[14:16] = dth
-    params[16] = length
-    return _Prim(PrimKind.ARC, line, length, params, feed_tip, feed_ang, cutting, 0.0, length)
+
+    kind: np.ndarray
+    line: np.ndarray
+    length: np.ndarray
+    feed_tip: np.ndarray
+    feed_ang: np.ndarray
+    cutting: np.ndarray
+    ref: np.ndarray
+    row: np.ndarray
+    tool: np.ndarray
+    lines_p: np.ndarray
+    arcs: np.ndarray
+    s0: np.ndarray = None  # type: ignore[assignment]
+    s1: np.ndarray = None  # type: ignore[assignment]
+
+    def __post_init__(self):
+        if self.s0 is None:
+            self.s0 = np.zeros(self.kind.shape[0])
+        if self.s1 is None:
+            self.s1 = self.length.copy()
+
+    def evaluate(self, idx: np.ndarray, s: np.ndarray):
+        """Pose and u-derivatives (n, 5) of moves idx (n,) at their own parameter s (n,)."""
+        n = idx.shape[0]
+        X, D1, D2 = np.empty((n, 5)), np.empty((n, 5)), np.zeros((n, 5))
+        k = self.kind[idx]
+        m = k == PrimKind.LINE
+        if m.any():
+            r = self.ref[idx[m]]
+            p0, d = self.lines_p[r, 0], self.lines_p[r, 1]
+            X[m], D1[m] = p0 + d * s[m, None], d
+        m = k == PrimKind.ARC
+        if m.any():
+            X[m], D1[m], D2[m] = _arc_eval(self.arcs[self.ref[idx[m]]], s[m])
+        return X, D1, D2
+
+
+def _metric(delta: np.ndarray, angle_scale_m: np.ndarray) -> np.ndarray:
+    """Lengths (n,) of pose differences (n, 5) in the path metric [m]."""
+    return np.sqrt((delta[:, :3] ** 2).sum(axis=1) + angle_scale_m**2 * (delta[:, 3:] ** 2).sum(axis=1))
+
+
+def build_prims(starts, ends, *, line, kind_is_arc, clockwise, centre, plane, turns, feed_tip, feed_ang, cutting,
+                tool) -> _Prims:
+    """Straight (kind_is_arc False) and circular moves from start to end poses, all at once.
+
+    Arcs: ``centre`` (n, 3), ``plane`` 17 = XY (normal +Z), 18 = ZX (normal +Y), 19 = YZ (normal
+    +X); clockwise as seen from the normal's positive end. A start and end at the same angle is a
+    full circle; ``turns`` > 1 adds whole turns. The radius is interpolated linearly from start to
+    end so that both ends are met exactly (the reader bounds their difference). Helical motion and
+    the orientation are linear along the arc. Moves of no length are dropped.
+    """
+    starts, ends = np.asarray(starts, float), np.asarray(ends, float)
+    n = starts.shape[0]
+    delta = ends - starts
+    length = _metric(delta, tool)
+    arcs = np.zeros((0, 18))
+    is_arc = np.asarray(kind_is_arc, bool)
+    if is_arc.any():
+        ia = np.flatnonzero(is_arc)
+        axes = np.array([_PLANE_AXES[int(pl)] for pl in (17, 18, 19)])
+        pl = np.asarray(plane)[ia].astype(int) - 17
+        i, j, k = axes[pl, 0], axes[pl, 1], axes[pl, 2]
+        rows = np.arange(ia.size)
+        p0, p1, C = starts[ia], ends[ia], np.asarray(centre, float)[ia]
+        di0, dj0 = p0[rows, i] - C[rows, i], p0[rows, j] - C[rows, j]
+        di1, dj1 = p1[rows, i] - C[rows, i], p1[rows, j] - C[rows, j]
+        r0, r1 = np.hypot(di0, dj0), np.hypot(di1, dj1)
+        phi0, phi1 = np.arctan2(dj0, di0), np.arctan2(dj1, di1)
+        two_pi = 2.0 * math.pi
+        cw = np.asarray(clockwise, bool)[ia]
+        sweep = np.where(cw, -np.mod(phi0 - phi1, two_pi), np.mod(phi1 - phi0, two_pi))
+        full = np.abs(sweep) < 1e-12
+        sweep = np.where(full, np.where(cw, -two_pi, two_pi), sweep)
+        extra = np.maximum(np.asarray(turns)[ia].astype(int), 1) - 1
+        sweep = sweep + np.where(cw, -two_pi, two_pi) * extra
+        dh = p1[rows, k] - p0[rows, k]
+        dth = p1[:, 3:] - p0[:, 3:]
+        rm = 0.5 * (r0 + r1)
+        alen = np.sqrt((rm * sweep) ** 2 + dh**2 + tool[ia] ** 2 * (dth**2).sum(axis=1))
+        length[ia] = alen
+        arcs = np.zeros((ia.size, 18))
+        arcs[:, 0:3] = C
+        arcs[:, 3], arcs[:, 4], arcs[:, 5] = i, j, k
+        arcs[:, 6], arcs[:, 7], arcs[:, 8], arcs[:, 9] = r0, r1 - r0, phi0, sweep
+        arcs[:, 10], arcs[:, 11] = p0[rows, k], dh
+        arcs[:, 12:14], arcs[:, 14:16], arcs[:, 16] = p0[:, 3:], dth, alen
+    keep = length >= MIN_MOVE_M
+    kind = np.where(is_arc, PrimKind.ARC, PrimKind.LINE).astype(np.int8)
+    ref = np.zeros(n, dtype=np.int64)
+    ref[~is_arc] = np.arange(int((~is_arc).sum()))
+    ref[is_arc] = np.arange(int(is_arc.sum()))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        lines_p = np.stack([starts[~is_arc], delta[~is_arc] / length[~is_arc, None]], axis=1)
+    return _Prims(kind=kind[keep], line=np.asarray(line, np.int64)[keep], length=length[keep],
+                  feed_tip=np.asarray(feed_tip, float)[keep], feed_ang=np.asarray(feed_ang, float)[keep],
+                  cutting=np.asarray(cutting, bool)[keep], ref=ref[keep], row=np.arange(n)[keep],
+                  tool=np.asarray(tool, float)[keep], lines_p=lines_p, arcs=arcs)
 
 
 def tip_curvature(D1: np.ndarray, D2: np.ndarray) -> np.ndarray:
@@ -291,6 +321,24 @@ class BlendResult:
 
 
 def size_blends(ends_a, starts_b, corner_tip, v_m_s, accel_m_s2, tolerance_m, d_max) -> BlendResult:
+    """Choose and build the corner blends of n corners at once (blocks of corners: bounded memory)."""
+    n = np.asarray(d_max).shape[0]
+    parts = []
+    for a in range(0, n, _BLEND_BLOCK):
+        sl = slice(a, min(a + _BLEND_BLOCK, n))
+        parts.append(_size_blends(lambda d, sl=sl: ends_a(d, sl), lambda d, sl=sl: starts_b(d, sl), corner_tip[sl],
+                                  v_m_s[sl], accel_m_s2, tolerance_m[sl], np.asarray(d_max)[sl]))
+    if not parts:
+        z = np.zeros(0)
+        return BlendResult(np.zeros((0, 6, 5)), z, z, z)
+    return BlendResult(*(np.concatenate([getattr(p, f) for p in parts]) for f in ("coef", "half", "deviation_m", "curvature")))
+
+
+#: Corners per block when sizing blends.
+_BLEND_BLOCK = 4096
+
+
+def _size_blends(ends_a, starts_b, corner_tip, v_m_s, accel_m_s2, tolerance_m, d_max) -> BlendResult:
     """Choose and build the corner blends of n corners at once.
 
     ``ends_a(d)`` and ``starts_b(d)`` give, for an array d (n,) of reach lengths, the pose and
@@ -332,134 +380,6 @@ def size_blends(ends_a, starts_b, corner_tip, v_m_s, accel_m_s2, tolerance_m, d_
     return BlendResult(coef=coef, half=d, deviation_m=dev, curvature=kappa)
 
 
-def assemble(prims: list[_Prim], blends: list[tuple[int, np.ndarray, float, bool]], angle_scale_m: float) -> Path:
-    """Lay primitives (already trimmed) and blends end to end.
-
-    ``blends``: (index of the primitive it follows, coefficients (6, 5), half reach d, slowed).
-    """
-    after = {i: (c, d, slowed) for i, c, d, slowed in blends}
-    kind, line, length, s0, ftip, fang, cut, slow, ref = ([] for _ in range(9))
-    lines_p, arcs, bco, blen = [], [], [], []
-    for i, p in enumerate(prims):
-        kind.append(p.kind)
-        line.append(p.line)
-        length.append(p.s1 - p.s0)
-        s0.append(p.s0)
-        ftip.append(p.feed_tip)
-        fang.append(p.feed_ang)
-        cut.append(p.cutting)
-        slow.append(False)
-        if p.kind == PrimKind.LINE:
-            ref.append(len(lines_p))
-            lines_p.append(p.params)
-        else:
-            ref.append(len(arcs))
-            arcs.append(p.params)
-        if i in after:
-            c, d, slowed = after[i]
-            nxt = prims[i + 1]
-            kind.append(PrimKind.BLEND)
-            line.append(nxt.line)  # a blend belongs to the block it leads into
-            length.append(2.0 * d)
-            s0.append(0.0)
-            ftip.append(min(p.feed_tip, nxt.feed_tip))
-            fang.append(min(p.feed_ang, nxt.feed_ang))
-            cut.append(p.cutting and nxt.cutting)
-            slow.append(slowed)
-            ref.append(len(bco))
-            bco.append(c)
-            blen.append(2.0 * d)
-    u0 = np.concatenate([[0.0], np.cumsum(length)])
-    return Path(
-        kind=np.array(kind, dtype=np.int8),
-        line=np.array(line, dtype=np.int64),
-        u0=u0,
-        s0=np.array(s0),
-        feed_tip_m_s=np.array(ftip),
-        feed_ang_rad_s=np.array(fang),
-        cutting=np.array(cut, dtype=bool),
-        slowed=np.array(slow, dtype=bool),
-        ref=np.array(ref, dtype=np.int64),
-        lines_p=np.array(lines_p).reshape(-1, 2, 5),
-        arcs=np.array(arcs).reshape(-1, 18),
-        blends=np.array(bco).reshape(-1, 6, 5),
-        blend_len=np.array(blen),
-        angle_scale_m=angle_scale_m,
-    )
-
-
-def blend_run(prims: list[_Prim], *, accel_m_s2: float, tolerance_m: np.ndarray, speed_scale: float,
-              angle_scale_m: float) -> list[Path]:
-    """Blend the corners of a run of feed moves; split it at reversals. Returns the paths.
-
-    ``tolerance_m`` (len(prims),): path tolerance of each move (the corner uses the tolerance
-    of the move it leads into).
-    """
-    if not prims:
-        return []
-    # Tangents at the joins, in the u-metric.
-    n = len(prims)
-    t_out = np.array([p.eval(np.array([p.s1]))[1][0] for p in prims])
-    t_in = np.array([p.eval(np.array([p.s0]))[1][0] for p in prims])
-    # Split at reversals.
-    groups: list[list[int]] = [[0]]
-    corner_of: list[int] = []
-    for i in range(n - 1):
-        a, b = t_out[i], t_in[i + 1]
-        cosang = float(a @ b / (np.linalg.norm(a) * np.linalg.norm(b)))
-        ang = math.acos(max(-1.0, min(1.0, cosang)))
-        if ang > REVERSAL_ANGLE_RAD:
-            groups.append([i + 1])
-        else:
-            groups[-1].append(i + 1)
-            if ang > TANGENT_ANGLE_RAD:
-                corner_of.append(i)
-    corners = np.array(corner_of, dtype=int)
-    blends: list[tuple[int, np.ndarray, float, bool]] = []
-    if corners.size:
-        lengths = np.array([p.length for p in prims])
-        d_max = 0.5 * np.minimum(lengths[corners], lengths[corners + 1])
-        feeds = np.array([p.feed_tip for p in prims])
-        v = np.minimum(feeds[corners], feeds[corners + 1]) * speed_scale
-        v = np.where(np.isfinite(v), v, 0.0)
-        corner_pose = np.array([prims[i].eval(np.array([prims[i].length]))[0][0] for i in corners])
-        tol = np.asarray(tolerance_m)[corners + 1]
-
-        def ends_a(d):
-            return _eval_many([prims[i] for i in corners], np.array([prims[i].length for i in corners]) - d)
-
-        def starts_b(d):
-            return _eval_many([prims[i + 1] for i in corners], d)
-
-        res = size_blends(ends_a, starts_b, corner_pose[:, :3], v, accel_m_s2, tol, d_max)
-        slowed = res.curvature * v**2 > accel_m_s2 * (1.0 + 1e-6)
-        for c, i in enumerate(corners):
-            prims[i].s1 = prims[i].length - res.half[c]
-            prims[i + 1].s0 = res.half[c]
-            blends.append((int(i), res.coef[c], float(res.half[c]), bool(slowed[c])))
-    paths = []
-    for g in groups:
-        sub = [prims[i] for i in g]
-        local = [(i - g[0], c, d, s) for i, c, d, s in blends if g[0] <= i < g[-1]]
-        paths.append(assemble(sub, local, angle_scale_m))
-    return paths
-
-
-def _eval_many(prims: list[_Prim], s: np.ndarray):
-    X = np.empty((len(prims), 5))
-    D1 = np.empty_like(X)
-    D2 = np.empty_like(X)
-    for k, p in enumerate(prims):
-        a, b, c = p.eval(np.array([s[k]]))
-        X[k], D1[k], D2[k] = a[0], b[0], c[0]
-    return X, D1, D2
-
-
-def line_path(p0, p1, *, line: int = 0, feed_tip: float = math.inf, feed_ang: float = math.inf, cutting: bool = False,
-              angle_scale_m: float = 0.072) -> Path | None:
-    """A one-line path (used for rest-to-rest moves and in tests)."""
-    prim = make_line(p0, p1, line=line, feed_tip=feed_tip, feed_ang=feed_ang, cutting=cutting, angle_scale_m=angle_scale_m)
-    return None if prim is None else assemble([prim], [], angle_scale_m)
 
 
 @dataclass
@@ -483,6 +403,53 @@ class Stretch:
         return int(self.path.line[-1]) if self.path is not None else self.line
 
 
+def _path_of(pr: _Prims, idx: np.ndarray, blend_after: np.ndarray, blends: "BlendResult | None",
+             slowed: np.ndarray | None, bref: np.ndarray | None) -> Path:
+    """A Path of moves idx (k,) of ``pr`` with the blends after each (``blend_after`` (k,) index
+    into the blend arrays, or -1)."""
+    k = idx.size
+    has = blend_after >= 0
+    nb = int(has.sum())
+    total = k + nb
+    pos_prim = np.arange(k) + np.concatenate([[0], np.cumsum(has)[:-1]])
+    pos_blend = pos_prim[has] + 1
+    kind = np.empty(total, np.int8)
+    line = np.empty(total, np.int64)
+    length = np.empty(total)
+    s0 = np.zeros(total)
+    ftip = np.empty(total)
+    fang = np.empty(total)
+    cut = np.empty(total, bool)
+    slow = np.zeros(total, bool)
+    ref = np.empty(total, np.int64)
+    kind[pos_prim] = pr.kind[idx]
+    line[pos_prim] = pr.line[idx]
+    length[pos_prim] = pr.s1[idx] - pr.s0[idx]
+    s0[pos_prim] = pr.s0[idx]
+    ftip[pos_prim] = pr.feed_tip[idx]
+    fang[pos_prim] = pr.feed_ang[idx]
+    cut[pos_prim] = pr.cutting[idx]
+    ref[pos_prim] = pr.ref[idx]
+    if nb:
+        b = blend_after[has]
+        a_i, n_i = idx[:-1][has[:-1]], idx[1:][has[:-1]]
+        kind[pos_blend] = PrimKind.BLEND
+        line[pos_blend] = pr.line[n_i]  # a blend belongs to the block it leads into
+        length[pos_blend] = 2.0 * blends.half[b]
+        ftip[pos_blend] = np.minimum(pr.feed_tip[a_i], pr.feed_tip[n_i])
+        fang[pos_blend] = np.minimum(pr.feed_ang[a_i], pr.feed_ang[n_i])
+        cut[pos_blend] = pr.cutting[a_i] & pr.cutting[n_i]
+        slow[pos_blend] = slowed[b]
+        ref[pos_blend] = bref[b]
+    u0 = np.concatenate([[0.0], np.cumsum(length)])
+    return Path(kind=kind, line=line, u0=u0, s0=s0, feed_tip_m_s=ftip, feed_ang_rad_s=fang, cutting=cut, slowed=slow,
+                ref=ref, lines_p=pr.lines_p, arcs=pr.arcs, blends=_BLENDS_EMPTY if blends is None else blends.coef,
+                blend_len=np.zeros(0) if blends is None else 2.0 * blends.half, angle_scale_m=float(pr.tool[idx[0]]))
+
+
+_BLENDS_EMPTY = np.zeros((0, 6, 5))
+
+
 class PathBuilder:
     """Turns a read program into stretches (see module docstring)."""
 
@@ -493,99 +460,139 @@ class PathBuilder:
         self.tool = default_tool_length_m
 
     def stretches(self, program, *, home_pose, approach: bool = True) -> list[Stretch]:
-        """All stretches of a program, with the approach from and the return to ``home_pose``."""
-        from .gcode import MoveKind  # the reader's move kinds
+        """All stretches of a program, with the approach from and the return to ``home_pose``.
 
-        kind = program.kind
-        n = len(program)
-        out: list[Stretch] = []
-        tool_len = np.where(np.isnan(program.tool_length_m), self.tool, program.tool_length_m)
-        tol = np.where(np.isnan(program.tolerance_m), self.tolerance, program.tolerance_m)
-        start = np.asarray(program.start, float)
-        # The program's first pose is the end of its first straight move; the approach (line 0)
-        # brings the tool there from home, so that move has nothing left to do.
-        first = 0
-        cur = start
-        motion = np.flatnonzero(kind != MoveKind.DWELL)
-        if motion.size and kind[motion[0]] in (MoveKind.RAPID, MoveKind.LINE):
-            k = motion[0]
-            cur = program.end[k].copy()
-            first = k + 1
-            # dwells before it happen at the start pose
-            for d in range(k):
-                out.append(self._dwell(program, d, start, tool_len[d]))
-        home = np.asarray(home_pose, float)
-        if approach:
-            s = self._rest(home, cur, line=0, rapid=True, tool=tool_len[0] if n else self.tool)
-            if s is not None:
-                out.insert(0, s)
-        run: list[_Prim] = []
-        run_tol: list[float] = []
-        run_tool = None
-
-        def flush():
-            nonlocal run, run_tol
-            if run:
-                for p in blend_run(run, accel_m_s2=self.accel, tolerance_m=np.array(run_tol),
-                                   speed_scale=self.scale, angle_scale_m=run_tool):
-                    out.append(Stretch(StretchKind.RUN, p, run_tool))
-            run, run_tol = [], []
-
-        for k in range(first, n):
-            kk = kind[k]
-            tl = float(tool_len[k])
-            if kk == MoveKind.DWELL:
-                flush()
-                out.append(self._dwell(program, k, cur, tl))
-                continue
-            end = program.end[k]
-            if kk == MoveKind.RAPID:
-                flush()
-                s = self._rest(cur, end, line=int(program.line[k]), rapid=True, tool=tl)
-                if s is not None:
-                    out.append(s)
-                cur = end.copy()
-                continue
-            prim = self._feed_move(program, k, cur, end, tl)
-            cur = end.copy()
-            if prim is None:
-                continue
-            if program.exact_stop[k]:
-                flush()
-                out.append(Stretch(StretchKind.REST, assemble([prim], [], tl), tl))
-                continue
-            if run and tl != run_tool:
-                flush()
-            run_tool = tl
-            run.append(prim)
-            run_tol.append(float(tol[k]))
-        flush()
-        if approach:
-            s = self._rest(cur, home, line=0, rapid=True, tool=float(tool_len[-1]) if n else self.tool)
-            if s is not None:
-                out.append(s)
-        return out
-
-    def _feed_move(self, program, k, cur, end, tl):
+        The program's first pose is the end of its first straight move: the approach (line 0)
+        brings the tool there from home, so that move has nothing left to do (with
+        ``approach=False`` the tool is taken to be there already).
+        """
         from .gcode import MoveKind
 
-        feed = float(program.feed_m_s[k])
-        translates = np.linalg.norm(end[:3] - cur[:3]) > MIN_MOVE_M
-        kk = program.kind[k]
-        if kk in (MoveKind.ARC_CW, MoveKind.ARC_CCW):
-            translates = True
-        ftip, fang = (feed, math.inf) if translates else (math.inf, feed)
-        common = dict(line=int(program.line[k]), feed_tip=ftip, feed_ang=fang, cutting=True, angle_scale_m=tl)
-        if kk == MoveKind.LINE:
-            return make_line(cur, end, **common)
-        return make_arc(cur, end, program.centre[k], plane=int(program.plane[k]), clockwise=kk == MoveKind.ARC_CW,
-                        turns=int(program.turns[k]), **common)
+        n = len(program)
+        kind = np.asarray(program.kind)
+        tool = np.where(np.isnan(program.tool_length_m), self.tool, program.tool_length_m)
+        tol = np.where(np.isnan(program.tolerance_m), self.tolerance, program.tolerance_m)
+        starts = program.starts
+        ends = program.end
+        motion = np.flatnonzero(kind != MoveKind.DWELL)
+        first = 0
+        first_pose = np.asarray(program.start, float)
+        if motion.size and kind[motion[0]] in (MoveKind.RAPID, MoveKind.LINE):
+            first = int(motion[0]) + 1
+            first_pose = ends[motion[0]].copy()
+        home = np.asarray(home_pose, float)
+        # Every motion row after the first becomes one move; rapids and exact stops stand alone.
+        rows = np.arange(first, n)
+        mrows = rows[kind[rows] != MoveKind.DWELL]
+        mk = kind[mrows]
+        is_arc = (mk == MoveKind.ARC_CW) | (mk == MoveKind.ARC_CCW)
+        st0, en0 = starts[mrows].copy(), ends[mrows]
+        if first > 0 and mrows.size and mrows[0] == first:
+            st0[0] = first_pose  # (starts already chain from the first move's end)
+        feed = program.feed_m_s[mrows]
+        rapid = mk == MoveKind.RAPID
+        translates = is_arc | (np.linalg.norm(en0[:, :3] - st0[:, :3], axis=1) > MIN_MOVE_M)
+        ftip = np.where(rapid, np.inf, np.where(translates, feed, np.inf))
+        fang = np.where(rapid, np.inf, np.where(translates, np.inf, feed))
+        pr = build_prims(st0, en0, line=program.line[mrows], kind_is_arc=is_arc, clockwise=mk == MoveKind.ARC_CW,
+                         centre=program.centre[mrows], plane=program.plane[mrows], turns=program.turns[mrows],
+                         feed_tip=ftip, feed_ang=fang, cutting=~rapid, tool=tool[mrows])
+        prow = mrows[pr.row]  # program row of each move
+        blended = (kind[prow] != MoveKind.RAPID) & ~np.asarray(program.exact_stop)[prow]
+        # Runs: consecutive blended moves with no rapid, exact stop, dwell or tool change between.
+        M = prow.size
+        joinable = np.zeros(M, bool)  # move i joins the run of move i-1
+        if M > 1:
+            between = np.zeros(M, bool)
+            # a dwell or any dropped/non-blended row between two moves breaks the run
+            is_break_row = np.ones(n + 1, np.int64)
+            is_break_row[:n] = (kind == MoveKind.DWELL).astype(np.int64)
+            cum = np.concatenate([[0], np.cumsum(is_break_row[:n])])
+            between[1:] = (cum[prow[1:]] - cum[prow[:-1] + 1]) > 0
+            joinable[1:] = blended[1:] & blended[:-1] & ~between[1:] & (pr.tool[1:] == pr.tool[:-1])
+        blends, slowed, bref, blend_after, split = self._blend(pr, joinable, tol[prow])
+        # Walk the program in order, emitting stretches.
+        out: list[Stretch] = []
+        for d in np.flatnonzero(kind[:first] == MoveKind.DWELL):
+            out.append(self._dwell(program, int(d), np.asarray(program.start, float), float(tool[d])))
+        if approach:
+            self._add_rest(out, home, first_pose, tool=float(tool[0]) if n else self.tool)
+        dwell_rows = np.flatnonzero(kind == MoveKind.DWELL)
+        dwell_rows = dwell_rows[dwell_rows >= first]
+        # stretch starts among moves: i where not joinable, or a reversal split
+        starts_i = np.flatnonzero(~joinable | split)
+        bounds = np.concatenate([starts_i, [M]])
+        di = 0
+        pose_before = first_pose
+        for a, b in zip(bounds[:-1], bounds[1:]):
+            while di < dwell_rows.size and dwell_rows[di] < prow[a]:
+                r = int(dwell_rows[di])
+                out.append(self._dwell(program, r, pose_before, float(tool[r])))
+                di += 1
+            idx = np.arange(a, b)
+            after = blend_after[a:b].copy()
+            after[-1] = -1
+            path = _path_of(pr, idx, after, blends, slowed, bref)
+            if b - a == 1 and not blended[a]:
+                out.append(Stretch(StretchKind.REST, path, float(pr.tool[a]), rapid=bool(kind[prow[a]] == MoveKind.RAPID)))
+            else:
+                out.append(Stretch(StretchKind.RUN if blended[a] else StretchKind.REST, path, float(pr.tool[a])))
+            pose_before = ends[prow[b - 1]]
+        while di < dwell_rows.size:
+            r = int(dwell_rows[di])
+            out.append(self._dwell(program, r, pose_before, float(tool[r])))
+            di += 1
+        last = ends[-1] if n and motion.size else first_pose
+        if motion.size:
+            last = ends[motion[-1]]
+        if approach:
+            self._add_rest(out, last, home, tool=float(tool[-1]) if n else self.tool)
+        return out
 
-    def _rest(self, p0, p1, *, line, rapid, tool):
-        path = line_path(p0, p1, line=line, angle_scale_m=tool)
-        if path is None:
-            return None
-        return Stretch(StretchKind.REST, path, tool, rapid=rapid)
+    def _blend(self, pr: _Prims, joinable: np.ndarray, tol: np.ndarray):
+        """Blends at every corner between joinable moves; reversals split the run instead."""
+        M = pr.kind.shape[0]
+        split = np.zeros(M, bool)
+        blend_after = np.full(M, -1, np.int64)
+        c = np.flatnonzero(joinable[1:])  # corner between move c and c + 1
+        if c.size == 0:
+            return None, None, None, blend_after, split
+        _, t_out, _ = pr.evaluate(c, pr.length[c])
+        _, t_in, _ = pr.evaluate(c + 1, np.zeros(c.size))
+        cosang = (t_out * t_in).sum(axis=1) / (np.linalg.norm(t_out, axis=1) * np.linalg.norm(t_in, axis=1))
+        ang = np.arccos(np.clip(cosang, -1.0, 1.0))
+        rev = ang > REVERSAL_ANGLE_RAD
+        split[c[rev] + 1] = True
+        c = c[(~rev) & (ang > TANGENT_ANGLE_RAD)]
+        if c.size == 0:
+            return None, None, None, blend_after, split
+        d_max = 0.5 * np.minimum(pr.length[c], pr.length[c + 1])
+        v = np.minimum(pr.feed_tip[c], pr.feed_tip[c + 1]) * self.scale
+        v = np.where(np.isfinite(v), v, 0.0)
+        corner = pr.evaluate(c, pr.length[c])[0]
+
+        def ends_a(d, sl):
+            cc = c[sl]
+            return pr.evaluate(cc, pr.length[cc] - d)
+
+        def starts_b(d, sl):
+            return pr.evaluate(c[sl] + 1, d)
+
+        res = size_blends(ends_a, starts_b, corner[:, :3], v, self.accel, tol[c + 1], d_max)
+        slowed = res.curvature * v**2 > self.accel * (1.0 + 1e-6)
+        pr.s1[c] = pr.length[c] - res.half
+        pr.s0[c + 1] = res.half
+        blend_after[c] = np.arange(c.size)
+        return res, slowed, np.arange(c.size), blend_after, split
+
+    def _add_rest(self, out, p0, p1, *, tool: float):
+        p0, p1 = np.asarray(p0, float)[None], np.asarray(p1, float)[None]
+        pr = build_prims(p0, p1, line=[0], kind_is_arc=[False], clockwise=[False], centre=np.full((1, 3), np.nan),
+                         plane=[17], turns=[0], feed_tip=[np.inf], feed_ang=[np.inf], cutting=[False],
+                         tool=np.array([tool]))
+        if pr.kind.size:
+            out.append(Stretch(StretchKind.REST, _path_of(pr, np.array([0]), np.array([-1]), None, None, None), tool,
+                               rapid=True))
 
     def _dwell(self, program, k, pose, tool):
         return Stretch(StretchKind.DWELL, None, float(tool), pose=np.asarray(pose, float).copy(),

@@ -451,25 +451,28 @@ def _pruned_lists(fn, *arrays):
     return P, Q
 
 
-def _mvc(cu, bu, cl, bl, xhi, rounds: int = 16):
+def _mvc(cu, bu, cl, bl, xhi, rounds: int = 24):
     """Largest x in [0, xhi] where the uddot interval is not empty, per row.
 
     ``g(x) = min_k (cu_k - bu_k x) - max_m (cl_m - bl_m x)`` is concave and piecewise linear
     with g(0) > 0 and g(xhi) < 0; Newton's steps from xhi land on its root from above, exactly
-    after as many steps as the envelope has kinks on the way.
+    after as many steps as the envelope has kinks on the way. Rows leave as they converge.
     """
     x = xhi.astype(float).copy()
-    rows = np.arange(x.size)
+    live = np.arange(x.size)
     for _ in range(rounds):
-        up = cu - bu * x[:, None]
-        lo = cl - bl * x[:, None]
-        k, m = np.argmin(up, axis=1), np.argmax(lo, axis=1)
-        g = up[rows, k] - lo[rows, m]
-        slope = bl[rows, m] - bu[rows, k]
-        todo = (g < 0) & (slope < 0)
-        if not todo.any():
+        if live.size == 0:
             break
-        x = np.where(todo, np.maximum(x - g / np.where(todo, slope, -1.0), 0.0), x)
+        xl = x[live][:, None]
+        up = cu[live] - bu[live] * xl
+        lo = cl[live] - bl[live] * xl
+        k, m = np.argmin(up, axis=1), np.argmax(lo, axis=1)
+        r = np.arange(live.size)
+        g = up[r, k] - lo[r, m]
+        slope = bl[live, m] - bu[live, k]
+        todo = (g < 0) & (slope < 0)
+        live, g, slope = live[todo], g[todo], slope[todo]
+        x[live] = np.maximum(x[live] - g / slope, 0.0)
     return x
 
 

@@ -320,14 +320,15 @@ class BlendResult:
     curvature: np.ndarray  # (n,) max tip curvature [1/m]
 
 
-def size_blends(ends_a, starts_b, corner_tip, v_m_s, accel_m_s2, tolerance_m, d_max) -> BlendResult:
+def size_blends(ends_a, starts_b, corner_tip, v_m_s, accel_m_s2, tolerance_m, d_max, d_min=None) -> BlendResult:
     """Choose and build the corner blends of n corners at once (blocks of corners: bounded memory)."""
     n = np.asarray(d_max).shape[0]
+    d_min = np.zeros(n) if d_min is None else np.asarray(d_min, float)
     parts = []
     for a in range(0, n, _BLEND_BLOCK):
         sl = slice(a, min(a + _BLEND_BLOCK, n))
         parts.append(_size_blends(lambda d, sl=sl: ends_a(d, sl), lambda d, sl=sl: starts_b(d, sl), corner_tip[sl],
-                                  v_m_s[sl], accel_m_s2, tolerance_m[sl], np.asarray(d_max)[sl]))
+                                  v_m_s[sl], accel_m_s2, tolerance_m[sl], np.asarray(d_max)[sl], d_min[sl]))
     if not parts:
         z = np.zeros(0)
         return BlendResult(np.zeros((0, 6, 5)), z, z, z)
@@ -338,7 +339,7 @@ def size_blends(ends_a, starts_b, corner_tip, v_m_s, accel_m_s2, tolerance_m, d_
 _BLEND_BLOCK = 4096
 
 
-def _size_blends(ends_a, starts_b, corner_tip, v_m_s, accel_m_s2, tolerance_m, d_max) -> BlendResult:
+def _size_blends(ends_a, starts_b, corner_tip, v_m_s, accel_m_s2, tolerance_m, d_max, d_min) -> BlendResult:
     """Choose and build the corner blends of n corners at once.
 
     ``ends_a(d)`` and ``starts_b(d)`` give, for an array d (n,) of reach lengths, the pose and
@@ -370,7 +371,7 @@ def _size_blends(ends_a, starts_b, corner_tip, v_m_s, accel_m_s2, tolerance_m, d
     with np.errstate(divide="ignore", invalid="ignore"):
         d_tol = np.where(dev > 0, d * tolerance_m / dev, np.inf)
         d_feed = np.where(kappa > 0, d * kappa * v_m_s**2 / accel_m_s2, 0.0)
-    d = np.minimum(np.minimum(d, d_tol), np.maximum(d_feed, 1e-12))
+    d = np.minimum(np.minimum(d, d_tol), np.maximum(np.maximum(d_feed, d_min), 1e-12))
     for _ in range(4):
         coef, kappa, dev = build(d)
         over = dev > tolerance_m * (1.0 + 1e-9)
@@ -453,8 +454,11 @@ _BLENDS_EMPTY = np.zeros((0, 6, 5))
 class PathBuilder:
     """Turns a read program into stretches (see module docstring)."""
 
-    def __init__(self, *, accel_m_s2: float, tolerance_m: float, speed_scale: float, default_tool_length_m: float):
+    def __init__(self, *, accel_m_s2: float, tolerance_m: float, speed_scale: float, default_tool_length_m: float,
+                 accel_prismatic_m_s2: float = math.inf, accel_wrist_rad_s2: float = math.inf):
         self.accel = accel_m_s2
+        self.accel_prismatic = accel_prismatic_m_s2
+        self.accel_wrist = accel_wrist_rad_s2
         self.tolerance = tolerance_m
         self.scale = speed_scale
         self.tool = default_tool_length_m
@@ -563,7 +567,8 @@ class PathBuilder:
         ang = np.arccos(np.clip(cosang, -1.0, 1.0))
         rev = ang > REVERSAL_ANGLE_RAD
         split[c[rev] + 1] = True
-        c = c[(~rev) & (ang > TANGENT_ANGLE_RAD)]
+        keep = (~rev) & (ang > TANGENT_ANGLE_RAD)
+        c = c[keep]
         if c.size == 0:
             return None, None, None, blend_after, split
         d_max = 0.5 * np.minimum(pr.length[c], pr.length[c + 1])
@@ -578,7 +583,21 @@ class PathBuilder:
         def starts_b(d, sl):
             return pr.evaluate(c[sl] + 1, d)
 
-        res = size_blends(ends_a, starts_b, corner[:, :3], v, self.accel, tol[c + 1], d_max)
+        # The tool's orientation and the wrist centre turn at the corner too: reach far enough
+        # that their rates change within the wrist's and the sliders' acceleration (a quintic
+        # blend changes a rate dX' over 2 d with a peak acceleration 15/8 dX' v^2 / (2 d)).
+        ta, tb = t_out[keep], t_in[keep]
+        tool = pr.tool[c]
+        sa, ca, sb, cb = (f(corner[:, k]) for k, f in ((3, np.sin), (3, np.cos), (4, np.sin), (4, np.cos)))
+        z = np.zeros_like(sa)
+        d_a = np.stack([z, -ca * cb, -sa * cb], axis=1)
+        d_b = np.stack([cb, sa * sb, -ca * sb], axis=1)
+        dth = tb[:, 3:] - ta[:, 3:]
+        dc = (tb[:, :3] - ta[:, :3]) + tool[:, None] * (d_a * dth[:, :1] + d_b * dth[:, 1:])
+        v_u = v / np.maximum(np.linalg.norm(ta[:, :3], axis=1), 1e-9)
+        d_joint = 15.0 / 16.0 * v_u**2 * np.maximum(np.linalg.norm(dc, axis=1) / self.accel_prismatic,
+                                                      np.abs(dth).max(axis=1) / self.accel_wrist)
+        res = size_blends(ends_a, starts_b, corner[:, :3], v, self.accel, tol[c + 1], d_max, d_joint)
         slowed = res.curvature * v**2 > self.accel * (1.0 + 1e-6)
         pr.s1[c] = pr.length[c] - res.half
         pr.s0[c + 1] = res.half

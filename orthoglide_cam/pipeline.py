@@ -207,7 +207,9 @@ def run(program, machine: Machine, settings: Settings = Settings(),
     rate = float(settings.rate_hz or machine.rate_hz)
     lim = Limits.from_machine(machine, settings.speed_scale)
     builder = PathBuilder(accel_m_s2=machine.accel_max_m_s2, tolerance_m=settings.tolerance_m,
-                          speed_scale=settings.speed_scale, default_tool_length_m=machine.tool_length_m)
+                          speed_scale=settings.speed_scale, default_tool_length_m=machine.tool_length_m,
+                          accel_prismatic_m_s2=machine.prismatic_accel_max_m_s2,
+                          accel_wrist_rad_s2=machine.wrist_accel_max_rad_s2)
     stretches = builder.stretches(program, home_pose=machine.home_pose, approach=settings.approach)
     checks = _Checks(machine, rate, settings.speed_scale)
     warnings: list[str] = list(getattr(program, "warnings", []) or [])

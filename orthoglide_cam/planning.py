@@ -329,12 +329,17 @@ def build_problem(path: Path, u: np.ndarray, kin: Kinematics | None, lim: Limits
     return GridProblem(u, du, A, B, C, xmax, start.A.shape[1])
 
 
-def topp(prob: GridProblem, x_start: float = 0.0, x_end: float = 0.0, scale: np.ndarray | None = None) -> np.ndarray:
+def topp(prob: GridProblem, x_start: float = 0.0, x_end: float = 0.0, scale: np.ndarray | None = None,
+         engine: str = "auto") -> np.ndarray:
     """Largest ``x = udot^2`` (N,) at the grid nodes: backward then forward reachability passes.
 
     ``scale`` (N - 1,) optionally tightens each interval's acceleration rows (C * scale) and its
-    end points' speed bounds (xmax * scale^2): the planner's repair.
+    end points' speed bounds (xmax * scale^2): the planner's repair. ``engine``: "compiled" (the
+    numba kernel of ``_topp_kernel``), "numpy" (the reference), or "auto" (compiled if numba is
+    installed). Both give the same result to round-off.
     """
+    from . import _topp_kernel
+
     du = prob.du
     A, B, C = prob.A, prob.B, prob.C
     xmax = prob.xmax.copy()
@@ -343,6 +348,16 @@ def topp(prob: GridProblem, x_start: float = 0.0, x_end: float = 0.0, scale: np.
         s2 = scale**2
         xmax[:-1] = np.minimum(xmax[:-1], prob.xmax[:-1] * s2)
         xmax[1:] = np.minimum(xmax[1:], prob.xmax[1:] * s2)
+    if engine == "compiled" or (engine == "auto" and _topp_kernel.kernel is not None):
+        if _topp_kernel.kernel is None:
+            raise RuntimeError("the compiled planner needs numba")
+        return _topp_kernel.kernel(np.ascontiguousarray(A), np.ascontiguousarray(B), np.ascontiguousarray(C),
+                                   du, xmax, float(x_start), float(x_end))
+    return _topp_numpy(du, A, B, C, xmax, x_start, x_end)
+
+
+def _topp_numpy(du, A, B, C, xmax, x_start, x_end) -> np.ndarray:
+    """The reference implementation: vectorized preparation, pure-Python passes."""
     tiny = 1e-12
     upper = A > tiny
     lower = A < -tiny

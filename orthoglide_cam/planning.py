@@ -232,49 +232,51 @@ def _point_rows(path: Path, u: np.ndarray, idx: np.ndarray, kin: Kinematics | No
     """The constraints at points u (n,) of primitives idx (n,)."""
     X, D1, D2 = _evaluate_on(path, u, idx)
     n = u.shape[0]
-    cols_A, cols_B, cols_C = [], [], []
-    inf = np.full(n, np.inf)
-    xv = inf.copy()
+    K = ACCEL_POLYGON_EDGES
+    R = K + 4 + (10 if kin is not None else 0)
+    A = np.empty((n, R))
+    B = np.empty((n, R))
+    C = np.empty((n, R))
 
     def vel_bound(rate, vmax):
-        with np.errstate(divide="ignore", over="ignore"):
+        with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
             return np.where(rate > 0, (vmax / np.maximum(rate, 1e-300)) ** 2, np.inf)
 
     # Tip: programmed feed, Cartesian speed, and |acceleration| <= a via the inscribed polygon.
     p1, p2 = D1[:, :3], D2[:, :3]
-    sp = np.linalg.norm(p1, axis=1)
-    xv = np.minimum(xv, vel_bound(sp, np.minimum(path.feed_tip_m_s[idx] * lim.speed_scale, lim.tip_speed) * margin))
+    sp = np.sqrt(np.einsum("ij,ij->i", p1, p1))
+    xv = vel_bound(sp, np.minimum(path.feed_tip_m_s[idx] * lim.speed_scale, lim.tip_speed) * margin)
     with np.errstate(invalid="ignore", divide="ignore"):
-        g = np.where(sp > 0, np.einsum("ij,ij->i", p1, p2) / sp, 0.0)
-        tang = np.where(sp[:, None] > 0, p1 / np.where(sp > 0, sp, 1.0)[:, None], 0.0)
-    nrm = np.linalg.norm(p2 - g[:, None] * tang, axis=1)
-    K = ACCEL_POLYGON_EDGES
+        inv = np.where(sp > 0, 1.0 / np.where(sp > 0, sp, 1.0), 0.0)
+    g = np.einsum("ij,ij->i", p1, p2) * inv
+    pn = p2 - (g * inv)[:, None] * p1
+    nrm = np.sqrt(np.einsum("ij,ij->i", pn, pn))
     half = math.pi / (2 * K)
-    for e in range(K):
-        psi = (2 * e + 1) * half
-        cols_A.append(math.cos(psi) * sp)
-        cols_B.append(math.cos(psi) * g + math.sin(psi) * nrm)
-        cols_C.append(np.full(n, lim.tip_accel * math.cos(half) * margin))
-    # Orientation, per angle.
+    psi = (2 * np.arange(K) + 1) * half
+    cps, sps = np.cos(psi), np.sin(psi)
+    A[:, :K] = sp[:, None] * cps
+    B[:, :K] = g[:, None] * cps + nrm[:, None] * sps
+    C[:, :K] = lim.tip_accel * math.cos(half) * margin
+    # Orientation, per angle: rows +alpha, -alpha, +beta, -beta.
     th1, th2 = D1[:, 3:], D2[:, 3:]
-    angr = np.linalg.norm(th1, axis=1)
+    angr = np.sqrt(np.einsum("ij,ij->i", th1, th1))
     xv = np.minimum(xv, vel_bound(angr, path.feed_ang_rad_s[idx] * lim.speed_scale * margin))
-    for m in range(2):
-        xv = np.minimum(xv, vel_bound(np.abs(th1[:, m]), lim.ang_speed * margin))
-        for sgn in (1.0, -1.0):
-            cols_A.append(sgn * th1[:, m])
-            cols_B.append(sgn * th2[:, m])
-            cols_C.append(np.full(n, lim.ang_accel * margin))
+    xv = np.minimum(xv, vel_bound(np.abs(th1).max(axis=1), lim.ang_speed * margin))
+    A[:, K:K + 4:2], A[:, K + 1:K + 4:2] = th1, -th1
+    B[:, K:K + 4:2], B[:, K + 1:K + 4:2] = th2, -th2
+    C[:, K:K + 4] = lim.ang_accel * margin
     # Joints, through the inverse models: q' and q'' are qdot and qddot with u for time.
     if kin is not None:
         jm = kin.joint_motion(X, D1, D2)
-        for j in range(5):
-            xv = np.minimum(xv, vel_bound(np.abs(jm.qdot[:, j]), lim.joint_speed[j] * margin))
-            for sgn in (1.0, -1.0):
-                cols_A.append(sgn * jm.qdot[:, j])
-                cols_B.append(sgn * jm.qddot[:, j])
-                cols_C.append(np.full(n, lim.joint_accel[j] * margin))
-    return _Rows(np.column_stack(cols_A), np.column_stack(cols_B), np.column_stack(cols_C), xv)
+        with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+            r = np.abs(jm.qdot) / (lim.joint_speed * margin)
+            xv = np.minimum(xv, np.where(r.max(axis=1) > 0, 1.0 / np.maximum(r.max(axis=1), 1e-300) ** 2, np.inf))
+        j0 = K + 4
+        A[:, j0::2], A[:, j0 + 1::2] = jm.qdot, -jm.qdot
+        B[:, j0::2], B[:, j0 + 1::2] = jm.qddot, -jm.qddot
+        C[:, j0::2] = lim.joint_accel * margin
+        C[:, j0 + 1::2] = lim.joint_accel * margin
+    return _Rows(A, B, C, xv)
 
 
 def _evaluate_on(path: Path, u: np.ndarray, idx: np.ndarray):
@@ -314,9 +316,10 @@ def build_problem(path: Path, u: np.ndarray, kin: Kinematics | None, lim: Limits
     du = np.diff(u)
     mid = 0.5 * (u[:-1] + u[1:])
     idx = path.locate(mid)
-    start = _point_rows(path, u[:-1], idx, kin, lim, margin)
-    midp = _point_rows(path, mid, idx, kin, lim, margin)
-    end = _point_rows(path, u[1:], idx, kin, lim, margin)
+    n = du.size
+    allp = _point_rows(path, np.concatenate([u[:-1], mid, u[1:]]), np.concatenate([idx, idx, idx]), kin, lim, margin)
+    start, midp, end = (_Rows(allp.A[k * n:(k + 1) * n], allp.B[k * n:(k + 1) * n], allp.C[k * n:(k + 1) * n],
+                              allp.xv[k * n:(k + 1) * n]) for k in range(3))
     # x is linear in u over an interval: x(mid) = x_i + du w, x(end) = x_i + 2 du w.
     d = du[:, None]
     A = np.concatenate([start.A, midp.A + d * midp.B, end.A + 2.0 * d * end.B, d], axis=1)

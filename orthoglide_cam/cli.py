@@ -444,13 +444,24 @@ def demo(outdir, planner, plots, quiet):
     sys.exit(code)
 
 
+from .batch import batch_command  # noqa: E402  (batch imports cli only inside functions: no cycle)
+
+cli.add_command(batch_command)
+
+
 def main(argv=None):
-    """Console entry point."""
+    """Console entry point: exit codes as documented, Ctrl-C is 130 (not click's "Aborted!" 1)."""
     try:
-        cli.main(args=argv, prog_name="orthoglide-cam", standalone_mode=True)
-    except KeyboardInterrupt:
+        rv = cli.main(args=argv, prog_name="orthoglide-cam", standalone_mode=False)
+    except click.exceptions.Exit as e:
+        sys.exit(e.exit_code)
+    except click.ClickException as e:
+        e.show()
+        sys.exit(int(ExitCode.BAD_INPUT))
+    except (KeyboardInterrupt, click.exceptions.Abort):
         click.echo("orthoglide-cam: interrupted", err=True)
         sys.exit(130)
+    sys.exit(rv if isinstance(rv, int) else 0)
 
 
 if __name__ == "__main__":  # pragma: no cover

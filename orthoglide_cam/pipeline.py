@@ -87,10 +87,16 @@ class _Checks:
         self._open: dict | None = None
 
     def _flag(self, mask, quantity, value, limit, unit, lines, t):
+        """Record samples over a limit: per (line, quantity), the worst one and its time."""
         if not mask.any():
             return
         self.n_violating += int(mask.sum())
-        for i in np.flatnonzero(mask)[:64]:
+        idx = np.flatnonzero(mask)
+        excess = np.abs(np.asarray(value, float)[idx] - limit)
+        ln = np.asarray(lines)[idx]
+        order = np.lexsort((-excess, ln))  # by line, worst first
+        first = np.concatenate([[True], ln[order][1:] != ln[order][:-1]])
+        for i in idx[order[first]]:
             key = (int(lines[i]), quantity)
             v = float(value[i])
             rec = self.violations.get(key)

@@ -108,7 +108,7 @@ class _Checks:
             elif abs(v - limit) > abs(rec["value"] - limit):
                 rec["value"], rec["time_s"] = v, float(t[i])
 
-    def add(self, t, lines, X, V, A, sol, qd, qdd, feed, cutting, ratios):
+    def add(self, t, lines, X, V, A, sol, qd, qdd, feed, cutting, ratios, in_blend=None):
         """Check one chunk of samples."""
         m = self.m
         ok = sol.reachable
@@ -157,9 +157,9 @@ class _Checks:
         w = speed * self.dt
         self.cut_length += float(w[cut].sum())
         self.cut_at_feed += float(w[cut & at_feed].sum())
-        self._slowed(t, lines, cut & ~at_feed, ratios)
+        self._slowed(t, lines, cut & ~at_feed, ratios, in_blend)
 
-    def _slowed(self, t, lines, slow, ratios):
+    def _slowed(self, t, lines, slow, ratios, in_blend=None):
         """Group cutting samples below the feed into stretches, naming the limit that binds."""
         if not slow.any() and self._open is None:
             return
@@ -173,15 +173,18 @@ class _Checks:
             seg = R[s:e]
             j, col = np.unravel_index(np.argmax(seg), seg.shape)
             peak = float(seg[j, col])
+            name = names[col]
+            if name == "cartesian acceleration" and in_blend is not None and in_blend[s + j]:
+                name = "corner (cartesian acceleration in a blend)"
             rec = self._open if (s == 0 and self._open is not None) else None
             if rec is None:
                 rec = dict(first_line=int(lines[s]), last_line=int(lines[e - 1]), start_s=float(t[s]),
-                           end_s=float(t[e - 1]), limit=names[col], ratio=peak)
+                           end_s=float(t[e - 1]), limit=name, ratio=peak)
             else:
                 rec["last_line"] = int(lines[e - 1])
                 rec["end_s"] = float(t[e - 1])
                 if peak > rec["ratio"]:
-                    rec["limit"], rec["ratio"] = names[col], peak
+                    rec["limit"], rec["ratio"] = name, peak
             rec["first_line"] = min(rec["first_line"], int(lines[s:e].min()))
             rec["last_line"] = max(rec["last_line"], int(lines[s:e].max()))
             self._open = rec
@@ -344,10 +347,11 @@ def _emit_stretch(ps: PlannedStretch, t0, rate, kin, lim, checks, emit):
         else:
             feed = np.full(t.size, np.inf)
             cutting = np.zeros(t.size, bool)
-        _emit_rows(t, lines, X, V, A, kin, checks, emit, feed, cutting, None, lim)
+        in_blend = st.path.kind[idx] == PrimKind.BLEND if st.path is not None else None
+        _emit_rows(t, lines, X, V, A, kin, checks, emit, feed, cutting, None, lim, in_blend)
 
 
-def _emit_rows(t, lines, X, V, A, kin, checks, emit, feed, cutting, ratios=None, lim=None):
+def _emit_rows(t, lines, X, V, A, kin, checks, emit, feed, cutting, ratios=None, lim=None, in_blend=None):
     sol = kin.solve_inverse(X)
     ok = sol.reachable
     n = t.size
@@ -359,7 +363,7 @@ def _emit_rows(t, lines, X, V, A, kin, checks, emit, feed, cutting, ratios=None,
         qd[ok], qdd[ok] = jm.qdot, jm.qddot
     if ratios is None:
         ratios = _ratios(V, A, qd, qdd, checks, lim)
-    checks.add(t, lines, X, V, A, sol, qd, qdd, feed, cutting, ratios)
+    checks.add(t, lines, X, V, A, sol, qd, qdd, feed, cutting, ratios, in_blend)
     rows = np.empty((n, 32))
     rows[:, 0] = t
     rows[:, 1] = lines

@@ -310,14 +310,16 @@ class GridProblem:
     C: np.ndarray
     xmax: np.ndarray
     n_rows_point: int
+    xv_start: np.ndarray | None = None  #: speed bound at each interval's start (for refinement)
+    xv_end: np.ndarray | None = None  #: and at its end
 
 
-def build_problem(path: Path, u: np.ndarray, kin: Kinematics | None, lim: Limits, margin: float) -> GridProblem:
-    du = np.diff(u)
-    mid = 0.5 * (u[:-1] + u[1:])
-    idx = path.locate(mid)
-    n = du.size
-    allp = _point_rows(path, np.concatenate([u[:-1], mid, u[1:]]), np.concatenate([idx, idx, idx]), kin, lim, margin)
+def _interval_rows(path: Path, ua: np.ndarray, ub: np.ndarray, idx: np.ndarray, kin, lim: Limits, margin: float):
+    """Rows (A, B, C) of intervals [ua, ub] on primitives idx, and the speed bounds at both ends."""
+    n = ua.size
+    du = ub - ua
+    mid = 0.5 * (ua + ub)
+    allp = _point_rows(path, np.concatenate([ua, mid, ub]), np.concatenate([idx, idx, idx]), kin, lim, margin)
     start, midp, end = (_Rows(allp.A[k * n:(k + 1) * n], allp.B[k * n:(k + 1) * n], allp.C[k * n:(k + 1) * n],
                               allp.xv[k * n:(k + 1) * n]) for k in range(3))
     # x is linear in u over an interval: x(mid) = x_i + du w, x(end) = x_i + 2 du w.
@@ -325,11 +327,81 @@ def build_problem(path: Path, u: np.ndarray, kin: Kinematics | None, lim: Limits
     A = np.concatenate([start.A, midp.A + d * midp.B, end.A + 2.0 * d * end.B, d], axis=1)
     B = np.concatenate([start.B, midp.B, end.B, np.ones_like(d)], axis=1)
     C = np.concatenate([start.C, midp.C, end.C, midp.xv[:, None]], axis=1)
-    xmax = np.empty(u.shape[0])
-    xmax[:-1] = start.xv
-    xmax[-1] = end.xv[-1]
-    xmax[1:-1] = np.minimum(xmax[1:-1], end.xv[:-1])
-    return GridProblem(u, du, A, B, C, xmax, start.A.shape[1])
+    return A, B, C, start.xv, end.xv
+
+
+def _node_bounds(xv_start: np.ndarray, xv_end: np.ndarray) -> np.ndarray:
+    xmax = np.empty(xv_start.size + 1)
+    xmax[:-1] = xv_start
+    xmax[-1] = xv_end[-1]
+    xmax[1:-1] = np.minimum(xmax[1:-1], xv_end[:-1])
+    return xmax
+
+
+def build_problem(path: Path, u: np.ndarray, kin: Kinematics | None, lim: Limits, margin: float) -> GridProblem:
+    """The constraints of every interval of the grid u (N,)."""
+    idx = path.locate(0.5 * (u[:-1] + u[1:]))
+    A, B, C, xs, xe = _interval_rows(path, u[:-1], u[1:], idx, kin, lim, margin)
+    prob = GridProblem(u, np.diff(u), A, B, C, _node_bounds(xs, xe), A.shape[1] // 3)
+    prob.xv_start, prob.xv_end = xs, xe
+    return prob
+
+
+#: Where a ramp is cut short by a grid interval, that interval is split at these fractions of its
+#: length from the end where the speed changes (the ramp is shorter than the interval).
+REFINE_FRACTIONS = (1 / 64, 1 / 16, 1 / 4)
+#: Rounds of that refinement (each reaches 64 times finer).
+REFINE_ROUNDS = 2
+
+
+def refine_problem(prob: GridProblem, x: np.ndarray, path: Path, kin, lim: Limits, margin: float):
+    """Split the intervals where the planned speed ramps across a whole interval into a speed
+    bound at its far end: the fastest law would reach the bound inside the interval (a short
+    ramp at a low feed, or after a slowed corner), which a constant uddot over the whole interval
+    cannot express. Only the new intervals' rows are computed. Returns None if nothing to split.
+    """
+    xm = prob.xmax
+    tight_end = x[1:] >= xm[1:] * (1 - 1e-6)
+    tight_start = x[:-1] >= xm[:-1] * (1 - 1e-6)
+    up = tight_end & (x[:-1] < 0.8 * x[1:])  # accelerating into a bound
+    down = tight_start & (x[1:] < 0.8 * x[:-1])  # decelerating out of a bound
+    split = up | down
+    if not split.any():
+        return None
+    iv = np.flatnonzero(split)
+    f = np.array(REFINE_FRACTIONS)
+    frac = np.where(up[iv, None], f, 1.0 - f[::-1])  # (k, 3) fractions from the interval start
+    ua, du = prob.u[iv], prob.du[iv]
+    new_nodes = ua[:, None] + frac * du[:, None]  # (k, 3)
+    sub = np.concatenate([ua[:, None], new_nodes, (ua + du)[:, None]], axis=1)  # (k, 5)
+    sa, sb = sub[:, :-1].ravel(), sub[:, 1:].ravel()
+    owner = path.locate(0.5 * (prob.u[iv] + prob.u[iv + 1]))
+    A2, B2, C2, xs2, xe2 = _interval_rows(path, sa, sb, np.repeat(owner, 4), kin, lim, margin)
+    # splice: interval i becomes 4 intervals
+    n_iv = prob.du.size
+    reps = np.ones(n_iv, np.int64)
+    reps[iv] = 4
+    pos = np.concatenate([[0], np.cumsum(reps)])  # start position of each old interval
+    total = int(pos[-1])
+    keep = ~split
+    A = np.empty((total, prob.A.shape[1]))
+    B = np.empty_like(A)
+    C = np.empty_like(A)
+    xs = np.empty(total)
+    xe = np.empty(total)
+    old_pos = pos[:-1][keep]
+    A[old_pos], B[old_pos], C[old_pos] = prob.A[keep], prob.B[keep], prob.C[keep]
+    xs[old_pos], xe[old_pos] = prob.xv_start[keep], prob.xv_end[keep]
+    new_pos = (pos[:-1][iv][:, None] + np.arange(4)).ravel()
+    A[new_pos], B[new_pos], C[new_pos] = A2, B2, C2
+    xs[new_pos], xe[new_pos] = xs2, xe2
+    u = np.empty(total + 1)
+    u[pos[:-1][keep]] = prob.u[:-1][keep]
+    u[new_pos] = sa
+    u[-1] = prob.u[-1]
+    out = GridProblem(u, np.diff(u), A, B, C, _node_bounds(xs, xe), prob.n_rows_point)
+    out.xv_start, out.xv_end = xs, xe
+    return out
 
 
 def topp(prob: GridProblem, x_start: float = 0.0, x_end: float = 0.0, scale: np.ndarray | None = None,
@@ -655,9 +727,18 @@ def plan_stretch(st: Stretch, *, planner: str, lim: Limits, rate_hz: float, t0: 
     if planner != "optimal":
         raise ValueError(f"unknown planner {planner!r}")
     u = make_grid(path)
-    prob = build_problem(path, u, kin if joints else None, lim, PLAN_MARGIN)
+    k = kin if joints else None
+    prob = build_problem(path, u, k, lim, PLAN_MARGIN)
+    x = topp(prob)
+    for _ in range(REFINE_ROUNDS):
+        finer = refine_problem(prob, x, path, k, lim, PLAN_MARGIN)
+        if finer is None:
+            break
+        prob = finer
+        x = topp(prob)
+    u = prob.u
     scale = np.ones(u.size - 1)
-    law = GridLaw(u, topp(prob))
+    law = GridLaw(u, x)
     ps = PlannedStretch(st, law, law.duration)
     chk = check_samples(ps, t0, rate_hz, kin, lim, joints)
     for rnd in range(REPAIR_ROUNDS):

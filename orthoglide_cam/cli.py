@@ -449,6 +449,30 @@ from .batch import batch_command  # noqa: E402  (batch imports cli only inside f
 cli.add_command(batch_command)
 
 
+@cli.command()
+@click.argument("table", type=click.Path(dir_okay=False))
+@click.option("-o", "--outdir", type=click.Path(file_okay=False), default=None,
+              help="Folder for the figures; default: the table's folder.")
+@click.option("--plots", "fmt", type=click.Choice(["png", "pdf"]), default="png", show_default=True,
+              help="png: one image per figure; pdf: one report with a summary page.")
+@click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")
+def plot(table, outdir, fmt, quiet):
+    """Draw the figures of an existing TABLE (csv, npz or mat).
+
+    Uses STEM.summary.json next to a csv (or the summary inside an npz/mat) for the limits, the
+    peaks' G-code lines and the corners; without one, the built-in machine's limits.
+
+    \b
+    Example:
+      orthoglide-cam plot out/part.csv --plots pdf
+    """
+    from .plots import plot_table
+
+    for p in plot_table(table, outdir, fmt):
+        if not quiet:
+            click.echo(f"wrote {p}")
+
+
 def main(argv=None):
     """Console entry point: exit codes as documented, Ctrl-C is 130 (not click's "Aborted!" 1)."""
     try:

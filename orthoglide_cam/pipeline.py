@@ -335,6 +335,14 @@ def run(program, machine: Machine, settings: Settings = Settings(),
 
 def _emit_stretch(ps: PlannedStretch, t0, rate, kin, lim, checks, emit):
     st = ps.stretch
+    if ps.samples is not None:  # the planner's check already computed these samples
+        for t_local, X, V, A, lines, idx, jm in ps.samples:
+            margin = (jm.q[:, 2:] - jm.wrist_centre).min(axis=1) / kin.leg_length_m
+            sol = _Solved(jm.q, jm.wrist_centre, np.ones(t_local.size, bool), margin)
+            _emit_rows(t_local + t0, lines, X, V, A, kin, checks, emit, st.path.feed_tip_m_s[idx],
+                       st.path.cutting[idx], None, lim, st.path.kind[idx] == PrimKind.BLEND, (sol, jm.qdot, jm.qddot))
+        ps.samples = None
+        return
     k0 = math.ceil(t0 * rate - 1e-9)
     k1 = math.ceil((t0 + ps.duration) * rate - 1e-9)
     for a in range(k0, k1, CHUNK_SAMPLES):
@@ -351,16 +359,30 @@ def _emit_stretch(ps: PlannedStretch, t0, rate, kin, lim, checks, emit):
         _emit_rows(t, lines, X, V, A, kin, checks, emit, feed, cutting, None, lim, in_blend)
 
 
-def _emit_rows(t, lines, X, V, A, kin, checks, emit, feed, cutting, ratios=None, lim=None, in_blend=None):
-    sol = kin.solve_inverse(X)
-    ok = sol.reachable
+@dataclass
+class _Solved:
+    """The parts of an InverseSolution that the checks read."""
+
+    q: np.ndarray
+    wrist_centre: np.ndarray
+    reachable: np.ndarray
+    leg_margin: np.ndarray
+
+
+def _emit_rows(t, lines, X, V, A, kin, checks, emit, feed, cutting, ratios=None, lim=None, in_blend=None,
+               joints=None):
     n = t.size
-    qd = np.zeros((n, 5))
-    qdd = np.zeros((n, 5))
+    if joints is not None:
+        sol, qd, qdd = joints
+    else:
+        sol = kin.solve_inverse(X)
+        ok = sol.reachable
+        qd = np.zeros((n, 5))
+        qdd = np.zeros((n, 5))
+        if ok.any():
+            jm = kin.joint_motion(X[ok], V[ok], A[ok])
+            qd[ok], qdd[ok] = jm.qdot, jm.qddot
     q = sol.q
-    if ok.any():
-        jm = kin.joint_motion(X[ok], V[ok], A[ok])
-        qd[ok], qdd[ok] = jm.qdot, jm.qddot
     if ratios is None:
         ratios = _ratios(V, A, qd, qdd, checks, lim)
     checks.add(t, lines, X, V, A, sol, qd, qdd, feed, cutting, ratios, in_blend)

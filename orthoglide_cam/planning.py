@@ -617,6 +617,7 @@ class PlannedStretch:
     duration: float
     gamma: float = 1.0
     repairs: int = 0
+    samples: list | None = None  #: the checked samples of the final law, if kept (see check_samples)
 
 
 def sample_stretch(ps: PlannedStretch, t_local: np.ndarray):
@@ -635,9 +636,11 @@ def sample_stretch(ps: PlannedStretch, t_local: np.ndarray):
     return X, V, Acc, st.path.line[idx], idx
 
 
-def sample_ratios(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, lim: Limits, joints: bool = True):
-    """Largest ratio of each limit over the samples: dict name -> (ratio (n,)), and u (n,)."""
-    X, V, Acc, _, idx = sample_stretch(ps, t_local)
+def sample_ratios(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, lim: Limits, joints: bool = True,
+                  keep: list | None = None):
+    """Ratio of each limit at the samples: dict name -> (n,). ``keep``, if given, receives the
+    sampled motion (t, X, V, A, lines, primitive index, joint motion) for reuse."""
+    X, V, Acc, lines, idx = sample_stretch(ps, t_local)
     path = ps.stretch.path
     out = {}
     sp = np.linalg.norm(V[:, :3], axis=1)
@@ -652,6 +655,8 @@ def sample_ratios(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, lim:
         jm = kin.joint_motion(X, V, Acc)
         out["joint_speed"] = (np.abs(jm.qdot) / lim.joint_speed).max(axis=1)
         out["joint_accel"] = (np.abs(jm.qddot) / lim.joint_accel).max(axis=1)
+        if keep is not None:
+            keep.append((t_local, X, V, Acc, lines, idx, jm))
     return out
 
 
@@ -664,6 +669,9 @@ def _sample_times(t0: float, duration: float, rate_hz: float) -> np.ndarray:
 
 #: Samples per block when checking a stretch (bounded memory on long stretches).
 CHECK_BLOCK = 65536
+#: A stretch of at most this many samples keeps its checked samples for the output (about
+#: 70 MB at most), so that they are not computed twice.
+KEEP_SAMPLES = 4 * CHECK_BLOCK
 _SPEEDS = ("tip_speed", "ang_feed", "ang_speed", "joint_speed")
 _ACCELS = ("tip_accel", "ang_accel", "joint_accel")
 
@@ -675,6 +683,7 @@ class _Check:
     peak: dict
     bad_t: np.ndarray  # local times of samples over a limit
     bad_worst: np.ndarray  # their worst ratio
+    samples: list | None = None  # the sampled motion, block by block, when short enough to keep
 
     def gamma(self) -> float:
         """The paper's factor max(gamma_V, sqrt(gamma_A)) over these samples."""
@@ -689,9 +698,10 @@ def check_samples(ps: PlannedStretch, t0: float, rate_hz: float, kin: Kinematics
     t_all = _sample_times(t0, ps.duration, rate_hz)
     peak: dict[str, float] = {}
     bad_t, bad_w = [], []
+    keep: list | None = [] if (joints and t_all.size <= KEEP_SAMPLES) else None
     for a in range(0, t_all.size, CHECK_BLOCK):
         t = t_all[a : a + CHECK_BLOCK]
-        r = sample_ratios(ps, t, kin, lim, joints)
+        r = sample_ratios(ps, t, kin, lim, joints, keep)
         for k, v in r.items():
             peak[k] = max(peak.get(k, 0.0), float(v.max()))
         worst = np.max(np.column_stack(list(r.values())), axis=1)
@@ -700,7 +710,7 @@ def check_samples(ps: PlannedStretch, t0: float, rate_hz: float, kin: Kinematics
             bad_t.append(t[bad])
             bad_w.append(worst[bad])
     cat = (lambda xs: np.concatenate(xs) if xs else np.zeros(0))
-    return _Check(peak, cat(bad_t), cat(bad_w))
+    return _Check(peak, cat(bad_t), cat(bad_w), keep)
 
 
 def plan_stretch(st: Stretch, *, planner: str, lim: Limits, rate_hz: float, t0: float, leg_length_m: float,
@@ -791,6 +801,7 @@ def _gamma_scale(ps: PlannedStretch, kin: Kinematics, lim: Limits, rate_hz: floa
             chk = check_samples(ps, t0, rate_hz, kin, lim, joints)
         gamma = chk.gamma()
         if not gamma > 1.0:
+            ps.samples = chk.samples  # checked at exactly the final law's samples
             return
         gamma = gamma * (1.0 + 1e-9) + 1e-12
         ps.law = ps.law.scaled(gamma)

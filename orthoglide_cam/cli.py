@@ -274,7 +274,7 @@ def _print_violations(summary: dict, program: str, limit: int = 5) -> None:
 def convert_program(program_path: str, outdir: Path, m: Machine, settings, origin, fmt: str, plots: str,
                     quiet: bool) -> tuple[int, dict]:
     """Convert one program into OUTDIR. Returns (exit code, summary). Shared by convert and batch."""
-    from .output import atomic_write_text, open_table_writer
+    from .output import atomic_write_text, open_table_writer, summary_to_json
     from .pipeline import run
 
     program = _read(program_path, m, origin)
@@ -287,9 +287,20 @@ def convert_program(program_path: str, outdir: Path, m: Machine, settings, origi
         pass
 
     result = None
+    digest = None
+    if plots != "none":
+        from .plots import TableDigest
+
+        digest = TableDigest()  # what the figures need, with every peak, in bounded memory
+
     try:
         with open_table_writer(table, fmt) as w:
-            result = run(program, m, settings, sink=w.write, progress=progress.update_fraction)
+            def sink(chunk):
+                w.write(chunk)
+                if digest is not None:
+                    digest.add(chunk)
+
+            result = run(program, m, settings, sink=sink, progress=progress.update_fraction)
             if not result.feasible:
                 raise _Discard
             w.summary = result.summary
@@ -298,17 +309,16 @@ def convert_program(program_path: str, outdir: Path, m: Machine, settings, origi
     finally:
         progress.close()
     summary = result.summary
-    atomic_write_text(outdir / f"{stem}.summary.json", json.dumps(summary, indent=2, allow_nan=False) + "\n")
+    atomic_write_text(outdir / f"{stem}.summary.json", summary_to_json(summary))
     if not result.feasible:
         _print_violations(summary, program_path)
         _print_result(summary, quiet, verbose_peaks=False)
         return int(ExitCode.INFEASIBLE), summary
     written = [table]
-    if plots != "none":
-        from .output import read_table
+    if digest is not None:
         from .plots import write_plots
 
-        written += write_plots(read_table(table), summary, outdir, stem, plots)
+        written += write_plots(digest.columns(), summary, outdir, stem, plots)
     _print_result(summary, quiet)
     if not quiet:
         for p in written:
@@ -336,7 +346,7 @@ def _progress(quiet: bool, label: str):
 
     class _Frac:
         def update_fraction(self, f):
-            p.update(max(0, int(f * 1000) - p.n)) if hasattr(p, "n") else None
+            p.update_to(int(f * 1000))
 
         def close(self):
             p.close()
@@ -404,7 +414,9 @@ def check(program, as_json, planner, rate_hz, speed_scale, tolerance_mm, origin,
         progress.close()
     s = result.summary
     if as_json:
-        click.echo(json.dumps({"program": stats, "summary": s}, indent=2, allow_nan=False))
+        from .output import summary_to_json
+
+        click.echo(summary_to_json({"program": stats, "summary": s}), nl=False)
     elif not quiet:
         _print_stats(program, stats)
         _print_result(s, quiet)

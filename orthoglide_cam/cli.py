@@ -122,7 +122,7 @@ def _print_pose(r: dict) -> None:
         click.echo("within the workspace and every joint range")
 
 
-@cli.command()
+@cli.command(context_settings={"ignore_unknown_options": True})  # negative numbers are values
 @click.argument("x", type=float)
 @click.argument("y", type=float)
 @click.argument("z", type=float)
@@ -145,7 +145,7 @@ def ik(x, y, z, a, b, as_json, machine_file):
     sys.exit(0 if r["within_limits"] else int(ExitCode.INFEASIBLE))
 
 
-@cli.command()
+@cli.command(context_settings={"ignore_unknown_options": True})
 @click.argument("theta1", type=float)
 @click.argument("theta2", type=float)
 @click.argument("rho1", type=float)
@@ -426,12 +426,25 @@ def check(program, as_json, planner, rate_hz, speed_scale, tolerance_mm, origin,
 
 
 def _print_stats(name: str, st: dict) -> None:
+    """What the program contains, in mm, deg and mm/min."""
     moves = st.get("moves", {})
-    click.echo(f"{name}: " + ", ".join(f"{v} {k}" for k, v in moves.items()) if isinstance(moves, dict) else f"{name}: {moves} moves")
-    for key, val in st.items():
-        if key == "moves":
-            continue
-        click.echo(f"  {key}: {val}")
+    kinds = ", ".join(f"{v} {k}" for k, v in moves.items() if k != "total" and v)
+    click.echo(f"{name}: {moves.get('total', 0)} moves ({kinds or 'none'}), units {st.get('units', 'mm')}")
+    click.echo(f"  path length {st['path_length_m'] * 1e3:.3f} mm (feed {st['feed_length_m'] * 1e3:.3f} mm, "
+               f"rapid {st['rapid_length_m'] * 1e3:.3f} mm)")
+    lo, hi = st["tip_min_m"], st["tip_max_m"]
+    click.echo("  tip box      x [{:.3f}, {:.3f}]  y [{:.3f}, {:.3f}]  z [{:.3f}, {:.3f}] mm".format(
+        lo[0] * 1e3, hi[0] * 1e3, lo[1] * 1e3, hi[1] * 1e3, lo[2] * 1e3, hi[2] * 1e3))
+    olo, ohi = st["orientation_min_rad"], st["orientation_max_rad"]
+    click.echo("  orientation  A [{:.3f}, {:.3f}]  B [{:.3f}, {:.3f}] deg".format(
+        olo[0] * DEG, ohi[0] * DEG, olo[1] * DEG, ohi[1] * DEG))
+    feeds = ", ".join(f"{f * 6e4:g}" for f in st.get("feeds_m_s", []))
+    click.echo(f"  feeds        {feeds or 'none'} mm/min")
+    ang = st.get("angular_feeds_rad_s", [])
+    if ang:
+        click.echo("  rotary feeds " + ", ".join(f"{f * DEG * 60:g}" for f in ang) + " deg/min")
+    if st.get("dwell_s"):
+        click.echo(f"  dwell        {st['dwell_s']:g} s")
 
 
 @cli.command()

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+from importlib import resources
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -186,3 +188,41 @@ def test_deterministic():
     a = convert_text(zigzag(30))[1]
     b = convert_text(zigzag(30))[1]
     assert np.array_equal(a, b)
+
+
+SAMPLES = sorted(Path(str(resources.files("orthoglide_cam").joinpath("samples"))).glob("*.ngc"))
+
+
+@pytest.mark.parametrize("planner", ["optimal", "paper"])
+@pytest.mark.parametrize("sample", SAMPLES, ids=lambda p: p.stem)
+def test_every_sample_program_within_every_limit(sample, planner, machine):
+    """Checked on the table itself, independently of the planner's own checks."""
+    res, T = convert_text(sample.read_text(), name=sample.name, planner=planner)
+    assert res.feasible, res.summary["violations"][:3]
+    assert np.all(np.abs(T[:, QD]) <= machine.joint_speed_max * (1 + 1e-9))
+    assert np.all(np.abs(T[:, QDD]) <= machine.joint_accel_max * (1 + 1e-9))
+    assert np.all((T[:, Q] >= machine.joint_min - 1e-12) & (T[:, Q] <= machine.joint_max + 1e-12))
+    c = machine.kinematics().wrist_centre(T[:, POS])
+    assert np.all((c >= np.array(machine.wrist_centre_min_m)) & (c <= np.array(machine.wrist_centre_max_m)))
+    np.testing.assert_allclose(T[:, Q], machine.kinematics().inverse(T[:, POS]), atol=1e-9, rtol=0)
+    assert np.isfinite(T).all()
+
+
+def test_optimal_beats_paper_on_the_finishing_sample_by_a_fifth():
+    text = (SAMPLES[0].parent / "finishing_5axis.ngc").read_text()
+    t_opt = convert_text(text, planner="optimal")[0].summary["cycle_time_s"]
+    t_pap = convert_text(text, planner="paper")[0].summary["cycle_time_s"]
+    assert t_opt <= 0.8 * t_pap
+
+
+def test_paper_circle_golden():
+    """The paper's circle: its speed is bounded by the centripetal acceleration,
+    v = sqrt(a_max R) = sqrt(11.768 m/s^2 * 30 mm) = 0.594 m/s (the paper: "up to 0.6 m/s")."""
+    text = (SAMPLES[0].parent / "paper_circle.ngc").read_text()
+    for planner in ("paper", "optimal"):
+        res, T = convert_text(text, planner=planner)
+        on_circle = np.isin(T[:, 1], np.unique(T[:, 1])[1:-1]) & (np.abs(np.hypot(T[:, 2] - 0.01, T[:, 3] - 0.01) - 0.03) < 1e-9)
+        v = np.linalg.norm(T[on_circle, 7:10], axis=1)
+        assert v.max() <= math.sqrt(11.76798 * 0.03) * (1 + 1e-6)
+        assert v.max() >= 0.95 * math.sqrt(11.76798 * 0.03)
+        assert res.feasible

@@ -319,9 +319,18 @@ def _interval_rows(path: Path, ua: np.ndarray, ub: np.ndarray, idx: np.ndarray, 
     n = ua.size
     du = ub - ua
     mid = 0.5 * (ua + ub)
-    allp = _point_rows(path, np.concatenate([ua, mid, ub]), np.concatenate([idx, idx, idx]), kin, lim, margin)
-    start, midp, end = (_Rows(allp.A[k * n:(k + 1) * n], allp.B[k * n:(k + 1) * n], allp.C[k * n:(k + 1) * n],
-                              allp.xv[k * n:(k + 1) * n]) for k in range(3))
+    # An interval's end is the next one's start, on the same primitive but at primitive
+    # boundaries (and gaps, when called on scattered intervals): evaluate those only.
+    own_end = np.ones(n, bool)
+    own_end[:-1] = (idx[1:] != idx[:-1]) | (ub[:-1] != ua[1:])
+    e = np.flatnonzero(own_end)
+    allp = _point_rows(path, np.concatenate([ua, mid, ub[e]]), np.concatenate([idx, idx, idx[e]]), kin, lim, margin)
+    start, midp = (_Rows(allp.A[k * n:(k + 1) * n], allp.B[k * n:(k + 1) * n], allp.C[k * n:(k + 1) * n],
+                         allp.xv[k * n:(k + 1) * n]) for k in range(2))
+    src = np.empty(n, np.int64)  # row of each interval's end among the evaluated points
+    src[:-1] = np.arange(1, n)
+    src[e] = 2 * n + np.arange(e.size)
+    end = _Rows(allp.A[src], allp.B[src], allp.C[src], allp.xv[src])
     # x is linear in u over an interval: x(mid) = x_i + du w, x(end) = x_i + 2 du w.
     d = du[:, None]
     A = np.concatenate([start.A, midp.A + d * midp.B, end.A + 2.0 * d * end.B, d], axis=1)

@@ -359,8 +359,9 @@ def build_problem(path: Path, u: np.ndarray, kin: Kinematics | None, lim: Limits
 #: Where a ramp is cut short by a grid interval, that interval is split at these fractions of its
 #: length from the end where the speed changes (the ramp is shorter than the interval).
 REFINE_FRACTIONS = (1 / 64, 1 / 16, 1 / 4)
-#: Rounds of that refinement (each reaches 64 times finer).
-REFINE_ROUNDS = 2
+#: Rounds of that refinement (each reaches 64 times finer; a second round gains 0.03 % of cycle
+#: time on the finishing sample for 12 % more planning time).
+REFINE_ROUNDS = 1
 
 
 def refine_problem(prob: GridProblem, x: np.ndarray, path: Path, kin, lim: Limits, margin: float):

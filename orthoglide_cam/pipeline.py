@@ -163,8 +163,12 @@ class _Checks:
         """Group cutting samples below the feed into stretches, naming the limit that binds."""
         if not slow.any() and self._open is None:
             return
-        names = list(ratios)
-        R = np.column_stack([ratios[k] for k in names])
+        sel = np.flatnonzero(slow)
+        rat = ratios(sel) if callable(ratios) else {k: v[sel] for k, v in ratios.items()}
+        names = list(rat)
+        Rs = np.column_stack([rat[k] for k in names])  # rows of the slow samples only
+        R = np.zeros((slow.size, len(names)))
+        R[sel] = Rs
         edges = np.diff(np.concatenate([[0], slow.astype(np.int8), [0]]))
         starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
         if self._open is not None and (starts.size == 0 or starts[0] != 0):
@@ -383,8 +387,9 @@ def _emit_rows(t, lines, X, V, A, kin, checks, emit, feed, cutting, ratios=None,
             jm = kin.joint_motion(X[ok], V[ok], A[ok])
             qd[ok], qdd[ok] = jm.qdot, jm.qddot
     q = sol.q
-    if ratios is None:
-        ratios = _ratios(V, A, qd, qdd, checks, lim)
+    if ratios is None:  # only the slowed samples' ratios are ever needed: computed on demand
+        def ratios(sel, V=V, A=A, qd=qd, qdd=qdd):
+            return _ratios(V[sel], A[sel], qd[sel], qdd[sel], checks, lim)
     checks.add(t, lines, X, V, A, sol, qd, qdd, feed, cutting, ratios, in_blend)
     rows = np.empty((n, 32))
     rows[:, 0] = t

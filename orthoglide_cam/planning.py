@@ -653,12 +653,14 @@ def sample_ratios(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, lim:
     X, V, Acc, lines, idx = sample_stretch(ps, t_local)
     path = ps.stretch.path
     out = {}
-    sp = np.linalg.norm(V[:, :3], axis=1)
+
+    def norm(a):
+        return np.sqrt(np.einsum("ij,ij->i", a, a))
+
     feed = np.minimum(path.feed_tip_m_s[idx] * lim.speed_scale, lim.tip_speed)
-    out["tip_speed"] = sp / feed
-    out["tip_accel"] = np.linalg.norm(Acc[:, :3], axis=1) / lim.tip_accel
-    angfeed = np.minimum(path.feed_ang_rad_s[idx] * lim.speed_scale, np.inf)
-    out["ang_feed"] = np.linalg.norm(V[:, 3:], axis=1) / angfeed
+    out["tip_speed"] = norm(V[:, :3]) / feed
+    out["tip_accel"] = norm(Acc[:, :3]) * (1.0 / lim.tip_accel)
+    out["ang_feed"] = norm(V[:, 3:]) / (path.feed_ang_rad_s[idx] * lim.speed_scale)
     out["ang_speed"] = np.abs(V[:, 3:]).max(axis=1) / lim.ang_speed
     out["ang_accel"] = np.abs(Acc[:, 3:]).max(axis=1) / lim.ang_accel
     if joints:
@@ -714,7 +716,7 @@ def check_samples(ps: PlannedStretch, t0: float, rate_hz: float, kin: Kinematics
         r = sample_ratios(ps, t, kin, lim, joints, keep)
         for k, v in r.items():
             peak[k] = max(peak.get(k, 0.0), float(v.max()))
-        worst = np.max(np.column_stack(list(r.values())), axis=1)
+        worst = np.maximum.reduce(list(r.values()))
         bad = worst > 1.0
         if bad.any():
             bad_t.append(t[bad])

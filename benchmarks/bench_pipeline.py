@@ -24,8 +24,7 @@ from pathlib import Path
 from orthoglide_cam.gcode import read_program
 from orthoglide_cam.machine import default_machine
 from orthoglide_cam.output import open_table_writer
-from orthoglide_cam.path import PathBuilder
-from orthoglide_cam.pipeline import DEFAULT_TOLERANCE_M, Settings, run
+from orthoglide_cam.pipeline import Settings, build_stretches, run
 from orthoglide_cam.planning import Limits, plan_stretch
 
 
@@ -53,10 +52,7 @@ def stages(path: Path, planner: str) -> dict[str, float]:
     prog = read_program(path, start_pose=m.home_pose)
     out["read"] = time.perf_counter() - t
     t = time.perf_counter()
-    b = PathBuilder(accel_m_s2=m.accel_max_m_s2, tolerance_m=DEFAULT_TOLERANCE_M, speed_scale=1.0,
-                    default_tool_length_m=m.tool_length_m, accel_prismatic_m_s2=m.prismatic_accel_max_m_s2,
-                    accel_wrist_rad_s2=m.wrist_accel_max_rad_s2)
-    sts = b.stretches(prog, home_pose=m.home_pose)
+    sts = build_stretches(prog, m)
     out["path"] = time.perf_counter() - t
     t = time.perf_counter()
     lim = Limits.from_machine(m)

@@ -19,7 +19,7 @@ from .machine import JOINT_NAMES, Machine, machine_to_dict
 from .path import PathBuilder, PrimKind, StretchKind
 from .planning import Limits, PlannedStretch, plan_stretch, sample_stretch
 
-__all__ = ["Settings", "Result", "run", "COLUMNS", "DEFAULT_TOLERANCE_M"]
+__all__ = ["Settings", "Result", "run", "build_stretches", "COLUMNS", "DEFAULT_TOLERANCE_M"]
 
 #: Path tolerance of corner blends where the program's G64 gives no P [m].
 DEFAULT_TOLERANCE_M = 0.05e-3
@@ -209,6 +209,15 @@ def _ratio_names(lim: Limits):
         "cartesian acceleration", "angular speed", "angular acceleration"]
 
 
+def build_stretches(program, machine: Machine, settings: Settings = Settings()):
+    """The program's stretches (path geometry with blends), as :func:`run` plans them."""
+    builder = PathBuilder(accel_m_s2=machine.accel_max_m_s2, tolerance_m=settings.tolerance_m,
+                          speed_scale=settings.speed_scale, default_tool_length_m=machine.tool_length_m,
+                          accel_prismatic_m_s2=machine.prismatic_accel_max_m_s2,
+                          accel_wrist_rad_s2=machine.wrist_accel_max_rad_s2)
+    return builder.stretches(program, home_pose=machine.home_pose, approach=settings.approach)
+
+
 def run(program, machine: Machine, settings: Settings = Settings(),
         sink: Callable[[np.ndarray], None] | None = None,
         progress: Callable[[float], None] | None = None) -> Result:
@@ -219,11 +228,7 @@ def run(program, machine: Machine, settings: Settings = Settings(),
     """
     rate = float(settings.rate_hz or machine.rate_hz)
     lim = Limits.from_machine(machine, settings.speed_scale)
-    builder = PathBuilder(accel_m_s2=machine.accel_max_m_s2, tolerance_m=settings.tolerance_m,
-                          speed_scale=settings.speed_scale, default_tool_length_m=machine.tool_length_m,
-                          accel_prismatic_m_s2=machine.prismatic_accel_max_m_s2,
-                          accel_wrist_rad_s2=machine.wrist_accel_max_rad_s2)
-    stretches = builder.stretches(program, home_pose=machine.home_pose, approach=settings.approach)
+    stretches = build_stretches(program, machine, settings)
     checks = _Checks(machine, rate, settings.speed_scale)
     warnings: list[str] = list(getattr(program, "warnings", []) or [])
     buf: list[np.ndarray] = []

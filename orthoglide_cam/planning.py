@@ -41,9 +41,12 @@ __all__ = ["Limits", "QuinticLaw", "GridLaw", "PlannedStretch", "plan_stretch", 
 #: for ``|tip acceleration| <= a_max``: with 8 edges over 180 deg, at worst 1.9 % of a_max is lost
 #: (the pure tangential and pure normal directions are vertices, so they keep all of it).
 ACCEL_POLYGON_EDGES = 8
-#: The optimal planner plans to this fraction of each limit, to absorb what varies between grid
-#: points; samples are then checked against the full limits.
+#: The optimal planner plans to this fraction of each acceleration limit and joint speed limit,
+#: to absorb what varies between grid points; samples are then checked against the full limits.
 PLAN_MARGIN = 0.998
+#: And to this fraction of the programmed feed and the Cartesian speeds: what is left between
+#: collocation points on a blend is a few parts in 100,000.
+FEED_MARGIN = 0.9999
 #: Grid spacing along u [m] and the fewest intervals per primitive kind.
 GRID_STEP_M = 2e-3
 MIN_INTERVALS = {PrimKind.LINE: 2, PrimKind.ARC: 4, PrimKind.BLEND: 6}
@@ -229,7 +232,13 @@ class _Rows:
 
 def _point_rows(path: Path, u: np.ndarray, idx: np.ndarray, kin: Kinematics | None, lim: Limits,
                 margin: float) -> _Rows:
-    """The constraints at points u (n,) of primitives idx (n,)."""
+    """The constraints at points u (n,) of primitives idx (n,).
+
+    ``margin`` scales the accelerations and the joint speeds; the programmed feed and the
+    Cartesian speeds take the much smaller FEED_MARGIN (a planner that slows well below the feed
+    for safety would lose to the paper's on feed-bound programs); samples over any limit are
+    repaired after the check.
+    """
     X, D1, D2 = _evaluate_on(path, u, idx)
     n = u.shape[0]
     K = ACCEL_POLYGON_EDGES
@@ -245,7 +254,7 @@ def _point_rows(path: Path, u: np.ndarray, idx: np.ndarray, kin: Kinematics | No
     # Tip: programmed feed, Cartesian speed, and |acceleration| <= a via the inscribed polygon.
     p1, p2 = D1[:, :3], D2[:, :3]
     sp = np.sqrt(np.einsum("ij,ij->i", p1, p1))
-    xv = vel_bound(sp, np.minimum(path.feed_tip_m_s[idx] * lim.speed_scale, lim.tip_speed) * margin)
+    xv = vel_bound(sp, np.minimum(path.feed_tip_m_s[idx] * lim.speed_scale, lim.tip_speed) * FEED_MARGIN)
     with np.errstate(invalid="ignore", divide="ignore"):
         inv = np.where(sp > 0, 1.0 / np.where(sp > 0, sp, 1.0), 0.0)
     g = np.einsum("ij,ij->i", p1, p2) * inv
@@ -260,8 +269,8 @@ def _point_rows(path: Path, u: np.ndarray, idx: np.ndarray, kin: Kinematics | No
     # Orientation, per angle: rows +alpha, -alpha, +beta, -beta.
     th1, th2 = D1[:, 3:], D2[:, 3:]
     angr = np.sqrt(np.einsum("ij,ij->i", th1, th1))
-    xv = np.minimum(xv, vel_bound(angr, path.feed_ang_rad_s[idx] * lim.speed_scale * margin))
-    xv = np.minimum(xv, vel_bound(np.abs(th1).max(axis=1), lim.ang_speed * margin))
+    xv = np.minimum(xv, vel_bound(angr, path.feed_ang_rad_s[idx] * lim.speed_scale * FEED_MARGIN))
+    xv = np.minimum(xv, vel_bound(np.abs(th1).max(axis=1), lim.ang_speed * FEED_MARGIN))
     A[:, K:K + 4:2], A[:, K + 1:K + 4:2] = th1, -th1
     B[:, K:K + 4:2], B[:, K + 1:K + 4:2] = th2, -th2
     C[:, K:K + 4] = lim.ang_accel * margin
@@ -300,7 +309,7 @@ class GridProblem:
 
     For interval i with ``uddot = w``: ``A[i] w + B[i] x_i <= C[i]``; rows of its start, middle
     and end (where ``x = x_i + du_i w`` and ``x_i + 2 du_i w`` are substituted), and the speed
-    bound at the middle. ``xmax`` (N,) bounds ``x`` at the nodes.
+    bounds at the middle and the quarters. ``xmax`` (N,) bounds ``x`` at the nodes.
     """
 
     u: np.ndarray
@@ -331,12 +340,33 @@ def _interval_rows(path: Path, ua: np.ndarray, ub: np.ndarray, idx: np.ndarray, 
     src[:-1] = np.arange(1, n)
     src[e] = 2 * n + np.arange(e.size)
     end = _Rows(allp.A[src], allp.B[src], allp.C[src], allp.xv[src])
+    # The feed and Cartesian speed bounds at the quarters too: |X'| varies along a blend, and
+    # these bounds are planned without a margin.
+    q1 = _feed_bound(path, ua + 0.25 * du, idx, lim)
+    q3 = _feed_bound(path, ua + 0.75 * du, idx, lim)
     # x is linear in u over an interval: x(mid) = x_i + du w, x(end) = x_i + 2 du w.
     d = du[:, None]
-    A = np.concatenate([start.A, midp.A + d * midp.B, end.A + 2.0 * d * end.B, d], axis=1)
-    B = np.concatenate([start.B, midp.B, end.B, np.ones_like(d)], axis=1)
-    C = np.concatenate([start.C, midp.C, end.C, midp.xv[:, None]], axis=1)
+    one = np.ones_like(d)
+    A = np.concatenate([start.A, midp.A + d * midp.B, end.A + 2.0 * d * end.B, d, 0.5 * d, 1.5 * d], axis=1)
+    B = np.concatenate([start.B, midp.B, end.B, one, one, one], axis=1)
+    C = np.concatenate([start.C, midp.C, end.C, midp.xv[:, None], q1[:, None], q3[:, None]], axis=1)
     return A, B, C, start.xv, end.xv
+
+
+def _feed_bound(path: Path, u: np.ndarray, idx: np.ndarray, lim: Limits) -> np.ndarray:
+    """Bound on x from the feed and the Cartesian and angular speeds alone at points u (n,)."""
+    _, D1, _ = _evaluate_on(path, u, idx)
+    sp = np.sqrt(np.einsum("ij,ij->i", D1[:, :3], D1[:, :3]))
+    ang = np.sqrt(np.einsum("ij,ij->i", D1[:, 3:], D1[:, 3:]))
+    vt = np.minimum(path.feed_tip_m_s[idx] * lim.speed_scale, lim.tip_speed) * FEED_MARGIN
+    va = path.feed_ang_rad_s[idx] * lim.speed_scale * FEED_MARGIN
+    with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+        b = np.where(sp > 0, (vt / np.maximum(sp, 1e-300)) ** 2, np.inf)
+        b = np.minimum(b, np.where(ang > 0, (va / np.maximum(ang, 1e-300)) ** 2, np.inf))
+        b = np.minimum(b, np.where(np.abs(D1[:, 3:]).max(axis=1) > 0,
+                                   (lim.ang_speed * FEED_MARGIN / np.maximum(np.abs(D1[:, 3:]).max(axis=1), 1e-300)) ** 2,
+                                   np.inf))
+    return b
 
 
 def _node_bounds(xv_start: np.ndarray, xv_end: np.ndarray) -> np.ndarray:
@@ -351,7 +381,7 @@ def build_problem(path: Path, u: np.ndarray, kin: Kinematics | None, lim: Limits
     """The constraints of every interval of the grid u (N,)."""
     idx = path.locate(0.5 * (u[:-1] + u[1:]))
     A, B, C, xs, xe = _interval_rows(path, u[:-1], u[1:], idx, kin, lim, margin)
-    prob = GridProblem(u, np.diff(u), A, B, C, _node_bounds(xs, xe), A.shape[1] // 3)
+    prob = GridProblem(u, np.diff(u), A, B, C, _node_bounds(xs, xe), (A.shape[1] - 3) // 3)
     prob.xv_start, prob.xv_end = xs, xe
     return prob
 
@@ -679,6 +709,8 @@ def _sample_times(t0: float, duration: float, rate_hz: float) -> np.ndarray:
     return np.arange(k0, max(k1, k0)) / rate_hz - t0
 
 
+#: Relative round-off allowed over a limit at a sample (the same as the output checks').
+CHECK_SLACK = 1e-9
 #: Samples per block when checking a stretch (bounded memory on long stretches).
 CHECK_BLOCK = 65536
 #: A stretch of at most this many samples keeps its checked samples for the output (about
@@ -717,7 +749,7 @@ def check_samples(ps: PlannedStretch, t0: float, rate_hz: float, kin: Kinematics
         for k, v in r.items():
             peak[k] = max(peak.get(k, 0.0), float(v.max()))
         worst = np.maximum.reduce(list(r.values()))
-        bad = worst > 1.0
+        bad = worst > 1.0 + CHECK_SLACK
         if bad.any():
             bad_t.append(t[bad])
             bad_w.append(worst[bad])
@@ -812,7 +844,7 @@ def _gamma_scale(ps: PlannedStretch, kin: Kinematics, lim: Limits, rate_hz: floa
         if chk is None:
             chk = check_samples(ps, t0, rate_hz, kin, lim, joints)
         gamma = chk.gamma()
-        if not gamma > 1.0:
+        if not gamma > 1.0 + CHECK_SLACK:
             ps.samples = chk.samples  # checked at exactly the final law's samples
             return
         gamma = gamma * (1.0 + 1e-9) + 1e-12

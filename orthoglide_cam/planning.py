@@ -45,8 +45,8 @@ ACCEL_POLYGON_EDGES = 8
 #: to absorb what varies between grid points; samples are then checked against the full limits.
 PLAN_MARGIN = 0.998
 #: And to this fraction of the programmed feed and the Cartesian speeds: what is left between
-#: collocation points on a blend is a few parts in 100,000.
-FEED_MARGIN = 0.9999
+#: collocation points on a blend is a few parts in 10,000.
+FEED_MARGIN = 0.9995
 #: Grid spacing along u [m] and the fewest intervals per primitive kind.
 GRID_STEP_M = 2e-3
 MIN_INTERVALS = {PrimKind.LINE: 2, PrimKind.ARC: 4, PrimKind.BLEND: 6}

@@ -234,10 +234,8 @@ def run(program, machine: Machine, settings: Settings = Settings(),
     buf: list[np.ndarray] = []
     buffered = 0
 
-    def emit(rows: np.ndarray):
+    def emit_rows(rows: np.ndarray):
         nonlocal buffered
-        if sink is None:
-            return
         buf.append(rows)
         buffered += rows.shape[0]
         if buffered >= CHUNK_SAMPLES:
@@ -249,6 +247,8 @@ def run(program, machine: Machine, settings: Settings = Settings(),
             sink(np.concatenate(buf))
         buf.clear()
         buffered = 0
+
+    emit = emit_rows if sink is not None else None
 
     t0 = 0.0
     planned: list[PlannedStretch] = []
@@ -396,6 +396,8 @@ def _emit_rows(t, lines, X, V, A, kin, checks, emit, feed, cutting, ratios=None,
         def ratios(sel, V=V, A=A, qd=qd, qdd=qdd):
             return _ratios(V[sel], A[sel], qd[sel], qdd[sel], checks, lim)
     checks.add(t, lines, X, V, A, sol, qd, qdd, feed, cutting, ratios, in_blend)
+    if emit is None:  # checking only: no table
+        return
     rows = np.empty((n, 32))
     rows[:, 0] = t
     rows[:, 1] = lines

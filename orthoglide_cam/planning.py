@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import _topp_kernel
 from .kinematics import Kinematics
 from .path import Path, PrimKind, Stretch, StretchKind
 
@@ -307,7 +308,8 @@ def _evaluate_on(path: Path, u: np.ndarray, idx: np.ndarray):
 class GridProblem:
     """Constraints of the intervals of a grid, in terms of the interval's start ``x_i``.
 
-    For interval i with ``uddot = w``: ``A[i] w + B[i] x_i <= C[i]``; rows of its start, middle
+    For interval i with ``uddot = w``: ``A w + B x_i <= C`` for the rows ``ptr[i]:ptr[i + 1]`` of
+    the compressed arrays: the rows that can bind (:func:`_compact_rows`) of its start, middle
     and end (where ``x = x_i + du_i w`` and ``x_i + 2 du_i w`` are substituted), and the speed
     bounds at the middle and the quarters. ``xmax`` (N,) bounds ``x`` at the nodes.
     """
@@ -318,9 +320,10 @@ class GridProblem:
     B: np.ndarray
     C: np.ndarray
     xmax: np.ndarray
-    n_rows_point: int
-    xv_start: np.ndarray | None = None  #: speed bound at each interval's start (for refinement)
-    xv_end: np.ndarray | None = None  #: and at its end
+    ptr: np.ndarray  #: (N,) interval i's rows are A[ptr[i]:ptr[i + 1]] (B, C alike)
+    xv_start: np.ndarray  #: speed bound at each interval's start (for refinement)
+    xv_end: np.ndarray  #: and at its end
+    mvc: np.ndarray  #: the acceleration's speed limit at each interval's start
 
 
 def _interval_rows(path: Path, ua: np.ndarray, ub: np.ndarray, idx: np.ndarray, kin, lim: Limits, margin: float):
@@ -377,13 +380,118 @@ def _node_bounds(xv_start: np.ndarray, xv_end: np.ndarray) -> np.ndarray:
     return xmax
 
 
+#: Intervals whose constraints are built at a time (bounds the temporaries).
+ROW_BLOCK = 8192
+#: "auto": the compiled kernels where numba is installed; "numpy": the reference everywhere.
+ENGINE = "auto"
+
+
 def build_problem(path: Path, u: np.ndarray, kin: Kinematics | None, lim: Limits, margin: float) -> GridProblem:
-    """The constraints of every interval of the grid u (N,)."""
+    """The constraints of every interval of the grid u (N,), compacted (see :func:`_compact_rows`)."""
     idx = path.locate(0.5 * (u[:-1] + u[1:]))
-    A, B, C, xs, xe = _interval_rows(path, u[:-1], u[1:], idx, kin, lim, margin)
-    prob = GridProblem(u, np.diff(u), A, B, C, _node_bounds(xs, xe), (A.shape[1] - 3) // 3)
-    prob.xv_start, prob.xv_end = xs, xe
-    return prob
+    A, B, C, ptr, xs, xe, mvc = _rows_in_blocks(path, u[:-1], u[1:], idx, kin, lim, margin)
+    xmax = _node_bounds(xs, xe)
+    xmax[:-1] = np.minimum(xmax[:-1], mvc)
+    return GridProblem(u, np.diff(u), A, B, C, xmax, ptr, xs, xe, mvc)
+
+
+def _rows_in_blocks(path, ua, ub, idx, kin, lim, margin):
+    """:func:`_interval_rows` then :func:`_compact_rows`, block by block, into compressed rows:
+    interval i's rows are ``A[ptr[i]:ptr[i + 1]]`` (B, C alike). Returns A, B, C, ptr and the
+    speed bounds at each interval's start and end and its acceleration's speed limit."""
+    n = ua.size
+    xs, xe, mvc = np.empty(n), np.empty(n), np.empty(n)
+    counts = np.zeros(n, np.int64)
+    flat: list[list[np.ndarray]] = [[], [], []]
+    compact = _topp_kernel.compact if (_topp_kernel.compact is not None and ENGINE != "numpy") else _compact_rows
+    for a in range(0, n, ROW_BLOCK):
+        b = min(n, a + ROW_BLOCK)
+        A, B, C, xs[a:b], xe[a:b] = _interval_rows(path, ua[a:b], ub[a:b], idx[a:b], kin, lim, margin)
+        Ac, Bc, Cc, mvc[a:b], counts[a:b] = compact(A, B, C, xs[a:b], xe[a:b], ub[a:b] - ua[a:b])
+        live = np.arange(Ac.shape[1])[None, :] < counts[a:b, None]
+        for k, M in enumerate((Ac, Bc, Cc)):
+            flat[k].append(M[live])
+    ptr = np.concatenate([[0], np.cumsum(counts)])
+    A, B, C = (np.concatenate(f) if f else np.zeros(0) for f in flat)
+    return A, B, C, ptr, xs, xe, mvc
+
+
+def dense_rows(prob: "GridProblem"):
+    """The compressed rows of a problem as dense (n, width) arrays, padded with ``0 <= 1``."""
+    counts = np.diff(prob.ptr)
+    width = max(int(counts.max(initial=0)), 1)
+    live = np.arange(width)[None, :] < counts[:, None]
+    out = []
+    for M, fill in ((prob.A, 0.0), (prob.B, 0.0), (prob.C, 1.0)):
+        D = np.full((counts.size, width), fill)
+        D[live] = M
+        out.append(D)
+    return out
+
+
+def _compact_rows(A, B, C, xv_start, xv_end, du):
+    """Keep only the rows that can bind, and fold what the rest imply into a speed bound.
+
+    Rows with no ``uddot`` term bound ``x`` directly; the largest ``x`` with a non-empty
+    ``uddot`` interval (the acceleration's speed limit) is computed here once. Of the others, a
+    row is kept where it may be on the envelope that a pass reads: the upper rows' minimum of
+    ``c - b x`` over the interval's start speeds ``x in [0, xv_start]`` (the forward pass and the
+    speed limit), the lower rows' maximum of it there (the speed limit), and the lower rows'
+    bound on ``x`` as a function of the next node's ``K in [0, xv_end]`` (the backward pass).
+    Exact: the envelopes are unchanged on those ranges (see :func:`_keep_envelope`). Returns the
+    kept rows, padded with the inert row ``0 <= 1``, the speed limit per interval, and the count
+    of rows kept per interval.
+    """
+    n, R = A.shape
+    tiny = 1e-12
+    upper, lower = A > tiny, A < -tiny
+    flat = ~(upper | lower)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xflat = np.where(flat & (B > 0), C / np.where(B > 0, B, 1.0), np.inf).min(axis=1) if R else np.full(n, np.inf)
+        den = np.where(flat, 1.0, A)
+        c, b = C / den, B / den
+    xhi = np.minimum(np.minimum(xv_start, xflat), 1e6)
+    cu, bu = np.where(upper, c, np.inf), np.where(upper, b, 0.0)
+    cl, bl = np.where(lower, c, -np.inf), np.where(lower, b, 0.0)
+    mvc = xflat.copy()
+    x1 = xhi[:, None]
+    infeasible = (cl - bl * x1).max(axis=1, initial=-np.inf) > (cu - bu * x1).min(axis=1, initial=np.inf)
+    if infeasible.any():
+        sel = np.flatnonzero(infeasible)
+        mvc[sel] = np.minimum(mvc[sel], _mvc(cu[sel], bu[sel], cl[sel], bl[sel], xhi[sel]))
+    keep = _envelope_mask(cu, cu - bu * x1) & upper
+    keep |= _envelope_mask(-cl, -(cl - bl * x1)) & lower
+    two = 2.0 * du[:, None]
+    alpha = 1.0 - two * bl
+    ok = lower & (alpha > 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        G = np.where(ok, 1.0 / np.where(ok, alpha, 1.0), 0.0)
+        H = np.where(ok, two * cl / np.where(ok, alpha, 1.0), -np.inf)
+    k1 = np.minimum(xv_end, 1e6)[:, None]
+    keep |= _envelope_mask(-H, G * k1 - H) & ok
+    width = max(int(keep.sum(axis=1).max(initial=0)), 1)
+    order = np.argsort(~keep, axis=1, kind="stable")[:, :width]
+    rows = np.arange(n)[:, None]
+    live = keep[rows, order]
+    Ac = np.where(live, A[rows, order], 0.0)
+    Bc = np.where(live, B[rows, order], 0.0)
+    Cc = np.where(live, C[rows, order], 1.0)
+    return Ac, Bc, Cc, mvc, keep.sum(axis=1)
+
+
+def _envelope_mask(f0, f1):
+    """Columns that may give the minimum of linear functions taking f0, f1 at an interval's ends."""
+    n, r = f0.shape
+    if r == 0 or n == 0:
+        return np.zeros((n, r), bool)
+    rows = np.arange(n)
+    a, b = np.argmin(f0, axis=1), np.argmin(f1, axis=1)
+    with np.errstate(invalid="ignore"):
+        keep = (f1 <= f1[rows, a][:, None]) & (f0 <= f0[rows, b][:, None])
+    keep &= np.isfinite(f0) | np.isfinite(f1)
+    keep[rows, a] |= np.isfinite(f0[rows, a]) | np.isfinite(f1[rows, a])
+    keep[rows, b] |= np.isfinite(f0[rows, b]) | np.isfinite(f1[rows, b])
+    return keep
 
 
 #: Where a ramp is cut short by a grid interval, that interval is split at these fractions of its
@@ -416,7 +524,7 @@ def refine_problem(prob: GridProblem, x: np.ndarray, path: Path, kin, lim: Limit
     sub = np.concatenate([ua[:, None], new_nodes, (ua + du)[:, None]], axis=1)  # (k, 5)
     sa, sb = sub[:, :-1].ravel(), sub[:, 1:].ravel()
     owner = path.locate(0.5 * (prob.u[iv] + prob.u[iv + 1]))
-    A2, B2, C2, xs2, xe2 = _interval_rows(path, sa, sb, np.repeat(owner, 4), kin, lim, margin)
+    A2, B2, C2, ptr2, xs2, xe2, mvc2 = _rows_in_blocks(path, sa, sb, np.repeat(owner, 4), kin, lim, margin)
     # splice: interval i becomes 4 intervals
     n_iv = prob.du.size
     reps = np.ones(n_iv, np.int64)
@@ -424,24 +532,29 @@ def refine_problem(prob: GridProblem, x: np.ndarray, path: Path, kin, lim: Limit
     pos = np.concatenate([[0], np.cumsum(reps)])  # start position of each old interval
     total = int(pos[-1])
     keep = ~split
-    A = np.empty((total, prob.A.shape[1]))
-    B = np.empty_like(A)
-    C = np.empty_like(A)
-    xs = np.empty(total)
-    xe = np.empty(total)
     old_pos = pos[:-1][keep]
-    A[old_pos], B[old_pos], C[old_pos] = prob.A[keep], prob.B[keep], prob.C[keep]
-    xs[old_pos], xe[old_pos] = prob.xv_start[keep], prob.xv_end[keep]
     new_pos = (pos[:-1][iv][:, None] + np.arange(4)).ravel()
-    A[new_pos], B[new_pos], C[new_pos] = A2, B2, C2
-    xs[new_pos], xe[new_pos] = xs2, xe2
+    xs, xe, mvc = np.empty(total), np.empty(total), np.empty(total)
+    xs[old_pos], xe[old_pos], mvc[old_pos] = prob.xv_start[keep], prob.xv_end[keep], prob.mvc[keep]
+    xs[new_pos], xe[new_pos], mvc[new_pos] = xs2, xe2, mvc2
+    # rows: gather each output interval's segment from the old or the new compressed arrays
+    n_old_rows = prob.A.size
+    seg_start = np.empty(total, np.int64)
+    seg_len = np.empty(total, np.int64)
+    seg_start[old_pos], seg_len[old_pos] = prob.ptr[:-1][keep], np.diff(prob.ptr)[keep]
+    seg_start[new_pos], seg_len[new_pos] = n_old_rows + ptr2[:-1], np.diff(ptr2)
+    ptr = np.concatenate([[0], np.cumsum(seg_len)])
+    src = np.arange(ptr[-1]) - np.repeat(ptr[:-1], seg_len) + np.repeat(seg_start, seg_len)
+    A = np.concatenate([prob.A, A2])[src]
+    B = np.concatenate([prob.B, B2])[src]
+    C = np.concatenate([prob.C, C2])[src]
     u = np.empty(total + 1)
     u[pos[:-1][keep]] = prob.u[:-1][keep]
     u[new_pos] = sa
     u[-1] = prob.u[-1]
-    out = GridProblem(u, np.diff(u), A, B, C, _node_bounds(xs, xe), prob.n_rows_point)
-    out.xv_start, out.xv_end = xs, xe
-    return out
+    xmax = _node_bounds(xs, xe)
+    xmax[:-1] = np.minimum(xmax[:-1], mvc)
+    return GridProblem(u, np.diff(u), A, B, C, xmax, ptr, xs, xe, mvc)
 
 
 def topp(prob: GridProblem, x_start: float = 0.0, x_end: float = 0.0, scale: np.ndarray | None = None,
@@ -453,22 +566,22 @@ def topp(prob: GridProblem, x_start: float = 0.0, x_end: float = 0.0, scale: np.
     numba kernel of ``_topp_kernel``), "numpy" (the reference), or "auto" (compiled if numba is
     installed). Both give the same result to round-off.
     """
-    from . import _topp_kernel
-
     du = prob.du
     A, B, C = prob.A, prob.B, prob.C
     xmax = prob.xmax.copy()
     if scale is not None:
-        C = C * scale[:, None]
+        C = C * np.repeat(scale, np.diff(prob.ptr))
         s2 = scale**2
         xmax[:-1] = np.minimum(xmax[:-1], prob.xmax[:-1] * s2)
         xmax[1:] = np.minimum(xmax[1:], prob.xmax[1:] * s2)
+    if engine == "auto" and ENGINE == "numpy":
+        engine = "numpy"
     if engine == "compiled" or (engine == "auto" and _topp_kernel.kernel is not None):
         if _topp_kernel.kernel is None:
             raise RuntimeError("the compiled planner needs numba")
-        return _topp_kernel.kernel(np.ascontiguousarray(A), np.ascontiguousarray(B), np.ascontiguousarray(C),
-                                   du, xmax, float(x_start), float(x_end))
-    return _topp_numpy(du, A, B, C, xmax, x_start, x_end)
+        return _topp_kernel.kernel(A, B, C, prob.ptr, du, xmax, float(x_start), float(x_end))
+    Ad, Bd, Cd = dense_rows(GridProblem(prob.u, du, A, B, C, xmax, prob.ptr, prob.xv_start, prob.xv_end, prob.mvc))
+    return _topp_numpy(du, Ad, Bd, Cd, xmax, x_start, x_end)
 
 
 def _topp_numpy(du, A, B, C, xmax, x_start, x_end) -> np.ndarray:

@@ -11,8 +11,8 @@ from orthoglide_cam import _topp_kernel
 from orthoglide_cam.gcode import read_program
 from orthoglide_cam.kinematics import Kinematics
 from orthoglide_cam.path import PathBuilder, StretchKind
-from orthoglide_cam.planning import (GridLaw, Limits, PlannedStretch, QuinticLaw, build_problem, check_samples,
-                                     make_grid, quintic_duration, topp)
+from orthoglide_cam.planning import (GridLaw, Limits, PlannedStretch, QuinticLaw, _interval_rows, _node_bounds,
+                                     build_problem, check_samples, make_grid, quintic_duration, topp)
 from programs import zigzag
 
 
@@ -72,17 +72,28 @@ def test_compiled_kernel_equals_reference(machine):
     assert a.max() > 0
 
 
+def _full_rows(st, machine, u):
+    """Every row of every interval, before compaction (what the compacted rows must imply)."""
+    kin = Kinematics(machine.leg_length_m, st.tool_length_m)
+    idx = st.path.locate(0.5 * (u[:-1] + u[1:]))
+    A, B, C, xs, xe = _interval_rows(st.path, u[:-1], u[1:], idx, kin, Limits.from_machine(machine), 1.0)
+    return A, B, C, _node_bounds(xs, xe)
+
+
 def test_topp_respects_limits_at_the_grid(machine):
-    """At every grid interval, the planned (w, x_i) satisfy every row (start, middle, end)."""
+    """At every grid interval, the planned (w, x_i) satisfy every row (start, middle, quarters,
+    end) of the full set, not only the compacted rows the planner keeps."""
     st = _run_stretch(machine)
     kin = Kinematics(machine.leg_length_m, st.tool_length_m)
     u = make_grid(st.path)
     prob = build_problem(st.path, u, kin, Limits.from_machine(machine), 1.0)
+    assert prob.A.size < 0.5 * (u.size - 1) * 70  # compaction keeps a fraction of the rows
     x = topp(prob)
+    A, B, C, xmax = _full_rows(st, machine, u)
     w = np.diff(x) / (2 * np.diff(u))
-    lhs = prob.A * w[:, None] + prob.B * x[:-1, None]
-    assert np.all(lhs <= prob.C * (1 + 1e-7) + 1e-9)
-    assert np.all(x <= prob.xmax * (1 + 1e-9) + 1e-15)
+    lhs = A * w[:, None] + B * x[:-1, None]
+    assert np.all(lhs <= C * (1 + 1e-7) + 1e-9)
+    assert np.all(x <= xmax * (1 + 1e-9) + 1e-15)
     assert x[0] == 0 and x[-1] == 0
 
 
@@ -99,9 +110,26 @@ def test_topp_is_optimal_against_a_slower_law(machine):
     i = int(np.argmax(x))
     x2 = x.copy()
     x2[i] *= 1.05
+    A, B, C, xmax = _full_rows(st, machine, u)
     w = np.diff(x2) / (2 * np.diff(u))
-    lhs = prob.A * w[:, None] + prob.B * x2[:-1, None]
-    assert np.any(lhs > prob.C * (1 + 1e-9)) or np.any(x2 > prob.xmax * (1 + 1e-9))
+    lhs = A * w[:, None] + B * x2[:-1, None]
+    assert np.any(lhs > C * (1 + 1e-9)) or np.any(x2 > xmax * (1 + 1e-9))
+
+
+def test_compaction_is_exact(machine):
+    """The law planned on the compacted rows equals the law planned on all of them."""
+    from orthoglide_cam import planning
+
+    st = _run_stretch(machine)
+    u = make_grid(st.path)
+    prob = build_problem(st.path, u, Kinematics(machine.leg_length_m, st.tool_length_m),
+                         Limits.from_machine(machine), 0.998)
+    A, B, C, xmax = _full_rows(st, machine, u)
+    kin = Kinematics(machine.leg_length_m, st.tool_length_m)
+    idx = st.path.locate(0.5 * (u[:-1] + u[1:]))
+    A, B, C, xs, xe = _interval_rows(st.path, u[:-1], u[1:], idx, kin, Limits.from_machine(machine), 0.998)
+    full = planning._topp_numpy(np.diff(u), A, B, C, _node_bounds(xs, xe), 0.0, 0.0)
+    np.testing.assert_allclose(topp(prob), full, rtol=1e-10, atol=1e-15)
 
 
 def test_every_sample_within_limits_after_planning(machine):

@@ -5,7 +5,8 @@
 
 Stages, in one process after imports and a warm-up run (numba's kernel compiled and cached):
 read (G-code to moves), path (moves, arcs, blends), plan (time laws, every controller sample
-checked), output (samples projected, checked, summarized), and writing the csv table. ``check``
+checked), output (samples projected, checked, summarized), and whole conversions writing a csv,
+npz or mat table (rows per second end to end). ``check``
 is read + path + plan + output without a table: the issue's comparison is with pygcode's
 ``Line`` + ``Machine`` (axes XYZAB) on the same file, without any planning.
 """
@@ -66,10 +67,11 @@ def stages(path: Path, planner: str) -> dict[str, float]:
     out["output"] = out["run (path+plan+output)"] - out["path"] - out["plan"]
     out["check (read+run)"] = out["read"] + out["run (path+plan+output)"]
     with tempfile.TemporaryDirectory() as d:
-        t = time.perf_counter()
-        with open_table_writer(Path(d) / "t.csv", "csv") as w:
-            run(prog, m, Settings(planner=planner), sink=w.write)
-        out["convert to csv (read excluded)"] = time.perf_counter() - t
+        for fmt in ("csv", "npz", "mat"):
+            t = time.perf_counter()
+            with open_table_writer(Path(d) / f"t.{fmt}", fmt) as w:
+                run(prog, m, Settings(planner=planner), sink=w.write)
+            out[f"convert to {fmt} (read excluded)"] = time.perf_counter() - t
     out["samples"] = res.summary["samples"]
     out["moves"] = len(prog)
     return out
@@ -94,6 +96,9 @@ def main(argv=None) -> int:
     for k, v in best.items():
         print(f"{k:34s} {v:9.3f} {v / n * 1e3 * 1e3:12.1f} ms")
     print(f"{'pygcode parse only (baseline)':34s} {py:9.3f} {py / n * 1e6:12.1f} ms")
+    for fmt in ("csv", "npz", "mat"):
+        v = best[f"convert to {fmt} (read excluded)"]
+        print(f"end to end, {fmt}: {samples / v:,.0f} rows/s")
     ratio = best["check (read+run)"] / py
     print(f"check / pygcode parse: {ratio:.2f} ({'faster' if ratio < 1 else 'SLOWER'} than merely parsing with pygcode)")
     return 0

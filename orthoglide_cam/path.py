@@ -106,13 +106,16 @@ class Path:
         idx = np.searchsorted(self.u0, u, side="right") - 1
         return np.clip(idx, 0, len(self) - 1)
 
-    def evaluate(self, u) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def evaluate(self, u, idx: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Pose ``X`` (n, 5) and its derivatives ``X'``, ``X''`` with respect to ``u`` at u (n,).
 
-        Derivatives are in metric units: pose units per metre of ``u``.
+        Derivatives are in metric units: pose units per metre of ``u``. ``idx`` (n,) names the
+        primitive of each point (a point on a boundary then takes the side asked for); by
+        default the one that holds it (:meth:`locate`).
         """
         u = np.atleast_1d(np.asarray(u, dtype=float))
-        idx = self.locate(u)
+        if idx is None:
+            idx = self.locate(u)
         s = self.s0[idx] + (u - self.u0[idx])
         n = u.shape[0]
         X = np.empty((n, 5))

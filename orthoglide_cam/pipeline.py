@@ -16,6 +16,7 @@ import numpy as np
 
 from .kinematics import Kinematics, UnreachableError
 from .machine import JOINT_NAMES, Machine, machine_to_dict
+from .output import COLUMNS  # the table contract lives with the writers
 from .path import PathBuilder, PrimKind, StretchKind
 from .planning import Limits, PlannedStretch, plan_stretch, sample_stretch
 
@@ -32,15 +33,6 @@ FEED_ADHERENCE_SHARE = 0.99
 #: Relative slack on speed and acceleration limits when checking samples (round-off).
 LIMIT_SLACK = 1e-9
 
-COLUMNS = (
-    "t_s", "line",
-    "x_m", "y_m", "z_m", "alpha_rad", "beta_rad",
-    "x_dot_m_s", "y_dot_m_s", "z_dot_m_s", "alpha_dot_rad_s", "beta_dot_rad_s",
-    "x_ddot_m_s2", "y_ddot_m_s2", "z_ddot_m_s2", "alpha_ddot_rad_s2", "beta_ddot_rad_s2",
-    "theta1_rad", "theta2_rad", "rho1_m", "rho2_m", "rho3_m",
-    "theta1_dot_rad_s", "theta2_dot_rad_s", "rho1_dot_m_s", "rho2_dot_m_s", "rho3_dot_m_s",
-    "theta1_ddot_rad_s2", "theta2_ddot_rad_s2", "rho1_ddot_m_s2", "rho2_ddot_m_s2", "rho3_ddot_m_s2",
-)  # fmt: skip
 
 
 @dataclass(frozen=True)

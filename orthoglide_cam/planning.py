@@ -240,7 +240,7 @@ def _point_rows(path: Path, u: np.ndarray, idx: np.ndarray, kin: Kinematics | No
     for safety would lose to the paper's on feed-bound programs); samples over any limit are
     repaired after the check.
     """
-    X, D1, D2 = _evaluate_on(path, u, idx)
+    X, D1, D2 = path.evaluate(u, idx)
     n = u.shape[0]
     K = ACCEL_POLYGON_EDGES
     R = K + 4 + (10 if kin is not None else 0)
@@ -287,21 +287,6 @@ def _point_rows(path: Path, u: np.ndarray, idx: np.ndarray, kin: Kinematics | No
         C[:, j0::2] = lim.joint_accel * margin
         C[:, j0 + 1::2] = lim.joint_accel * margin
     return _Rows(A, B, C, xv)
-
-
-def _evaluate_on(path: Path, u: np.ndarray, idx: np.ndarray):
-    """Path.evaluate with the primitive given (so a node on a boundary takes a chosen side)."""
-    s = path.s0[idx] + (u - path.u0[idx])
-    n = u.shape[0]
-    X = np.empty((n, 5))
-    D1 = np.empty((n, 5))
-    D2 = np.empty((n, 5))
-    kinds = path.kind[idx]
-    for kind, fn in ((PrimKind.LINE, path._lines), (PrimKind.ARC, path._arcs), (PrimKind.BLEND, path._blends)):
-        m = kinds == kind
-        if m.any():
-            X[m], D1[m], D2[m] = fn(path.ref[idx[m]], s[m])
-    return X, D1, D2
 
 
 @dataclass
@@ -358,7 +343,7 @@ def _interval_rows(path: Path, ua: np.ndarray, ub: np.ndarray, idx: np.ndarray, 
 
 def _feed_bound(path: Path, u: np.ndarray, idx: np.ndarray, lim: Limits) -> np.ndarray:
     """Bound on x from the feed and the Cartesian and angular speeds alone at points u (n,)."""
-    _, D1, _ = _evaluate_on(path, u, idx)
+    _, D1, _ = path.evaluate(u, idx)
     sp = np.sqrt(np.einsum("ij,ij->i", D1[:, :3], D1[:, :3]))
     ang = np.sqrt(np.einsum("ij,ij->i", D1[:, 3:], D1[:, 3:]))
     vt = np.minimum(path.feed_tip_m_s[idx] * lim.speed_scale, lim.tip_speed) * FEED_MARGIN
@@ -783,7 +768,7 @@ def sample_stretch(ps: PlannedStretch, t_local: np.ndarray):
         return X, z, z.copy(), np.full(n, st.line, dtype=np.int64), np.zeros(n, dtype=np.int64)
     u, ud, udd = ps.law.sample(t_local)
     idx = st.path.locate(u)
-    X, D1, D2 = _evaluate_on(st.path, u, idx)
+    X, D1, D2 = st.path.evaluate(u, idx)
     V = D1 * ud[:, None]
     Acc = D1 * udd[:, None] + D2 * (ud * ud)[:, None]
     return X, V, Acc, st.path.line[idx], idx

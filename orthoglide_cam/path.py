@@ -46,7 +46,7 @@ class StretchKind(IntEnum):
 
 
 #: Blends are sampled at this many points to measure their deviation and curvature.
-_BLEND_PROBE = 33
+_BLEND_PROBE = 17
 #: A corner turning by more than this (rad) is a reversal: no blend, the run stops there.
 REVERSAL_ANGLE_RAD = math.radians(175.0)
 #: A corner turning by less than this (rad) is tangent: no blend needed.

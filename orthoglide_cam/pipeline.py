@@ -34,7 +34,6 @@ FEED_ADHERENCE_SHARE = 0.99
 LIMIT_SLACK = 1e-9
 
 
-
 @dataclass(frozen=True)
 class Settings:
     """Options of a conversion. Units in the names; ``rate_hz=None`` takes the machine's."""

@@ -231,6 +231,11 @@ class _Rows:
     xv: np.ndarray
 
 
+def _rowmax(a: np.ndarray) -> np.ndarray:
+    """Largest of each row of a narrow (n, k) array (faster than ``max(axis=1)`` for small k)."""
+    return np.maximum.reduce([a[:, j] for j in range(a.shape[1])]) if a.shape[1] else np.zeros(a.shape[0])
+
+
 def _point_rows(path: Path, u: np.ndarray, idx: np.ndarray, kin: Kinematics | None, lim: Limits,
                 margin: float) -> _Rows:
     """The constraints at points u (n,) of primitives idx (n,).
@@ -271,7 +276,7 @@ def _point_rows(path: Path, u: np.ndarray, idx: np.ndarray, kin: Kinematics | No
     th1, th2 = D1[:, 3:], D2[:, 3:]
     angr = np.sqrt(np.einsum("ij,ij->i", th1, th1))
     xv = np.minimum(xv, vel_bound(angr, path.feed_ang_rad_s[idx] * lim.speed_scale * FEED_MARGIN))
-    xv = np.minimum(xv, vel_bound(np.abs(th1).max(axis=1), lim.ang_speed * FEED_MARGIN))
+    xv = np.minimum(xv, vel_bound(_rowmax(np.abs(th1)), lim.ang_speed * FEED_MARGIN))
     A[:, K:K + 4:2], A[:, K + 1:K + 4:2] = th1, -th1
     B[:, K:K + 4:2], B[:, K + 1:K + 4:2] = th2, -th2
     C[:, K:K + 4] = lim.ang_accel * margin
@@ -280,7 +285,8 @@ def _point_rows(path: Path, u: np.ndarray, idx: np.ndarray, kin: Kinematics | No
         jm = kin.joint_motion(X, D1, D2)
         with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
             r = np.abs(jm.qdot) / (lim.joint_speed * margin)
-            xv = np.minimum(xv, np.where(r.max(axis=1) > 0, 1.0 / np.maximum(r.max(axis=1), 1e-300) ** 2, np.inf))
+            rm = _rowmax(r)
+            xv = np.minimum(xv, np.where(rm > 0, 1.0 / np.maximum(rm, 1e-300) ** 2, np.inf))
         j0 = K + 4
         A[:, j0::2], A[:, j0 + 1::2] = jm.qdot, -jm.qdot
         B[:, j0::2], B[:, j0 + 1::2] = jm.qddot, -jm.qddot
@@ -351,9 +357,8 @@ def _feed_bound(path: Path, u: np.ndarray, idx: np.ndarray, lim: Limits) -> np.n
     with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
         b = np.where(sp > 0, (vt / np.maximum(sp, 1e-300)) ** 2, np.inf)
         b = np.minimum(b, np.where(ang > 0, (va / np.maximum(ang, 1e-300)) ** 2, np.inf))
-        b = np.minimum(b, np.where(np.abs(D1[:, 3:]).max(axis=1) > 0,
-                                   (lim.ang_speed * FEED_MARGIN / np.maximum(np.abs(D1[:, 3:]).max(axis=1), 1e-300)) ** 2,
-                                   np.inf))
+        am = _rowmax(np.abs(D1[:, 3:]))
+        b = np.minimum(b, np.where(am > 0, (lim.ang_speed * FEED_MARGIN / np.maximum(am, 1e-300)) ** 2, np.inf))
     return b
 
 
@@ -789,12 +794,12 @@ def sample_ratios(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, lim:
     out["tip_speed"] = norm(V[:, :3]) / feed
     out["tip_accel"] = norm(Acc[:, :3]) * (1.0 / lim.tip_accel)
     out["ang_feed"] = norm(V[:, 3:]) / (path.feed_ang_rad_s[idx] * lim.speed_scale)
-    out["ang_speed"] = np.abs(V[:, 3:]).max(axis=1) / lim.ang_speed
-    out["ang_accel"] = np.abs(Acc[:, 3:]).max(axis=1) / lim.ang_accel
+    out["ang_speed"] = _rowmax(np.abs(V[:, 3:])) * (1.0 / lim.ang_speed)
+    out["ang_accel"] = _rowmax(np.abs(Acc[:, 3:])) * (1.0 / lim.ang_accel)
     if joints:
         jm = kin.joint_motion(X, V, Acc)
-        out["joint_speed"] = (np.abs(jm.qdot) / lim.joint_speed).max(axis=1)
-        out["joint_accel"] = (np.abs(jm.qddot) / lim.joint_accel).max(axis=1)
+        out["joint_speed"] = _rowmax(np.abs(jm.qdot) * (1.0 / lim.joint_speed))
+        out["joint_accel"] = _rowmax(np.abs(jm.qddot) * (1.0 / lim.joint_accel))
         if keep is not None:
             keep.append((t_local, X, V, Acc, lines, idx, jm))
     return out

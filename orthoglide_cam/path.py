@@ -177,13 +177,18 @@ def _arc_eval(a: np.ndarray, s: np.ndarray):
 
 def _blend_eval(coef: np.ndarray, length: np.ndarray, s: np.ndarray):
     """Blend rows: coef (n, 6, 5) monomials in w = s / length; derivatives w.r.t. s."""
-    w = (s / length)[:, None]
-    c = coef
-    X = c[:, 0] + w * (c[:, 1] + w * (c[:, 2] + w * (c[:, 3] + w * (c[:, 4] + w * c[:, 5]))))
-    dX = c[:, 1] + w * (2 * c[:, 2] + w * (3 * c[:, 3] + w * (4 * c[:, 4] + w * 5 * c[:, 5])))
-    ddX = 2 * c[:, 2] + w * (6 * c[:, 3] + w * (12 * c[:, 4] + w * 20 * c[:, 5]))
+    w = s / length
+    one, zero = np.ones_like(w), np.zeros_like(w)
+    w2 = w * w
+    w3 = w2 * w
+    w4 = w3 * w
+    # powers of w and their derivatives, contracted with the coefficients in one pass each
+    P0 = np.stack([one, w, w2, w3, w4, w4 * w], axis=1)
+    P1 = np.stack([zero, one, 2 * w, 3 * w2, 4 * w3, 5 * w4], axis=1)
+    P2 = np.stack([zero, zero, 2 * one, 6 * w, 12 * w2, 20 * w3], axis=1)
     inv = (1.0 / length)[:, None]
-    return X, dX * inv, ddX * inv * inv
+    return (np.einsum("nk,nkd->nd", P0, coef), np.einsum("nk,nkd->nd", P1, coef) * inv,
+            np.einsum("nk,nkd->nd", P2, coef) * inv * inv)
 
 
 # --- building ------------------------------------------------------------------------------

@@ -4,8 +4,8 @@
     .venv/bin/python benchmarks/bench_pipeline.py PROGRAM.ngc --repeat 3
 
 Stages, in one process after imports and a warm-up run (numba's kernel compiled and cached):
-read (G-code to moves), path (moves, arcs, blends), plan (time laws, every controller sample
-checked), output (samples projected, checked, summarized), and whole conversions writing a csv,
+read (G-code to moves), path (moves, arcs, blends), the time law alone (grid, constraints,
+reachability passes, refinement), plan (time laws with every controller sample checked), output (samples projected, checked, summarized), and whole conversions writing a csv,
 npz or mat table (rows per second end to end). ``check``
 is read + path + plan + output without a table: the issue's comparison is with pygcode's
 ``Line`` + ``Machine`` (axes XYZAB) on the same file, without any planning.
@@ -26,7 +26,9 @@ from orthoglide_cam.gcode import read_program
 from orthoglide_cam.machine import default_machine
 from orthoglide_cam.output import open_table_writer
 from orthoglide_cam.pipeline import Settings, build_stretches, run
-from orthoglide_cam.planning import Limits, plan_stretch
+from orthoglide_cam.kinematics import Kinematics
+from orthoglide_cam.planning import (PLAN_MARGIN, Limits, build_problem, make_grid, plan_stretch, refine_problem,
+                                     topp)
 
 
 def pygcode_parse(path: Path) -> float:
@@ -57,6 +59,17 @@ def stages(path: Path, planner: str) -> dict[str, float]:
     out["path"] = time.perf_counter() - t
     t = time.perf_counter()
     lim = Limits.from_machine(m)
+    for st in sts:  # the time law alone: grid, constraints, passes, refinement (no sample checks)
+        if st.path is None:
+            continue
+        kin = Kinematics(m.leg_length_m, st.tool_length_m)
+        prob = build_problem(st.path, make_grid(st.path), kin, lim, PLAN_MARGIN)
+        x = topp(prob)
+        finer = refine_problem(prob, x, st.path, kin, lim, PLAN_MARGIN)
+        if finer is not None:
+            topp(finer)
+    out["time law only (no sample checks)"] = time.perf_counter() - t
+    t = time.perf_counter()
     t0 = 0.0
     for st in sts:
         t0 += plan_stretch(st, planner=planner, lim=lim, rate_hz=m.rate_hz, t0=t0, leg_length_m=m.leg_length_m).duration

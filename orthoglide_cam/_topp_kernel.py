@@ -123,144 +123,179 @@ def _kernel(A, B, C, ptr, du, xmax_in, x_start, x_end):  # pragma: no cover - co
     return out
 
 
-def _compact(A, B, C, xs, xe, du):  # pragma: no cover - compiled
-    """Compiled :func:`orthoglide_cam.planning._compact_rows` (same rules, same result)."""
-    n, R = A.shape
-    Ac = np.zeros((n, R))
-    Bc = np.zeros((n, R))
-    Cc = np.ones((n, R))
-    mvc = np.empty(n)
-    c = np.empty(R)
-    b = np.empty(R)
-    kind = np.zeros(R, np.int8)
-    keep = np.zeros(R, np.bool_)
-    G = np.empty(R)
-    H = np.empty(R)
-    width = 1
-    count = np.zeros(n, np.int64)
-    for i in range(n):
-        xflat = np.inf
+def _compact_one(a_row, b_row, c_row, R, xs_i, xe_i, du_i, c, b, kind, keep, G, H, outA, outB, outC, i):
+    """Compact the R rows of one interval into row i of outA/outB/outC; returns (mvc, count)."""
+    xflat = np.inf
+    for r in range(R):
+        a = a_row[r]
+        keep[r] = False
+        if a > TINY:
+            kind[r] = 1
+        elif a < -TINY:
+            kind[r] = -1
+        else:
+            kind[r] = 0
+            if b_row[r] > 0.0:
+                v = c_row[r] / b_row[r]
+                if v < xflat:
+                    xflat = v
+        if kind[r] != 0:
+            c[r] = c_row[r] / a
+            b[r] = b_row[r] / a
+    xhi = xs_i
+    if xflat < xhi:
+        xhi = xflat
+    if xhi > 1e6:
+        xhi = 1e6
+    # the acceleration's speed limit: Newton on g(x) = min_upper - max_lower from xhi
+    x = xhi
+    moved = False
+    for _ in range(64):
+        up = np.inf
+        ku = -1
+        lo = -np.inf
+        kl = -1
         for r in range(R):
-            a = A[i, r]
-            keep[r] = False
-            if a > TINY:
-                kind[r] = 1
-            elif a < -TINY:
-                kind[r] = -1
-            else:
-                kind[r] = 0
-                if B[i, r] > 0.0:
-                    v = C[i, r] / B[i, r]
-                    if v < xflat:
-                        xflat = v
-            if kind[r] != 0:
-                c[r] = C[i, r] / a
-                b[r] = B[i, r] / a
-        xhi = xs[i]
-        if xflat < xhi:
-            xhi = xflat
-        if xhi > 1e6:
-            xhi = 1e6
-        # the acceleration's speed limit: Newton on g(x) = min_upper - max_lower from xhi
-        x = xhi
-        moved = False
-        for _ in range(64):
-            up = np.inf
-            ku = -1
-            lo = -np.inf
-            kl = -1
-            for r in range(R):
-                if kind[r] == 1:
-                    v = c[r] - b[r] * x
-                    if v < up:
-                        up = v
-                        ku = r
-                elif kind[r] == -1:
-                    v = c[r] - b[r] * x
-                    if v > lo:
-                        lo = v
-                        kl = r
-            g = up - lo
-            if ku < 0 or kl < 0 or g >= 0.0:
-                break
-            slope = b[kl] - b[ku]
-            if slope >= 0.0:
-                break
-            moved = True
-            x = x - g / slope
-            if x <= 0.0:
-                x = 0.0
-                break
-        mvc[i] = x if (moved and x < xflat) else xflat
-        # envelopes: upper min of (c - b x), lower max of (c - b x), on [0, xhi]
-        for side in (1, -1):
-            ia = -1
-            ib = -1
-            fa0 = np.inf
-            fb1 = np.inf
-            for r in range(R):
-                if kind[r] == side:
-                    f0 = side * c[r]
-                    f1 = side * (c[r] - b[r] * xhi)
-                    if f0 < fa0:
-                        fa0 = f0
-                        ia = r
-                    if f1 < fb1:
-                        fb1 = f1
-                        ib = r
-            if ia < 0:
-                continue
-            fa1 = side * (c[ia] - b[ia] * xhi)
-            fb0 = side * c[ib]
-            for r in range(R):
-                if kind[r] == side:
-                    f0 = side * c[r]
-                    f1 = side * (c[r] - b[r] * xhi)
-                    if (f1 <= fa1 and f0 <= fb0) or r == ia or r == ib:
-                        keep[r] = True
-        # the backward pass's lines G K - H of the lower rows, K in [0, xe]
-        two = 2.0 * du[i]
-        k1 = xe[i] if xe[i] < 1e6 else 1e6
+            if kind[r] == 1:
+                v = c[r] - b[r] * x
+                if v < up:
+                    up = v
+                    ku = r
+            elif kind[r] == -1:
+                v = c[r] - b[r] * x
+                if v > lo:
+                    lo = v
+                    kl = r
+        g = up - lo
+        if ku < 0 or kl < 0 or g >= 0.0:
+            break
+        slope = b[kl] - b[ku]
+        if slope >= 0.0:
+            break
+        moved = True
+        x = x - g / slope
+        if x <= 0.0:
+            x = 0.0
+            break
+    mvc = x if (moved and x < xflat) else xflat
+    # envelopes: upper min of (c - b x), lower max of (c - b x), on [0, xhi]
+    for side in (1, -1):
         ia = -1
         ib = -1
         fa0 = np.inf
         fb1 = np.inf
         for r in range(R):
-            G[r] = 0.0
-            if kind[r] == -1:
-                alpha = 1.0 - two * b[r]
-                if alpha > 0.0:
-                    G[r] = 1.0 / alpha
-                    H[r] = two * c[r] / alpha
-                    f0 = -H[r]
-                    f1 = G[r] * k1 - H[r]
-                    if f0 < fa0:
-                        fa0 = f0
-                        ia = r
-                    if f1 < fb1:
-                        fb1 = f1
-                        ib = r
-        if ia >= 0:
-            fa1 = G[ia] * k1 - H[ia]
-            fb0 = -H[ib]
-            for r in range(R):
-                if G[r] > 0.0:
-                    f0 = -H[r]
-                    f1 = G[r] * k1 - H[r]
-                    if (f1 <= fa1 and f0 <= fb0) or r == ia or r == ib:
-                        keep[r] = True
-        m = 0
+            if kind[r] == side:
+                f0 = side * c[r]
+                f1 = side * (c[r] - b[r] * xhi)
+                if f0 < fa0:
+                    fa0 = f0
+                    ia = r
+                if f1 < fb1:
+                    fb1 = f1
+                    ib = r
+        if ia < 0:
+            continue
+        fa1 = side * (c[ia] - b[ia] * xhi)
+        fb0 = side * c[ib]
         for r in range(R):
-            if keep[r]:
-                Ac[i, m] = A[i, r]
-                Bc[i, m] = B[i, r]
-                Cc[i, m] = C[i, r]
-                m += 1
-        count[i] = m
-        if m > width:
-            width = m
-    return Ac[:, :width].copy(), Bc[:, :width].copy(), Cc[:, :width].copy(), mvc, count
+            if kind[r] == side:
+                f0 = side * c[r]
+                f1 = side * (c[r] - b[r] * xhi)
+                if (f1 <= fa1 and f0 <= fb0) or r == ia or r == ib:
+                    keep[r] = True
+    # the backward pass's lines G K - H of the lower rows, K in [0, xe]
+    two = 2.0 * du_i
+    k1 = xe_i if xe_i < 1e6 else 1e6
+    ia = -1
+    ib = -1
+    fa0 = np.inf
+    fb1 = np.inf
+    for r in range(R):
+        G[r] = 0.0
+        if kind[r] == -1:
+            alpha = 1.0 - two * b[r]
+            if alpha > 0.0:
+                G[r] = 1.0 / alpha
+                H[r] = two * c[r] / alpha
+                f0 = -H[r]
+                f1 = G[r] * k1 - H[r]
+                if f0 < fa0:
+                    fa0 = f0
+                    ia = r
+                if f1 < fb1:
+                    fb1 = f1
+                    ib = r
+    if ia >= 0:
+        fa1 = G[ia] * k1 - H[ia]
+        fb0 = -H[ib]
+        for r in range(R):
+            if G[r] > 0.0:
+                f0 = -H[r]
+                f1 = G[r] * k1 - H[r]
+                if (f1 <= fa1 and f0 <= fb0) or r == ia or r == ib:
+                    keep[r] = True
+    m = 0
+    for r in range(R):
+        if keep[r]:
+            outA[i, m] = a_row[r]
+            outB[i, m] = b_row[r]
+            outC[i, m] = c_row[r]
+            m += 1
+    return mvc, m
+
+
+def _compact(A, B, C, xs, xe, du):  # pragma: no cover - compiled
+    """Compiled :func:`orthoglide_cam.planning._compact_rows` (same rules, same result)."""
+    n, R = A.shape
+    outA, outB, outC = np.zeros((n, R)), np.zeros((n, R)), np.ones((n, R))
+    mvc = np.empty(n)
+    count = np.zeros(n, np.int64)
+    c, b, G, H = np.empty(R), np.empty(R), np.empty(R), np.empty(R)
+    kind = np.zeros(R, np.int8)
+    keep = np.zeros(R, np.bool_)
+    width = 1
+    for i in range(n):
+        mvc[i], count[i] = _compact_one(A[i], B[i], C[i], R, xs[i], xe[i], du[i], c, b, kind, keep, G, H,
+                                        outA, outB, outC, i)
+        if count[i] > width:
+            width = count[i]
+    return outA[:, :width].copy(), outB[:, :width].copy(), outC[:, :width].copy(), mvc, count
+
+
+def _compact_points(PA, PB, PC, pxv, n, src, q1, q3, du, xs, xe):  # pragma: no cover - compiled
+    """The same, reading each interval's rows straight from the evaluated points: start point i,
+    middle n + i, end src[i] (x there is x_i + du w and x_i + 2 du w), and the speed bounds at
+    the middle and the quarters; no (n, rows) arrays are formed."""
+    P = PA.shape[1]
+    R = 3 * P + 3
+    outA, outB, outC = np.zeros((n, R)), np.zeros((n, R)), np.ones((n, R))
+    mvc = np.empty(n)
+    count = np.zeros(n, np.int64)
+    ar, br, cr = np.empty(R), np.empty(R), np.empty(R)
+    c, b, G, H = np.empty(R), np.empty(R), np.empty(R), np.empty(R)
+    kind = np.zeros(R, np.int8)
+    keep = np.zeros(R, np.bool_)
+    width = 1
+    for i in range(n):
+        d = du[i]
+        m_ = n + i
+        e = src[i]
+        for k in range(P):
+            ar[k], br[k], cr[k] = PA[i, k], PB[i, k], PC[i, k]
+            ar[P + k], br[P + k], cr[P + k] = PA[m_, k] + d * PB[m_, k], PB[m_, k], PC[m_, k]
+            ar[2 * P + k], br[2 * P + k], cr[2 * P + k] = PA[e, k] + 2.0 * d * PB[e, k], PB[e, k], PC[e, k]
+        ar[3 * P], br[3 * P], cr[3 * P] = d, 1.0, pxv[m_]
+        ar[3 * P + 1], br[3 * P + 1], cr[3 * P + 1] = 0.5 * d, 1.0, q1[i]
+        ar[3 * P + 2], br[3 * P + 2], cr[3 * P + 2] = 1.5 * d, 1.0, q3[i]
+        mvc[i], count[i] = _compact_one(ar, br, cr, R, xs[i], xe[i], d, c, b, kind, keep, G, H, outA, outB, outC, i)
+        if count[i] > width:
+            width = count[i]
+    return outA[:, :width].copy(), outB[:, :width].copy(), outC[:, :width].copy(), mvc, count
 
 
 kernel = njit(cache=True, nogil=True)(_kernel) if njit is not None else None
+if njit is not None:
+    _compact_one = njit(cache=True, nogil=True)(_compact_one)
 compact = njit(cache=True, nogil=True)(_compact) if njit is not None else None
+compact_points = njit(cache=True, nogil=True)(_compact_points) if njit is not None else None

@@ -317,8 +317,13 @@ class GridProblem:
     mvc: np.ndarray  #: the acceleration's speed limit at each interval's start
 
 
-def _interval_rows(path: Path, ua: np.ndarray, ub: np.ndarray, idx: np.ndarray, kin, lim: Limits, margin: float):
-    """Rows (A, B, C) of intervals [ua, ub] on primitives idx, and the speed bounds at both ends."""
+def _interval_rows(path: Path, ua: np.ndarray, ub: np.ndarray, idx: np.ndarray, kin, lim: Limits, margin: float,
+                   points: bool = False):
+    """Rows (A, B, C) of intervals [ua, ub] on primitives idx, and the speed bounds at both ends.
+
+    With ``points``, returns instead what :func:`_topp_kernel.compact_points` reads: the rows of
+    the evaluated points and where each interval's start, middle and end are among them.
+    """
     n = ua.size
     du = ub - ua
     mid = 0.5 * (ua + ub)
@@ -338,6 +343,8 @@ def _interval_rows(path: Path, ua: np.ndarray, ub: np.ndarray, idx: np.ndarray, 
     # these bounds are planned without a margin.
     q1 = _feed_bound(path, ua + 0.25 * du, idx, lim)
     q3 = _feed_bound(path, ua + 0.75 * du, idx, lim)
+    if points:
+        return allp, src, q1, q3, du, start.xv, end.xv
     # x is linear in u over an interval: x(mid) = x_i + du w, x(end) = x_i + 2 du w.
     d = du[:, None]
     one = np.ones_like(d)
@@ -393,11 +400,17 @@ def _rows_in_blocks(path, ua, ub, idx, kin, lim, margin):
     xs, xe, mvc = np.empty(n), np.empty(n), np.empty(n)
     counts = np.zeros(n, np.int64)
     flat: list[list[np.ndarray]] = [[], [], []]
-    compact = _topp_kernel.compact if (_topp_kernel.compact is not None and ENGINE != "numpy") else _compact_rows
+    compiled = _topp_kernel.compact_points is not None and ENGINE != "numpy"
     for a in range(0, n, ROW_BLOCK):
         b = min(n, a + ROW_BLOCK)
-        A, B, C, xs[a:b], xe[a:b] = _interval_rows(path, ua[a:b], ub[a:b], idx[a:b], kin, lim, margin)
-        Ac, Bc, Cc, mvc[a:b], counts[a:b] = compact(A, B, C, xs[a:b], xe[a:b], ub[a:b] - ua[a:b])
+        if compiled:
+            allp, src, q1, q3, du, xs[a:b], xe[a:b] = _interval_rows(path, ua[a:b], ub[a:b], idx[a:b], kin, lim,
+                                                                     margin, points=True)
+            Ac, Bc, Cc, mvc[a:b], counts[a:b] = _topp_kernel.compact_points(
+                allp.A, allp.B, allp.C, allp.xv, b - a, src, q1, q3, du, xs[a:b], xe[a:b])
+        else:
+            A, B, C, xs[a:b], xe[a:b] = _interval_rows(path, ua[a:b], ub[a:b], idx[a:b], kin, lim, margin)
+            Ac, Bc, Cc, mvc[a:b], counts[a:b] = _compact_rows(A, B, C, xs[a:b], xe[a:b], ub[a:b] - ua[a:b])
         live = np.arange(Ac.shape[1])[None, :] < counts[a:b, None]
         for k, M in enumerate((Ac, Bc, Cc)):
             flat[k].append(M[live])

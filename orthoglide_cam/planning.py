@@ -341,8 +341,12 @@ def _interval_rows(path: Path, ua: np.ndarray, ub: np.ndarray, idx: np.ndarray, 
     end = _Rows(allp.A[src], allp.B[src], allp.C[src], allp.xv[src])
     # The feed and Cartesian speed bounds at the quarters too: |X'| varies along a blend, and
     # these bounds are planned without a margin.
-    q1 = _feed_bound(path, ua + 0.25 * du, idx, lim)
-    q3 = _feed_bound(path, ua + 0.75 * du, idx, lim)
+    q1 = np.full(n, np.inf)
+    q3 = np.full(n, np.inf)
+    bl = np.flatnonzero(path.kind[idx] == PrimKind.BLEND)  # |X'| is constant on lines and arcs
+    if bl.size:
+        q1[bl] = _feed_bound(path, ua[bl] + 0.25 * du[bl], idx[bl], lim)
+        q3[bl] = _feed_bound(path, ua[bl] + 0.75 * du[bl], idx[bl], lim)
     if points:
         return allp, src, q1, q3, du, start.xv, end.xv
     # x is linear in u over an interval: x(mid) = x_i + du w, x(end) = x_i + 2 du w.

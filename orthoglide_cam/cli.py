@@ -310,15 +310,16 @@ def convert_program(program_path: str, outdir: Path, m: Machine, settings, origi
         progress.close()
     summary = result.summary
     atomic_write_text(outdir / f"{stem}.summary.json", summary_to_json(summary))
+    figures = []
+    if digest is not None:  # for an infeasible program too: the figures show where and by how much
+        from .plots import write_plots
+
+        figures = write_plots(digest.columns(), summary, outdir, stem, plots)
     if not result.feasible:
         _print_violations(summary, program_path)
         _print_result(summary, quiet, verbose_peaks=False)
         return int(ExitCode.INFEASIBLE), summary
-    written = [table]
-    if digest is not None:
-        from .plots import write_plots
-
-        written += write_plots(digest.columns(), summary, outdir, stem, plots)
+    written = [table, *figures]
     _print_result(summary, quiet)
     if not quiet:
         for p in written:
@@ -376,7 +377,7 @@ def convert(program, outdir, fmt, plots, planner, rate_hz, speed_scale, toleranc
     Example:
       orthoglide-cam convert part.ngc -o out --planner optimal --plots pdf
     Exit codes: 0 table written; 1 the program cannot run within the machine's limits (the summary
-    is written with the violations, no table); 2 bad input or usage.
+    and the plots are written with the violations, no table); 2 bad input or usage.
     """
     m = _machine(machine_file)
     settings = _settings(planner, rate_hz, speed_scale, tolerance_mm, no_approach)

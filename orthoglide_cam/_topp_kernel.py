@@ -20,6 +20,43 @@ except ImportError:  # pragma: no cover
 TINY = 1e-12
 
 
+def _newton_mvc(c, b, kind, R, x):  # pragma: no cover - compiled
+    """Largest x in [0, x] where max over lower rows of (c - b x) <= min over upper rows.
+
+    ``g(x) = min_upper - max_lower`` is concave and piecewise linear with g(0) > 0: Newton's
+    steps from the right land on its root exactly, after as many steps as kinks on the way.
+    Returns (x, whether it moved).
+    """
+    moved = False
+    for _ in range(64):
+        up = np.inf
+        ku = -1
+        lo = -np.inf
+        kl = -1
+        for r in range(R):
+            if kind[r] == 1:
+                v = c[r] - b[r] * x
+                if v < up:
+                    up = v
+                    ku = r
+            elif kind[r] == -1:
+                v = c[r] - b[r] * x
+                if v > lo:
+                    lo = v
+                    kl = r
+        g = up - lo
+        if ku < 0 or kl < 0 or g >= 0.0:
+            break
+        slope = b[kl] - b[ku]
+        if slope >= 0.0:
+            break
+        moved = True
+        x = x - g / slope
+        if x <= 0.0:
+            return 0.0, moved
+    return x, moved
+
+
 def _kernel(A, B, C, ptr, du, xmax_in, x_start, x_end):  # pragma: no cover - compiled
     """Rows of interval i are ``A[ptr[i]:ptr[i + 1]]`` (and B, C): compressed, as compacted."""
     n1 = ptr.size - 1
@@ -53,34 +90,8 @@ def _kernel(A, B, C, ptr, du, xmax_in, x_start, x_end):  # pragma: no cover - co
                     v = C[p0 + r] / B[p0 + r]
                     if v < xm:
                         xm = v
-        # x* = largest x in [0, xm] with max_lower(c - b x) <= min_upper(c - b x): Newton from xm
-        x = xm if xm < 1e6 else 1e6
-        for _ in range(64):
-            up = np.inf
-            ku = -1
-            lo = -np.inf
-            kl = -1
-            for r in range(R):
-                if kind[r] == 1:
-                    v = c[r] - b[r] * x
-                    if v < up:
-                        up = v
-                        ku = r
-                elif kind[r] == -1:
-                    v = c[r] - b[r] * x
-                    if v > lo:
-                        lo = v
-                        kl = r
-            g = up - lo
-            if ku < 0 or kl < 0 or g >= 0.0:
-                break
-            slope = b[kl] - b[ku]
-            if slope >= 0.0:
-                break
-            x = x - g / slope
-            if x <= 0.0:
-                x = 0.0
-                break
+        # x* = largest x in [0, xm] with max_lower(c - b x) <= min_upper(c - b x)
+        x, _moved = _newton_mvc(c, b, kind, R, xm if xm < 1e6 else 1e6)
         if x < xm:
             xm = x
         xmax[i] = xm if xm > 0.0 else 0.0
@@ -147,36 +158,8 @@ def _compact_one(a_row, b_row, c_row, R, xs_i, xe_i, du_i, c, b, kind, keep, G, 
         xhi = xflat
     if xhi > 1e6:
         xhi = 1e6
-    # the acceleration's speed limit: Newton on g(x) = min_upper - max_lower from xhi
-    x = xhi
-    moved = False
-    for _ in range(64):
-        up = np.inf
-        ku = -1
-        lo = -np.inf
-        kl = -1
-        for r in range(R):
-            if kind[r] == 1:
-                v = c[r] - b[r] * x
-                if v < up:
-                    up = v
-                    ku = r
-            elif kind[r] == -1:
-                v = c[r] - b[r] * x
-                if v > lo:
-                    lo = v
-                    kl = r
-        g = up - lo
-        if ku < 0 or kl < 0 or g >= 0.0:
-            break
-        slope = b[kl] - b[ku]
-        if slope >= 0.0:
-            break
-        moved = True
-        x = x - g / slope
-        if x <= 0.0:
-            x = 0.0
-            break
+    # the acceleration's speed limit
+    x, moved = _newton_mvc(c, b, kind, R, xhi)
     mvc = x if (moved and x < xflat) else xflat
     # envelopes: upper min of (c - b x), lower max of (c - b x), on [0, xhi]
     for side in (1, -1):
@@ -294,8 +277,9 @@ def _compact_points(PA, PB, PC, pxv, n, src, q1, q3, du, xs, xe):  # pragma: no 
     return outA[:, :width].copy(), outB[:, :width].copy(), outC[:, :width].copy(), mvc, count
 
 
-kernel = njit(cache=True, nogil=True)(_kernel) if njit is not None else None
 if njit is not None:
+    _newton_mvc = njit(cache=True, nogil=True)(_newton_mvc)
     _compact_one = njit(cache=True, nogil=True)(_compact_one)
+kernel = njit(cache=True, nogil=True)(_kernel) if njit is not None else None
 compact = njit(cache=True, nogil=True)(_compact) if njit is not None else None
 compact_points = njit(cache=True, nogil=True)(_compact_points) if njit is not None else None

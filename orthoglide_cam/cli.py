@@ -243,6 +243,9 @@ def _print_result(summary: dict, quiet: bool, *, verbose_peaks: bool = True) -> 
         return
     s = summary
     verdict = "FEASIBLE" if s["feasible"] else "INFEASIBLE"
+    if s["cycle_time_s"] is None:
+        click.echo(f"{s['program']}: {verdict}, not planned (a programmed pose is out of range)")
+        return
     click.echo(f"{s['program']}: {verdict}, cycle time {s['cycle_time_s']:.3f} s, {s['samples']} samples at "
                f"{s['rate_hz']:g} Hz, planner {s['planner']}")
     fa = s.get("feed_adherence")
@@ -265,7 +268,8 @@ def _print_violations(summary: dict, program: str, limit: int = 5) -> None:
             msg = "out of reach of the legs"
         else:
             msg = f"{rec['quantity']} {rec['value']:.6g}{unit} beyond its limit {rec['limit']:.6g}{unit}"
-        click.echo(f"{program}:{rec['line']}: {msg} (t = {rec['time_s']:.4f} s)", err=True)
+        when = "programmed pose" if rec["time_s"] is None else f"t = {rec['time_s']:.4f} s"
+        click.echo(f"{program}:{rec['line']}: {msg} ({when})", err=True)
     more = summary["violating_samples"]
     if len(v) > limit or more:
         click.echo(f"{program}: {more} violating sample(s) in all; see the summary", err=True)
@@ -311,7 +315,7 @@ def convert_program(program_path: str, outdir: Path, m: Machine, settings, origi
     summary = result.summary
     atomic_write_text(outdir / f"{stem}.summary.json", summary_to_json(summary))
     figures = []
-    if digest is not None:  # for an infeasible program too: the figures show where and by how much
+    if digest is not None and digest.rows:  # for an infeasible program too: they show where and how much
         from .plots import write_plots
 
         figures = write_plots(digest.columns(), summary, outdir, stem, plots)
@@ -426,16 +430,22 @@ def check(program, as_json, planner, rate_hz, speed_scale, tolerance_mm, origin,
     sys.exit(0 if result.feasible else int(ExitCode.INFEASIBLE))
 
 
+def _mm(v_m: float) -> str:
+    """A length in mm for people: three decimals, or six figures when absurdly large."""
+    v = v_m * 1e3
+    return f"{v:.3f}" if abs(v) < 1e9 else f"{v:.6g}"
+
+
 def _print_stats(name: str, st: dict) -> None:
     """What the program contains, in mm, deg and mm/min."""
     moves = st.get("moves", {})
     kinds = ", ".join(f"{v} {k}" for k, v in moves.items() if k != "total" and v)
     click.echo(f"{name}: {moves.get('total', 0)} moves ({kinds or 'none'}), units {st.get('units', 'mm')}")
-    click.echo(f"  path length {st['path_length_m'] * 1e3:.3f} mm (feed {st['feed_length_m'] * 1e3:.3f} mm, "
-               f"rapid {st['rapid_length_m'] * 1e3:.3f} mm)")
+    click.echo(f"  path length {_mm(st['path_length_m'])} mm (feed {_mm(st['feed_length_m'])} mm, "
+               f"rapid {_mm(st['rapid_length_m'])} mm)")
     lo, hi = st["tip_min_m"], st["tip_max_m"]
-    click.echo("  tip box      x [{:.3f}, {:.3f}]  y [{:.3f}, {:.3f}]  z [{:.3f}, {:.3f}] mm".format(
-        lo[0] * 1e3, hi[0] * 1e3, lo[1] * 1e3, hi[1] * 1e3, lo[2] * 1e3, hi[2] * 1e3))
+    click.echo("  tip box      x [{}, {}]  y [{}, {}]  z [{}, {}] mm".format(*(_mm(v) for v in (
+        lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]))))
     olo, ohi = st["orientation_min_rad"], st["orientation_max_rad"]
     click.echo("  orientation  A [{:.3f}, {:.3f}]  B [{:.3f}, {:.3f}] deg".format(
         olo[0] * DEG, ohi[0] * DEG, olo[1] * DEG, ohi[1] * DEG))

@@ -54,6 +54,10 @@ class Result:
     violations: list = field(default_factory=list)
 
 
+def _time(t: float) -> float | None:
+    return None if math.isnan(t) else float(t)
+
+
 class _Checks:
     """Per-sample checks and statistics, accumulated chunk by chunk."""
 
@@ -95,12 +99,13 @@ class _Checks:
                 if len(self.violations) >= MAX_VIOLATIONS:
                     continue
                 self.violations[key] = dict(line=int(lines[i]), quantity=quantity, value=v, limit=float(limit),
-                                            unit=unit, time_s=float(t[i]))
+                                            unit=unit, time_s=_time(t[i]))
             elif abs(v - limit) > abs(rec["value"] - limit):
-                rec["value"], rec["time_s"] = v, float(t[i])
+                rec["value"], rec["time_s"] = v, _time(t[i])
 
-    def add(self, t, lines, X, V, A, sol, qd, qdd, feed, cutting, ratios, in_blend=None):
-        """Check one chunk of samples."""
+    def check_positions(self, t, lines, X, sol):
+        """The checks of where the machine is: reach, joint ranges, workspace, orientation,
+        singularity margin. ``t`` may be NaN (a programmed pose, before any planning)."""
         m = self.m
         ok = sol.reachable
         if not ok.all():
@@ -125,6 +130,12 @@ class _Checks:
                 self._flag(ang > rng[1] + 1e-12, name, ang * deg, rng[1] * deg, "deg", lines, t)
             self._flag(ok & (sol.leg_margin < m.singularity_margin_min), "singularity margin", sol.leg_margin,
                        m.singularity_margin_min, "", lines, t)
+
+    def add(self, t, lines, X, V, A, sol, qd, qdd, feed, cutting, ratios, in_blend=None):
+        """Check one chunk of samples."""
+        self.check_positions(t, lines, X, sol)
+        ok = sol.reachable
+        with np.errstate(invalid="ignore"):
             rv = np.abs(qd) / self.vmax
             ra = np.abs(qdd) / self.amax
             for j, name in enumerate(JOINT_NAMES):
@@ -219,9 +230,14 @@ def run(program, machine: Machine, settings: Settings = Settings(),
     """
     rate = float(settings.rate_hz or machine.rate_hz)
     lim = Limits.from_machine(machine, settings.speed_scale)
-    stretches = build_stretches(program, machine, settings)
     checks = _Checks(machine, rate, settings.speed_scale)
     warnings: list[str] = list(getattr(program, "warnings", []) or [])
+    if _absurd(program, machine) and _check_poses(program, machine, checks):
+        # A programmed pose far beyond the machine: infeasible before any planning (a pose a
+        # million kilometres away must not become a planning grid a million kilometres long).
+        warnings.append("programmed poses far out of the machine's range: nothing was planned")
+        return _result(program, machine, settings, checks, rate, 0, [], [], 0, 0, [], warnings)
+    stretches = build_stretches(program, machine, settings)
     buf: list[np.ndarray] = []
     buffered = 0
 
@@ -293,8 +309,50 @@ def run(program, machine: Machine, settings: Settings = Settings(),
                    {k: np.zeros(n) for k in _ratio_names(lim)})
     flush()
     checks.finish()
-    n_samples = k_end + 1
-    viol = sorted(checks.violations.values(), key=lambda r: (r["time_s"], r["quantity"]))
+    return _result(program, machine, settings, checks, rate, k_end + 1, planned, stretches, blends, slowed_corners,
+                   corners, warnings)
+
+
+#: Programmed poses farther than this many workspace sizes from it, or turned by more than
+#: ABSURD_TURNS_RAD, are not planned at all (the program is infeasible anyway).
+ABSURD_WORKSPACES = 10.0
+ABSURD_TURNS_RAD = 4 * math.pi
+
+
+def _absurd(program, machine: Machine) -> bool:
+    lo, hi = np.array(machine.wrist_centre_min_m), np.array(machine.wrist_centre_max_m)
+    size = float((hi - lo).max())
+    p = np.vstack([np.asarray(program.start, float)[None, :], program.end])
+    with np.errstate(invalid="ignore"):
+        far = (p[:, :3] < lo - ABSURD_WORKSPACES * size) | (p[:, :3] > hi + ABSURD_WORKSPACES * size)
+        turned = np.abs(p[:, 3:]) > ABSURD_TURNS_RAD
+    return bool(far.any() or turned.any() or not np.isfinite(p).all())
+
+
+def _check_poses(program, machine: Machine, checks: "_Checks") -> bool:
+    """Check every programmed pose (each move's end, and the start) as a sample; True if any
+    is out of range. The records carry the move's line and no time."""
+    from .gcode import MoveKind
+
+    rows = np.flatnonzero(np.asarray(program.kind) != MoveKind.DWELL)
+    X = np.vstack([np.asarray(program.start, float)[None, :], program.end[rows]])
+    lines = np.concatenate([[0], program.line[rows]]).astype(np.int64)
+    tl = np.concatenate([[np.nan], program.tool_length_m[rows]])
+    tl = np.where(np.isnan(tl), machine.tool_length_m, tl)
+    before = checks.n_violating
+    for length in np.unique(tl):
+        sel = tl == length
+        with np.errstate(all="ignore"):
+            sol = Kinematics(machine.leg_length_m, float(length)).solve_inverse(X[sel])
+        checks.check_positions(np.full(int(sel.sum()), np.nan), lines[sel], X[sel], sol)
+    return checks.n_violating > before
+
+
+def _result(program, machine, settings, checks, rate, n_samples, planned, stretches, blends, slowed_corners, corners,
+            warnings) -> "Result":
+    """The summary of a run (``n_samples`` 0: nothing was planned)."""
+    viol = sorted(checks.violations.values(),
+                  key=lambda r: (r["time_s"] if r["time_s"] is not None else -1.0, r["line"], r["quantity"]))
     feasible = checks.n_violating == 0
     peak = {
         name: dict(speed=float(checks.peak_v[j]), acceleration=float(checks.peak_a[j]),
@@ -308,7 +366,7 @@ def run(program, machine: Machine, settings: Settings = Settings(),
         program=getattr(program, "source", ""),
         planner=settings.planner,
         feasible=feasible,
-        cycle_time_s=(n_samples - 1) / rate,
+        cycle_time_s=(n_samples - 1) / rate if n_samples else None,
         samples=n_samples,
         rate_hz=rate,
         speed_scale=settings.speed_scale,

@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _topp_kernel
+from .errors import OrthoglideError
 from .kinematics import Kinematics
 from .path import Path, PrimKind, Stretch, StretchKind
 
@@ -51,6 +52,8 @@ FEED_MARGIN = 0.9995
 #: Grid spacing along u [m] and the fewest intervals per primitive kind.
 GRID_STEP_M = 2e-3
 MIN_INTERVALS = {PrimKind.LINE: 2, PrimKind.ARC: 4, PrimKind.BLEND: 6}
+#: At most this many grid intervals per stretch (a bound on memory: about 300 bytes each).
+MAX_GRID_INTERVALS = 20_000_000
 #: Angular step [rad] for arcs' grids.
 ARC_GRID_RAD = math.pi / 16
 #: Rounds of local tightening before the exact time scaling is applied.
@@ -160,8 +163,8 @@ class GridLaw:
         return law
 
 
-class PlanningError(RuntimeError):
-    """The planner could not find a time law (a bug or a degenerate path)."""
+class PlanningError(OrthoglideError):
+    """The planner could not plan a stretch (a degenerate or absurdly long path): exit code 2."""
 
 
 def quintic_duration(D_T: float, D_R: float, kV_T: float, kA_T: float, kV_R: float, kA_R: float,
@@ -214,6 +217,10 @@ def make_grid(path: Path, step_m: float = GRID_STEP_M) -> np.ndarray:
         extra = np.ceil(np.log(np.maximum(ratio, 1.0)) / np.log(1.05)).astype(np.int64)
         n[is_blend] = np.maximum(n[is_blend], np.minimum(MIN_INTERVALS[PrimKind.BLEND] + extra, 96))
     total = int(n.sum())
+    if total > MAX_GRID_INTERVALS:
+        worst = int(np.argmax(n))
+        raise PlanningError(f"line {int(path.line[worst])}: a stretch of {path.length:.6g} m needs {total:,} planning "
+                            f"grid intervals (at most {MAX_GRID_INTERVALS:,}): split the program")
     owner = np.repeat(np.arange(len(path)), n)
     first = np.concatenate([[0], np.cumsum(n)[:-1]])
     frac = (np.arange(total) - first[owner]) / n[owner]

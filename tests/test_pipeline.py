@@ -226,3 +226,20 @@ def test_paper_circle_golden():
         assert v.max() <= math.sqrt(11.76798 * 0.03) * (1 + 1e-6)
         assert v.max() >= 0.95 * math.sqrt(11.76798 * 0.03)
         assert res.feasible
+
+
+def test_absurd_poses_are_infeasible_without_planning():
+    """A pose a billion kilometres away is reported, not planned (no grid of that length)."""
+    res, T = convert_text("G21 G90\nG00 X-20 Y-20 Z-120\nG01 X1000000000000 F3000\nM30\n")
+    s = res.summary
+    assert not res.feasible and T.shape[0] == 0 and s["samples"] == 0 and s["cycle_time_s"] is None
+    assert {(v["line"], v["quantity"]) for v in s["violations"]} >= {(3, "wrist centre x")}
+    assert all(v["time_s"] is None for v in s["violations"])
+
+
+def test_a_stretch_too_long_to_plan_is_a_one_line_error(monkeypatch):
+    from orthoglide_cam import planning
+
+    monkeypatch.setattr(planning, "MAX_GRID_INTERVALS", 1000)  # the real bound is 20 million
+    with pytest.raises(planning.PlanningError, match="line 3: .* grid intervals"):
+        convert_text("G21 G90 G17\nG00 X-20 Y-20 Z-120\nG02 X-20 Y-20 I5 J0 P200 F3000\nM30\n")

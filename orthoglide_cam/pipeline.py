@@ -30,6 +30,8 @@ CHUNK_SAMPLES = 65536
 MAX_VIOLATIONS = 200
 #: A cutting sample runs "at the programmed feed" at or above this share of it.
 FEED_ADHERENCE_SHARE = 0.99
+#: A stretch planned to last longer than this [s] is refused (a path grazing a singularity).
+MAX_STRETCH_S = 1e6
 #: Relative slack on speed and acceleration limits when checking samples (round-off).
 LIMIT_SLACK = 1e-9
 
@@ -232,10 +234,10 @@ def run(program, machine: Machine, settings: Settings = Settings(),
     lim = Limits.from_machine(machine, settings.speed_scale)
     checks = _Checks(machine, rate, settings.speed_scale)
     warnings: list[str] = list(getattr(program, "warnings", []) or [])
-    if _absurd(program, machine) and _check_poses(program, machine, checks):
-        # A programmed pose far beyond the machine: infeasible before any planning (a pose a
-        # million kilometres away must not become a planning grid a million kilometres long).
-        warnings.append("programmed poses far out of the machine's range: nothing was planned")
+    if _check_poses(program, machine, checks):
+        # A programmed pose beyond the machine: infeasible before any planning. (Planning towards
+        # it would be planning towards a singularity, or a pose a million kilometres away.)
+        warnings.append("programmed poses out of the machine's range: nothing was planned")
         return _result(program, machine, settings, checks, rate, 0, [], [], 0, 0, [], warnings)
     stretches = build_stretches(program, machine, settings)
     buf: list[np.ndarray] = []
@@ -275,6 +277,11 @@ def run(program, machine: Machine, settings: Settings = Settings(),
             ps = plan_stretch(st, planner=settings.planner, lim=lim, rate_hz=rate, t0=t0,
                               leg_length_m=machine.leg_length_m, joints=False)
         planned.append(ps)
+        if ps.duration > MAX_STRETCH_S:
+            from .planning import PlanningError
+
+            raise PlanningError(f"line {st.first_line}: the planned motion takes {ps.duration:.3g} s "
+                                f"(at most {MAX_STRETCH_S:.0f} s per stretch)")
         if st.path is not None:
             isb = st.path.kind == PrimKind.BLEND
             blends += int(isb.sum())
@@ -311,22 +318,6 @@ def run(program, machine: Machine, settings: Settings = Settings(),
     checks.finish()
     return _result(program, machine, settings, checks, rate, k_end + 1, planned, stretches, blends, slowed_corners,
                    corners, warnings)
-
-
-#: Programmed poses farther than this many workspace sizes from it, or turned by more than
-#: ABSURD_TURNS_RAD, are not planned at all (the program is infeasible anyway).
-ABSURD_WORKSPACES = 10.0
-ABSURD_TURNS_RAD = 4 * math.pi
-
-
-def _absurd(program, machine: Machine) -> bool:
-    lo, hi = np.array(machine.wrist_centre_min_m), np.array(machine.wrist_centre_max_m)
-    size = float((hi - lo).max())
-    p = np.vstack([np.asarray(program.start, float)[None, :], program.end])
-    with np.errstate(invalid="ignore"):
-        far = (p[:, :3] < lo - ABSURD_WORKSPACES * size) | (p[:, :3] > hi + ABSURD_WORKSPACES * size)
-        turned = np.abs(p[:, 3:]) > ABSURD_TURNS_RAD
-    return bool(far.any() or turned.any() or not np.isfinite(p).all())
 
 
 def _check_poses(program, machine: Machine, checks: "_Checks") -> bool:

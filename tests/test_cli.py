@@ -124,12 +124,13 @@ def test_unreadable_program_exit_2_one_line_no_output(tmp_path):
 
 
 def test_infeasible_program_exit_1_names_the_line_and_writes_no_table(tmp_path):
+    """A programmed pose out of range: reported from the poses, nothing planned or drawn."""
     prog = write(tmp_path, "a60.ngc", "G21 G90 G61\nG01 X0 Y0 Z-100 F3000\nG01 A60\nG01 A0\nM30\n")
     out = tmp_path / "out"
     r = invoke("convert", prog, "-o", out, "--plots", "pdf")
     assert r.exit_code == 1
     assert "a60.ngc:3: alpha" in r.output
-    assert sorted(p.name for p in out.iterdir()) == ["a60.report.pdf", "a60.summary.json"]
+    assert sorted(p.name for p in out.iterdir()) == ["a60.summary.json"]
     s = json.loads((out / "a60.summary.json").read_text())
     assert not s["feasible"] and s["violations"][0]["line"] == 3
 
@@ -193,3 +194,12 @@ def test_negative_coordinates_are_values_not_options():
     assert "rho     = (517.6772, 507.4813, 597.3053) mm" in r.output
     r = invoke("fk", 0, -20, 776.4571, 776.4571, 776.4571)
     assert r.exit_code in (0, 1) and "tip" in r.output
+
+
+def test_excursion_between_valid_poses_is_found_in_the_samples_and_drawn(tmp_path):
+    """Both end points in range, the arc between them bulges out of the wrist-centre cube."""
+    prog = write(tmp_path, "arc.ngc", "G21 G90 G17 G61\nG01 X100 Y0 Z-150 F3000\nG03 X100 Y0 I-260 J0\nM30\n")
+    out = tmp_path / "out"
+    r = invoke("convert", prog, "-o", out, "--plots", "pdf")
+    assert r.exit_code == 1 and "arc.ngc:3: wrist centre" in r.output
+    assert sorted(p.name for p in out.iterdir()) == ["arc.report.pdf", "arc.summary.json"]

@@ -289,8 +289,9 @@ def _first_violation(summary: dict) -> tuple[int | None, str]:
     if rec["quantity"] == "reach":
         return int(rec["line"]), "out of reach of the legs"
     unit = f" {rec['unit']}" if rec.get("unit") else ""
+    when = "programmed pose" if rec.get("time_s") is None else f"t = {rec['time_s']:.4f} s"
     return int(rec["line"]), (f"{rec['quantity']} {rec['value']:.6g}{unit} beyond its limit "
-                              f"{rec['limit']:.6g}{unit} (t = {rec['time_s']:.4f} s)")
+                              f"{rec['limit']:.6g}{unit} ({when})")
 
 
 def _peak(summary: dict) -> tuple[float | None, str]:
@@ -311,7 +312,9 @@ def _from_summary(job: _Job, code: int, summary: dict) -> ProgramResult:
     fa = summary.get("feed_adherence")
     return ProgramResult(
         program=job.program, status=Status.OK if code == ExitCode.OK else Status.INFEASIBLE,
-        outdir=job.rel_outdir, cycle_time_s=float(summary["cycle_time_s"]), peak_ratio=peak, peak_of=of,
+        outdir=job.rel_outdir,
+        cycle_time_s=None if summary["cycle_time_s"] is None else float(summary["cycle_time_s"]),
+        peak_ratio=peak, peak_of=of,
         feed_adherence=None if fa is None else float(fa), line=line, message=message,
         warnings=tuple(str(w) for w in summary.get("warnings", [])),
     )

@@ -152,7 +152,9 @@ def _read(source, *, name, start_pose, origin_m, tool_table_m, exact_only: bool)
         chunks = _file_chunks(Path(source))
     else:
         file = str(name)
-        data = source.encode("utf-8") if isinstance(source, str) else bytes(source)
+        # surrogatepass: a str with lone surrogates (text decoded with surrogateescape) becomes
+        # bytes that are not UTF-8, read like such bytes in a file (an error, or part of a comment)
+        data = source.encode("utf-8", "surrogatepass") if isinstance(source, str) else bytes(source)
         chunks = _text_chunks(data)
     interp = gi.Interpreter(file, start, origin, tool_table_m)
     parts = []
@@ -175,23 +177,23 @@ def _read(source, *, name, start_pose, origin_m, tool_table_m, exact_only: bool)
 def _file_chunks(path: Path) -> Iterator[bytes]:
     """Whole lines of a file, about CHUNK_BYTES at a time, each ending with a newline."""
     with open(path, "rb") as fh:
-        carry = b""
+        carry: list[bytes] = []  # the start of a line longer than a block (joined once: linear)
         first = True
         while True:
-            block = fh.read(CHUNK_BYTES)
+            block = fh.read(max(CHUNK_BYTES, 3) if first else CHUNK_BYTES)  # the whole BOM, if any
+            if not block:
+                if any(carry):
+                    yield b"".join(carry) + b"\n"
+                return
             if first:
                 block = block.removeprefix(b"\xef\xbb\xbf")  # UTF-8 byte order mark
                 first = False
-            if not block:
-                if carry:
-                    yield carry + b"\n"
-                return
             cut = block.rfind(b"\n")
             if cut < 0:
-                carry += block
+                carry.append(block)
                 continue
-            yield carry + block[:cut + 1]
-            carry = block[cut + 1:]
+            yield b"".join(carry) + block[:cut + 1]
+            carry = [block[cut + 1:]]
 
 
 def _text_chunks(data: bytes) -> Iterator[bytes]:

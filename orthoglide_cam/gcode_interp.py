@@ -124,8 +124,10 @@ def feed_rad_s(f):
 
 def gcode10(value: float) -> int | None:
     """round(10 * value) when value is a G/M number with at most one decimal, else None."""
+    if not 0.0 <= value < 10000.0:  # also NaN and infinity, which round() cannot take
+        return None
     c = round(value * 10.0)
-    if abs(value * 10.0 - c) < 1e-6 and 0 <= c < 100000:
+    if abs(value * 10.0 - c) < 1e-6 and c < 100000:
         return int(c)
     return None
 

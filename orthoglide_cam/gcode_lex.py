@@ -50,6 +50,13 @@ FAST_G = {0: C_GMOT, 10: C_GMOT, 20: C_GMOT, 30: C_GMOT,
 #: Numbers with more significant digits than this take the exact (``float()``) path; up to 15
 #: digits the integer mantissa is below 2**53, so mantissa / 10**k is correctly rounded.
 MAX_FAST_DIGITS = 15
+#: Numbers of this magnitude or more are an error (``lex_line``): a digit string of 309 digits or
+#: more would be infinity in float64, and below 1e100 no arithmetic of the reader (incremental
+#: sums over any number of lines, squared radii, path lengths) can overflow. Far beyond any
+#: machine or feed. The fast path never sees such numbers (at most MAX_FAST_DIGITS digits).
+MAX_NUMBER = 1e100
+#: Longest word quoted in an error message; longer ones are cut and end with "...".
+MAX_SHOWN = 40
 
 _G_CODE_LIMIT = 1000  # codes x10 below this are looked up in a table; larger ones are not G codes we know
 _LETTER_COL = np.full(256, -1, np.int8)
@@ -261,11 +268,15 @@ class Word(NamedTuple):
 LINE_WORDS, LINE_DELETED, LINE_PERCENT = "words", "deleted", "percent"
 
 _TOKEN = re.compile(  # blanks before a token are skipped; blanks inside a number are kept
-    r"[ \t\r]*(?:"
-    r"(?P<paren>\([^()\n]*\))"
+    # Possessive quantifiers (no backtracking) and the final \Z alternative, which takes the
+    # blanks at the end of a line: without them a run of n trailing blanks was retried from each
+    # of its n positions, O(n**2) (100,000 blanks after an M code took five minutes).
+    r"[ \t\r]*+(?:"
+    r"(?P<paren>\([^()\n]*+\))"
     r"|(?P<semi>;.*)"
-    r"|(?P<word>[A-Za-z])[ \t\r]*(?P<num>[0-9.+\-]*(?:[ \t\r]+[0-9.+\-]+)*)"
-    r"|(?P<bad>[^ \t\r]))",  # (trailing blanks match nothing and are skipped)
+    r"|(?P<word>[A-Za-z])[ \t\r]*+(?P<num>[0-9.+\-]*+(?:[ \t\r]++[0-9.+\-]++)*+)"
+    r"|(?P<bad>[^ \t\r])"
+    r"|\Z)",  # trailing blanks: a match with no group, ignored
     re.S,
 )
 _BLANK_RUN = re.compile(r"[ \t\r]+")
@@ -315,12 +326,20 @@ def lex_line(text: str, *, file: str, line: int) -> tuple[str, list[Word]]:
             try:  # num has only [0-9.+-], where float() accepts exactly [+-]digits[.digits]
                 value = float(num)
             except ValueError:
-                raise fail(f"malformed number '{letter}{num}'", tok.start("word")) from None
-            words.append(Word(letter, value, tok.start("word") + 1, letter + num))
+                raise fail(f"malformed number '{_shown(letter + num)}'", tok.start("word")) from None
+            if not abs(value) < MAX_NUMBER:
+                raise fail(f"number out of range '{_shown(letter + num)}' (the magnitude of a number "
+                           f"must be below {MAX_NUMBER:.0e})".replace("e+", "e"), tok.start("word"))
+            words.append(Word(letter, value, tok.start("word") + 1, _shown(letter + num)))
         elif kind == "bad":
             raise fail(_bad_char_message(text, tok.start("bad")), tok.start("bad"))
         # blanks and comments separate words and are otherwise ignored
     return LINE_WORDS, words
+
+
+def _shown(text: str) -> str:
+    """A word as quoted in messages: cut to MAX_SHOWN characters (an error stays one short line)."""
+    return text if len(text) <= MAX_SHOWN else text[:MAX_SHOWN - 3] + "..."
 
 
 def _bad_char_message(text: str, pos: int) -> str:

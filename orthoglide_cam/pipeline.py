@@ -18,7 +18,7 @@ from .kinematics import Kinematics, UnreachableError
 from .machine import JOINT_NAMES, Machine, machine_to_dict
 from .output import COLUMNS  # the table contract lives with the writers
 from .path import PathBuilder, PrimKind, StretchKind
-from .planning import Limits, PlannedStretch, plan_stretch, sample_stretch
+from .planning import Limits, PlannedStretch, PlanningError, plan_stretch, sample_stretch
 
 __all__ = ["Settings", "Result", "run", "build_stretches", "COLUMNS", "DEFAULT_TOLERANCE_M"]
 
@@ -30,8 +30,6 @@ CHUNK_SAMPLES = 65536
 MAX_VIOLATIONS = 200
 #: A cutting sample runs "at the programmed feed" at or above this share of it.
 FEED_ADHERENCE_SHARE = 0.99
-#: A stretch planned to last longer than this [s] is refused (a path grazing a singularity).
-MAX_STRETCH_S = 1e6
 #: Relative slack on speed and acceleration limits when checking samples (round-off).
 LIMIT_SLACK = 1e-9
 
@@ -271,17 +269,16 @@ def run(program, machine: Machine, settings: Settings = Settings(),
     for st in stretches:
         kin = Kinematics(machine.leg_length_m, st.tool_length_m)
         try:
-            ps = plan_stretch(st, planner=settings.planner, lim=lim, rate_hz=rate, t0=t0,
-                              leg_length_m=machine.leg_length_m, joints=True)
-        except UnreachableError:
-            ps = plan_stretch(st, planner=settings.planner, lim=lim, rate_hz=rate, t0=t0,
-                              leg_length_m=machine.leg_length_m, joints=False)
+            try:
+                ps = plan_stretch(st, planner=settings.planner, lim=lim, rate_hz=rate, t0=t0,
+                                  leg_length_m=machine.leg_length_m, joints=True)
+            except UnreachableError:
+                ps = plan_stretch(st, planner=settings.planner, lim=lim, rate_hz=rate, t0=t0,
+                                  leg_length_m=machine.leg_length_m, joints=False)
+        except PlanningError as e:
+            e.file = getattr(program, "source", None)
+            raise
         planned.append(ps)
-        if ps.duration > MAX_STRETCH_S:
-            from .planning import PlanningError
-
-            raise PlanningError(f"line {st.first_line}: the planned motion takes {ps.duration:.3g} s "
-                                f"(at most {MAX_STRETCH_S:.0f} s per stretch)")
         if st.path is not None:
             isb = st.path.kind == PrimKind.BLEND
             blends += int(isb.sum())

@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _topp_kernel
-from .errors import OrthoglideError
+from .errors import InputError
 from .kinematics import Kinematics
 from .path import Path, PrimKind, Stretch, StretchKind
 
@@ -163,8 +163,20 @@ class GridLaw:
         return law
 
 
-class PlanningError(OrthoglideError):
-    """The planner could not plan a stretch (a degenerate or absurdly long path): exit code 2."""
+class PlanningError(InputError):
+    """A stretch the planner refuses (absurdly long, or degenerate): a one-line error with the
+    G-code line, exit code 2. The pipeline adds the file's name."""
+
+
+#: A stretch planned to last longer than this [s] is refused before its samples are made (a feed
+#: of 0.00001 mm/min, a dwell of years, a path grazing a singularity).
+MAX_STRETCH_S = 1e6
+
+
+def _guard_duration(st: Stretch, duration: float) -> None:
+    if not duration <= MAX_STRETCH_S:
+        raise PlanningError(f"the planned motion takes {duration:.3g} s (at most {MAX_STRETCH_S:.0f} s per stretch)",
+                            line=st.first_line)
 
 
 def quintic_duration(D_T: float, D_R: float, kV_T: float, kA_T: float, kV_R: float, kA_R: float,
@@ -219,8 +231,8 @@ def make_grid(path: Path, step_m: float = GRID_STEP_M) -> np.ndarray:
     total = int(n.sum())
     if total > MAX_GRID_INTERVALS:
         worst = int(np.argmax(n))
-        raise PlanningError(f"line {int(path.line[worst])}: a stretch of {path.length:.6g} m needs {total:,} planning "
-                            f"grid intervals (at most {MAX_GRID_INTERVALS:,}): split the program")
+        raise PlanningError(f"a stretch of {path.length:.6g} m needs {total:,} planning grid intervals "
+                            f"(at most {MAX_GRID_INTERVALS:,}): split the program", line=int(path.line[worst]))
     owner = np.repeat(np.arange(len(path)), n)
     first = np.concatenate([[0], np.cumsum(n)[:-1]])
     frac = (np.arange(total) - first[owner]) / n[owner]
@@ -892,6 +904,7 @@ def plan_stretch(st: Stretch, *, planner: str, lim: Limits, rate_hz: float, t0: 
     the legs: it is infeasible anyway, but still gets a time law for the report).
     """
     if st.kind == StretchKind.DWELL:
+        _guard_duration(st, st.dwell_s)
         return PlannedStretch(st, None, st.dwell_s)
     kin = Kinematics(leg_length_m, st.tool_length_m)
     path = st.path
@@ -902,8 +915,10 @@ def plan_stretch(st: Stretch, *, planner: str, lim: Limits, rate_hz: float, t0: 
             u = make_grid(path)
             prob = build_problem(path, u, None, lim, 1.0)
             law = GridLaw(u, topp(prob))
+        _guard_duration(st, law.duration)
         ps = PlannedStretch(st, law, law.duration)
         _gamma_scale(ps, kin, lim, rate_hz, t0, joints)
+        _guard_duration(st, ps.duration)
         return ps
     if planner != "optimal":
         raise ValueError(f"unknown planner {planner!r}")
@@ -920,6 +935,7 @@ def plan_stretch(st: Stretch, *, planner: str, lim: Limits, rate_hz: float, t0: 
     u = prob.u
     scale = np.ones(u.size - 1)
     law = GridLaw(u, x)
+    _guard_duration(st, law.duration)
     ps = PlannedStretch(st, law, law.duration)
     chk = check_samples(ps, t0, rate_hz, kin, lim, joints)
     for rnd in range(REPAIR_ROUNDS):
@@ -937,6 +953,7 @@ def plan_stretch(st: Stretch, *, planner: str, lim: Limits, rate_hz: float, t0: 
         ps = PlannedStretch(st, law, law.duration, repairs=rnd + 1)
         chk = check_samples(ps, t0, rate_hz, kin, lim, joints)
     _gamma_scale(ps, kin, lim, rate_hz, t0, joints, first=chk)
+    _guard_duration(st, ps.duration)
     return ps
 
 
@@ -978,5 +995,6 @@ def _gamma_scale(ps: PlannedStretch, kin: Kinematics, lim: Limits, rate_hz: floa
         ps.law = ps.law.scaled(gamma)
         ps.duration = ps.law.duration
         ps.gamma *= gamma
+        _guard_duration(ps.stretch, ps.duration)
         chk = None
     raise PlanningError("time scaling did not converge")

@@ -814,8 +814,6 @@ TOO_LONG = [
 ]
 
 
-@pytest.mark.xfail(strict=True, reason="pipeline/planning: a stretch too long to plan crashes "
-                                       "(slow feed) or is refused without FILE: in the message (dwell)")
 @pytest.mark.parametrize("label, text", TOO_LONG, ids=[a[0] for a in TOO_LONG])
 def test_motion_too_long_to_plan(tmp_path, label, text):
     if not EXE.exists():

@@ -241,5 +241,5 @@ def test_a_stretch_too_long_to_plan_is_a_one_line_error(monkeypatch):
     from orthoglide_cam import planning
 
     monkeypatch.setattr(planning, "MAX_GRID_INTERVALS", 1000)  # the real bound is 20 million
-    with pytest.raises(planning.PlanningError, match="line 3: .* grid intervals"):
+    with pytest.raises(planning.PlanningError, match="test.ngc:3: .* grid intervals"):
         convert_text("G21 G90 G17\nG00 X-20 Y-20 Z-120\nG02 X-20 Y-20 I5 J0 P200 F3000\nM30\n")

@@ -690,15 +690,6 @@ def _passes(Gl, Hl, Ql, mPl, xm, x_start, x_end) -> np.ndarray:
 _CHUNK = 2048
 
 
-def _chunked(fn, *arrays):
-    """Apply fn to blocks of rows (bounded memory for the (n, R, R) temporaries)."""
-    n = arrays[0].shape[0]
-    outs = [fn(*(a[i : i + _CHUNK] for a in arrays)) for i in range(0, n, _CHUNK)]
-    if isinstance(outs[0], tuple):
-        return tuple(np.concatenate(parts) for parts in zip(*outs))
-    return np.concatenate(outs)
-
-
 def _compact_cols(P, Q, live):
     """Move each row's live columns first and drop the columns no row needs."""
     order = np.argsort(~live, axis=1, kind="stable")

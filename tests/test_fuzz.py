@@ -13,8 +13,8 @@ summary JSON, the Program's columns, program_stats); every error names a line
 (``FILE:LINE:COL:`` for reading errors, ``FILE:LINE:`` for violations; file-level errors
 aside); no partial output file; reading time linear in the input size.
 
-Deterministic (derandomize=True, no example database). ``FUZZ_SCALE=10`` multiplies the number of
-examples for a longer local run.
+Deterministic (derandomize=True, no example database). For a longer local run, ``FUZZ_SCALE=10``
+multiplies the number of examples and ``FUZZ_RANDOM=1`` draws new ones each run.
 """
 
 from __future__ import annotations
@@ -42,6 +42,7 @@ from orthoglide_cam.gcode import MoveKind, arc_sweep_rad, program_stats, read_pr
 from orthoglide_cam.machine import default_machine
 
 SCALE = max(1, int(os.environ.get("FUZZ_SCALE", "1")))
+RANDOM = bool(os.environ.get("FUZZ_RANDOM"))  # explore new examples (not for CI)
 HOME = default_machine().home_pose
 EXE = Path(sys.executable).with_name("orthoglide-cam")
 NAME = "fuzz.ngc"
@@ -51,7 +52,7 @@ COLUMNS = ("kind", "line", "end", "feed_m_s", "exact_stop", "tolerance_m", "cent
 
 def fuzz(n: int, **kw):
     """Hypothesis settings of these tests: n examples (times FUZZ_SCALE), deterministic."""
-    return settings(max_examples=n * SCALE, deadline=None, derandomize=True, database=None,
+    return settings(max_examples=n * SCALE, deadline=None, derandomize=not RANDOM, database=None,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
                                            HealthCheck.filter_too_much], **kw)
 
@@ -804,12 +805,11 @@ def test_absurd_values_exit_1(tmp_path, label, text):
     assert sorted(os.listdir(out)) == ["absurd.summary.json"]
 
 
-# Known bugs outside the reader (pipeline/planning/cli; reported, not fixed here). strict: they
-# fail loudly once fixed, so that the marker is removed.
+# Motions too long to plan (more than 1e6 s): exit 2 with one FILE:LINE: message. Found by these
+# tests: the slow feed once made the planner allocate the samples of a 6e7 s motion
+# (MemoryError), the long dwell was refused as "line 3: ..." without the file name.
 TOO_LONG = [
-    # the planner allocates the samples of a 6e7 s motion before refusing it: MemoryError
     ("feed-1e-5", "G21 G90\nG00 X-20 Y-20 Z-120\nG01 X-30 F0.00001\nM30\n"),
-    # refused (exit 2), but the message is "line 3: ..." without the file name
     ("dwell-1e8-s", "G21 G90\nG00 X-20 Y-20 Z-120\nG04 P100000000\nM30\n"),
 ]
 

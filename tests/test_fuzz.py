@@ -560,7 +560,10 @@ def test_reading_time_is_linear():
     1M characters and for 10k and 100k lines. Measured in a subprocess with a timeout, so that a
     quadratic regression fails instead of hanging the suite."""
     code = _TIMING.replace("{SHAPES}", repr(SHAPES))
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=240)
+    try:
+        proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    except subprocess.TimeoutExpired:
+        raise AssertionError("reading time is far from linear: the measurements took over 120 s") from None
     assert proc.returncode == 0, proc.stderr
     times = json.loads(proc.stdout)
     bad = []

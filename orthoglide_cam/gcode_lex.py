@@ -54,7 +54,7 @@ MAX_FAST_DIGITS = 15
 #: more would be infinity in float64, and below 1e100 no arithmetic of the reader (incremental
 #: sums over any number of lines, squared radii, path lengths) can overflow. Far beyond any
 #: machine or feed. The fast path never sees such numbers (at most MAX_FAST_DIGITS digits).
-MAX_NUMBER = 1e100
+MAX_NUMBER = 1e100  # (the error message says 1e100)
 #: Longest word quoted in an error message; longer ones are cut and end with "...".
 MAX_SHOWN = 40
 
@@ -329,7 +329,7 @@ def lex_line(text: str, *, file: str, line: int) -> tuple[str, list[Word]]:
                 raise fail(f"malformed number '{_shown(letter + num)}'", tok.start("word")) from None
             if not abs(value) < MAX_NUMBER:
                 raise fail(f"number out of range '{_shown(letter + num)}' (the magnitude of a number "
-                           f"must be below {MAX_NUMBER:.0e})".replace("e+", "e"), tok.start("word"))
+                           "must be below 1e100)", tok.start("word"))
             words.append(Word(letter, value, tok.start("word") + 1, _shown(letter + num)))
         elif kind == "bad":
             raise fail(_bad_char_message(text, tok.start("bad")), tok.start("bad"))

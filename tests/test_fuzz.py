@@ -515,15 +515,15 @@ _TIMING = textwrap.dedent("""
                     pass
                 best = min(best, time.perf_counter() - t0)
             times.append(best)
-            if best > 5.0:  # far beyond linear already: stop this shape
-                times += [float("inf")] * (len(sizes) - len(times))
-                break
+            if len(times) > 1 and not best <= {SLACK} * n / sizes[len(times) - 2] * max(times[-2], {FLOOR}):
+                break  # beyond linear already: the next size could take very long
         out[name] = times
     print(json.dumps(out))
 """)
 
-LINE_SIZES = (10_000, 100_000, 1_000_000)  # characters on one line
-MANY_SIZES = (10_000, 100_000)  # lines
+# 1,000 first: a quadratic case fails there, before a size that would take minutes
+LINE_SIZES = (1_000, 10_000, 100_000, 1_000_000)  # characters on one line
+MANY_SIZES = (1_000, 10_000, 100_000)  # lines
 #: Programs that grow with n: one long line (characters) or many lines.
 SHAPES = {
     "trailing blanks after an M code": ("'M3' + ' ' * n", LINE_SIZES),
@@ -556,10 +556,11 @@ SLACK = 4.0  # allowed excess over a linear growth
 
 
 def test_reading_time_is_linear():
-    """Reading time grows at most linearly with the input (x SLACK), for a line of 10k, 100k and
-    1M characters and for 10k and 100k lines. Measured in a subprocess with a timeout, so that a
-    quadratic regression fails instead of hanging the suite."""
-    code = _TIMING.replace("{SHAPES}", repr(SHAPES))
+    """Reading time grows at most linearly with the input (x SLACK), for a line of 1k, 10k, 100k
+    and 1M characters and for 1k, 10k and 100k lines. Measured in a subprocess with a timeout,
+    and a shape stops at its first step beyond linear, so that a quadratic regression fails
+    instead of hanging the suite."""
+    code = _TIMING.replace("{SHAPES}", repr(SHAPES)).replace("{SLACK}", repr(SLACK)).replace("{FLOOR}", repr(FLOOR_S))
     try:
         proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     except subprocess.TimeoutExpired:

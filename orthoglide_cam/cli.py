@@ -521,6 +521,9 @@ def main(argv=None):
     except (KeyboardInterrupt, click.exceptions.Abort):
         click.echo("orthoglide-cam: interrupted", err=True)
         sys.exit(130)
+    except Exception as e:  # a bug: one line, never a traceback, never mistaken for "infeasible"
+        click.echo(f"orthoglide-cam: internal error: {type(e).__name__}: {e}", err=True)
+        sys.exit(int(ExitCode.BAD_INPUT))
     sys.exit(rv if isinstance(rv, int) else 0)
 
 

@@ -1,13 +1,15 @@
 """Peak resident memory of `orthoglide-cam convert` against program length, by /usr/bin/time -v.
 
-    .venv/bin/python benchmarks/bench_memory.py                  # 10k, 50k, 200k lines + an hour
-    .venv/bin/python benchmarks/bench_memory.py --lines 10000 1000000 --hour 0
+    .venv/bin/python benchmarks/bench_memory.py                  # 10k, 100k, 1M lines + an hour
+    .venv/bin/python benchmarks/bench_memory.py --lines 10000 --hour 0
 
-Each program is a blended run of short G01 moves wandering inside the workspace with the tool
-tilting (like CAM finishing output); the "hour" program runs about an hour at the controller rate
-(5.4 million samples). Each convert writes a csv table and no plots, in a temporary folder. The
-baseline printed next to each run is the resident memory of the same interpreter after importing
-the package and numba's compiled kernel, doing nothing (what every run pays before any work).
+Each program is one blended run of short G01 moves along a smooth curve inside the workspace with
+the tool tilting (like CAM finishing output): 0.05 mm steps at F1500 for the line counts, 0.7 mm
+steps at F600 for the "hour" program (36 m at 10 mm/s: 5.4 million samples at 1.5 kHz). Each
+convert writes a csv table and no plots, in a temporary folder. Printed next to each run: the
+resident memory of the same interpreter after importing the package and numba's kernels, doing
+nothing (what every run pays), and, up to --whole-max lines, the same convert with the run
+planned whole (the windows made longer than the program: the planner before windows).
 """
 
 from __future__ import annotations
@@ -27,22 +29,26 @@ import numpy as np
 TIME = "/usr/bin/time"
 
 
-def make_program(path: Path, n: int, step_mm: float, feed_mm_min: float, seed: int = 8) -> None:
-    rng = np.random.default_rng(seed)
-    i = np.arange(n)
-    # a smooth wandering path, steps of about step_mm, inside x, y in [-120, 40], z in [-180, -110]
-    ang = np.cumsum(rng.normal(0.0, 0.15, n))
-    x = np.clip(-40 + np.cumsum(step_mm * np.cos(ang)), -120, 40)
-    y = np.clip(-40 + np.cumsum(step_mm * np.sin(ang)), -120, 40)
-    x = -40 + 80 * np.sin(np.cumsum(np.full(n, step_mm)) / 80.0 / math.pi) * 0.5 + (x - x.mean()) * 0.0
-    y = -40 + 60 * np.sin(np.cumsum(np.full(n, step_mm)) / 47.0 / math.pi)
-    z = -145 + 20 * np.sin(i / 500.0)
-    a = 15 * np.sin(i / 300.0)
-    b = 15 * np.cos(i / 370.0)
+def make_program(path: Path, n: int, step_mm: float, feed_mm_min: float) -> None:
+    """n - 1 G01 moves of step_mm each along a smooth closed-form curve inside the workspace
+    (x, y in [-100, 20] mm, z in [-160, -130] mm), the tool tilting by up to 15 deg."""
+    length = (n - 1) * step_mm
+    # dense curve, then resampled at equal arc length
+    t = np.linspace(0.0, length / 40.0, 4 * n)
+    x = -40 + 60 * np.sin(t)
+    y = -40 + 50 * np.sin(1.37 * t + 0.5)
+    z = -145 + 15 * np.sin(0.21 * t)
+    s = np.concatenate([[0.0], np.cumsum(np.sqrt(np.diff(x) ** 2 + np.diff(y) ** 2 + np.diff(z) ** 2))])
+    sk = np.arange(n) * step_mm * (s[-1] / max(length, 1e-9))
+    x, y, z = (np.interp(sk, s, c) for c in (x, y, z))
+    a = 15 * np.sin(sk / 300.0)
+    b = 15 * np.cos(sk / 370.0)
     with open(path, "w") as f:
         f.write(f"G21 G90 G94 G64 P0.01\nG00 X{x[0]:.3f} Y{y[0]:.3f} Z{z[0]:.3f} A{a[0]:.3f} B{b[0]:.3f}\n")
         f.write(f"G01 F{feed_mm_min:g}\n")
-        f.writelines(f"X{x[k]:.4f} Y{y[k]:.4f} Z{z[k]:.4f} A{a[k]:.3f} B{b[k]:.3f}\n" for k in range(1, n))
+        for k0 in range(1, n, 100_000):
+            k = np.arange(k0, min(n, k0 + 100_000))
+            f.writelines(f"X{x[i]:.4f} Y{y[i]:.4f} Z{z[i]:.4f} A{a[i]:.3f} B{b[i]:.3f}\n" for i in k)
         f.write("M30\n")
 
 
@@ -56,8 +62,9 @@ def peak_rss_mb(cmd: list[str]) -> tuple[float, float, int]:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--lines", type=int, nargs="*", default=[10_000, 50_000, 200_000])
+    ap.add_argument("--lines", type=int, nargs="*", default=[10_000, 100_000, 1_000_000])
     ap.add_argument("--hour", type=float, default=1.0, help="hours of machining for the long program (0: skip)")
+    ap.add_argument("--whole-max", type=int, default=100_000, help="largest program also planned whole")
     args = ap.parse_args(argv)
     if not os.path.exists(TIME):
         print(f"{TIME} not found (Debian package 'time'): cannot measure peak memory")
@@ -65,10 +72,13 @@ def main(argv=None) -> int:
     exe = [sys.executable, "-m", "orthoglide_cam"]
     base, _, _ = peak_rss_mb([sys.executable, "-c", "import orthoglide_cam.cli, orthoglide_cam.planning as p, "
                               "orthoglide_cam._topp_kernel as k; import numpy as np"])
-    print(f"{'program':34s} {'lines':>9s} {'samples':>10s} {'peak RSS MB':>12s} {'baseline MB':>12s} {'wall s':>8s}")
+    whole = [sys.executable, "-c", "import sys, orthoglide_cam.pipeline as p, orthoglide_cam.cli as c; "
+             "p.WINDOW_ROWS = 10**12; sys.argv[0] = 'orthoglide-cam'; sys.exit(c.main())"]
+    print(f"{'program':34s} {'lines':>9s} {'samples':>10s} {'peak RSS MB':>12s} {'wall s':>8s} "
+          f"{'baseline MB':>12s} {'whole run MB':>13s} {'wall s':>8s}")
     with tempfile.TemporaryDirectory() as d:
         d = Path(d)
-        jobs = [(f"{n:,} lines, 1 mm steps, F3000", n, 1.0, 3000.0) for n in args.lines]
+        jobs = [(f"{n:,} lines, 0.05 mm steps, F1500", n, 0.05, 1500.0) for n in args.lines]
         if args.hour > 0:
             # at F600 (10 mm/s), an hour is 36 m of path: 0.7 mm steps
             n = int(args.hour * 3600 * 10.0 / 0.7)
@@ -85,9 +95,19 @@ def main(argv=None) -> int:
 
                 samples = f"{json.loads(sj.read_text())['samples']:,}"
             status = "" if rc == 0 else f"  (exit {rc})"
-            print(f"{label:34s} {n:>9,} {samples:>10s} {rss:>12.0f} {base:>12.0f} {wall:>8.1f}{status}")
             for f in out.glob("*"):
                 f.unlink()
+            w_rss, w_wall = "-", "-"
+            if n <= args.whole_max:
+                r2, t2, rc2 = peak_rss_mb([*whole, "convert", str(prog), "-o", str(out), "--plots", "none", "-q"])
+                w_rss, w_wall = f"{r2:.0f}", f"{t2:.1f}"
+                if rc2 != rc:
+                    status += f"  (whole: exit {rc2})"
+                for f in out.glob("*"):
+                    f.unlink()
+            print(f"{label:34s} {n:>9,} {samples:>10s} {rss:>12.0f} {wall:>8.1f} {base:>12.0f} {w_rss:>13s} "
+                  f"{w_wall:>8s}{status}", flush=True)
+            prog.unlink()
     return 0
 
 

@@ -57,8 +57,9 @@ def _newton_mvc(c, b, kind, R, x):  # pragma: no cover - compiled
     return x, moved
 
 
-def _kernel(A, B, C, ptr, du, xmax_in, x_start, x_end):  # pragma: no cover - compiled
-    """Rows of interval i are ``A[ptr[i]:ptr[i + 1]]`` (and B, C): compressed, as compacted."""
+def _node_bounds(A, B, C, ptr, xmax_in):  # pragma: no cover - compiled
+    """Speed bound at each node: ``xmax_in`` lowered by the rows without ``w`` and by the largest
+    ``x`` with a non-empty ``w`` interval (the acceleration's speed limit) of its interval."""
     n1 = ptr.size - 1
     n = n1 + 1
     R = 0
@@ -69,7 +70,6 @@ def _kernel(A, B, C, ptr, du, xmax_in, x_start, x_end):  # pragma: no cover - co
     c = np.empty(R)
     b = np.empty(R)
     kind = np.zeros(R, np.int8)  # 1 upper, -1 lower, 0 flat
-    # per interval: the speed bound from rows without w and from a non-empty w interval
     for i in range(n1):
         xm = xmax[i]
         p0 = ptr[i]
@@ -97,10 +97,16 @@ def _kernel(A, B, C, ptr, du, xmax_in, x_start, x_end):  # pragma: no cover - co
         xmax[i] = xm if xm > 0.0 else 0.0
     if xmax[n - 1] < 0.0:
         xmax[n - 1] = 0.0
-    # backward pass
-    K = np.empty(n)
-    k = x_end if x_end < xmax[n - 1] else xmax[n - 1]
-    K[n - 1] = k
+    return xmax
+
+
+def _backward(A, B, C, ptr, du, xmax, x_end):  # pragma: no cover - compiled
+    """Controllable ``x`` at each node: the largest from which the path's end is reached at
+    ``x_end`` or below (monotone in ``x_end``, also in floating point)."""
+    n1 = ptr.size - 1
+    K = np.empty(n1 + 1)
+    k = x_end if x_end < xmax[n1] else xmax[n1]
+    K[n1] = k
     for i in range(n1 - 1, -1, -1):
         best = xmax[i]
         two = 2.0 * du[i]
@@ -116,8 +122,13 @@ def _kernel(A, B, C, ptr, du, xmax_in, x_start, x_end):  # pragma: no cover - co
                         best = v
         k = best if best > 0.0 else 0.0
         K[i] = k
-    # forward pass
-    out = np.empty(n)
+    return K
+
+
+def _forward(A, B, C, ptr, du, K, x_start):  # pragma: no cover - compiled
+    """The largest admissible ``w`` per interval that stays within the controllable ``K``."""
+    n1 = ptr.size - 1
+    out = np.empty(n1 + 1)
     x = x_start if x_start < K[0] else K[0]
     out[0] = x
     for i in range(n1):
@@ -132,6 +143,26 @@ def _kernel(A, B, C, ptr, du, xmax_in, x_start, x_end):  # pragma: no cover - co
         x = best if best > 0.0 else 0.0
         out[i + 1] = x
     return out
+
+
+def _kernel(A, B, C, ptr, du, xmax_in, x_start, x_end):  # pragma: no cover - compiled
+    """Rows of interval i are ``A[ptr[i]:ptr[i + 1]]`` (and B, C): compressed, as compacted."""
+    xmax = _node_bounds(A, B, C, ptr, xmax_in)
+    K = _backward(A, B, C, ptr, du, xmax, x_end)
+    return _forward(A, B, C, ptr, du, K, x_start)
+
+
+def _kernel_window(A, B, C, ptr, du, xmax_in, x_start):  # pragma: no cover - compiled
+    """The passes of a window that ends at rest, and how far its end does not matter: returns
+    x and the number of leading nodes whose controllable x is the same whether the window ends
+    at rest or at its speed bound (there the fastest law is that of any longer path)."""
+    xmax = _node_bounds(A, B, C, ptr, xmax_in)
+    K0 = _backward(A, B, C, ptr, du, xmax, 0.0)
+    K1 = _backward(A, B, C, ptr, du, xmax, xmax[ptr.size - 1])
+    same = 0
+    while same < K0.size and K0[same] == K1[same]:
+        same += 1
+    return _forward(A, B, C, ptr, du, K0, x_start), same
 
 
 def _compact_one(a_row, b_row, c_row, R, xs_i, xe_i, du_i, c, b, kind, keep, G, H, outA, outB, outC, i):
@@ -280,6 +311,10 @@ def _compact_points(PA, PB, PC, pxv, n, src, q1, q3, du, xs, xe):  # pragma: no 
 if njit is not None:
     _newton_mvc = njit(cache=True, nogil=True)(_newton_mvc)
     _compact_one = njit(cache=True, nogil=True)(_compact_one)
+    _node_bounds = njit(cache=True, nogil=True)(_node_bounds)
+    _backward = njit(cache=True, nogil=True)(_backward)
+    _forward = njit(cache=True, nogil=True)(_forward)
 kernel = njit(cache=True, nogil=True)(_kernel) if njit is not None else None
+kernel_window = njit(cache=True, nogil=True)(_kernel_window) if njit is not None else None
 compact = njit(cache=True, nogil=True)(_compact) if njit is not None else None
 compact_points = njit(cache=True, nogil=True)(_compact_points) if njit is not None else None

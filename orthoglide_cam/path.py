@@ -25,6 +25,7 @@ neighbour; where a bound binds, the corner is *slowed* to ``sqrt(a_max R)``.
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass, field
 from enum import IntEnum
 
@@ -96,7 +97,48 @@ class Path:
 
     @property
     def length(self) -> float:
+        """Length along ``u`` [m] (a piece of a longer run starts at ``u0[0] > 0``)."""
+        return float(self.u0[-1] - self.u0[0])
+
+    @property
+    def u_end(self) -> float:
         return float(self.u0[-1])
+
+    def take(self, i0: int, i1: int) -> "Path":
+        """Primitives i0..i1-1, at the same ``u``; only the parameters they use are kept."""
+        sel = slice(i0, i1)
+        kind, ref = self.kind[sel], self.ref[sel].copy()
+        params = {}
+        for k, name in ((PrimKind.LINE, "lines_p"), (PrimKind.ARC, "arcs"), (PrimKind.BLEND, "blends")):
+            m = kind == k
+            used = ref[m]
+            params[name] = getattr(self, name)[used]
+            ref[m] = np.arange(used.size)
+        m = kind == PrimKind.BLEND
+        return Path(kind=kind.copy(), line=self.line[sel].copy(), u0=self.u0[i0:i1 + 1].copy(), s0=self.s0[sel].copy(),
+                    feed_tip_m_s=self.feed_tip_m_s[sel].copy(), feed_ang_rad_s=self.feed_ang_rad_s[sel].copy(),
+                    cutting=self.cutting[sel].copy(), slowed=self.slowed[sel].copy(), ref=ref,
+                    blend_len=self.blend_len[self.ref[sel][m]], angle_scale_m=self.angle_scale_m, **params)
+
+    def shifted(self, offset_m: float) -> "Path":
+        """The same primitives starting at ``u = offset_m`` (a shallow copy)."""
+        out = Path(**{f: getattr(self, f) for f in self.__dataclass_fields__})
+        out.u0 = self.u0 - self.u0[0] + offset_m
+        return out
+
+    @staticmethod
+    def concat(a: "Path", b: "Path") -> "Path":
+        """Path a followed by path b, which starts where a ends (``b.u0[0] == a.u0[-1]``)."""
+        ref = b.ref.copy()
+        for k, name in ((PrimKind.LINE, "lines_p"), (PrimKind.ARC, "arcs"), (PrimKind.BLEND, "blends")):
+            ref[b.kind == k] += getattr(a, name).shape[0]
+        cat = np.concatenate
+        return Path(kind=cat([a.kind, b.kind]), line=cat([a.line, b.line]), u0=cat([a.u0[:-1], b.u0]),
+                    s0=cat([a.s0, b.s0]), feed_tip_m_s=cat([a.feed_tip_m_s, b.feed_tip_m_s]),
+                    feed_ang_rad_s=cat([a.feed_ang_rad_s, b.feed_ang_rad_s]), cutting=cat([a.cutting, b.cutting]),
+                    slowed=cat([a.slowed, b.slowed]), ref=cat([a.ref, ref]), lines_p=cat([a.lines_p, b.lines_p]),
+                    arcs=cat([a.arcs, b.arcs]), blends=cat([a.blends, b.blends]),
+                    blend_len=cat([a.blend_len, b.blend_len]), angle_scale_m=a.angle_scale_m)
 
     def __len__(self) -> int:
         return int(self.kind.shape[0])
@@ -239,6 +281,32 @@ class _Prims:
         if m.any():
             X[m], D1[m], D2[m] = _arc_eval(self.arcs[self.ref[idx[m]]], s[m])
         return X, D1, D2
+
+
+def _prims_take(pr: _Prims, i: int) -> _Prims:
+    """Move i of ``pr`` alone (its trimmed ends kept)."""
+    sel = slice(i, i + 1)
+    k, r = int(pr.kind[i]), int(pr.ref[i])
+    lines_p = pr.lines_p[r:r + 1] if k == PrimKind.LINE else pr.lines_p[:0]
+    arcs = pr.arcs[r:r + 1] if k == PrimKind.ARC else pr.arcs[:0]
+    return _Prims(kind=pr.kind[sel].copy(), line=pr.line[sel].copy(), length=pr.length[sel].copy(),
+                  feed_tip=pr.feed_tip[sel].copy(), feed_ang=pr.feed_ang[sel].copy(), cutting=pr.cutting[sel].copy(),
+                  ref=np.zeros(1, np.int64), row=pr.row[sel].copy(), tool=pr.tool[sel].copy(), lines_p=lines_p.copy(),
+                  arcs=arcs.copy(), s0=pr.s0[sel].copy(), s1=pr.s1[sel].copy())
+
+
+def _prims_cat(a: _Prims, b: _Prims) -> _Prims:
+    """Moves of a, then those of b."""
+    ref = b.ref.copy()
+    ref[b.kind == PrimKind.LINE] += a.lines_p.shape[0]
+    ref[b.kind == PrimKind.ARC] += a.arcs.shape[0]
+    cat = np.concatenate
+    return _Prims(kind=cat([a.kind, b.kind]), line=cat([a.line, b.line]), length=cat([a.length, b.length]),
+                  feed_tip=cat([a.feed_tip, b.feed_tip]), feed_ang=cat([a.feed_ang, b.feed_ang]),
+                  cutting=cat([a.cutting, b.cutting]), ref=cat([a.ref, ref]), row=cat([a.row, b.row]),
+                  tool=cat([a.tool, b.tool]), lines_p=cat([a.lines_p.reshape(-1, 2, 5), b.lines_p.reshape(-1, 2, 5)]),
+                  arcs=cat([a.arcs.reshape(-1, 18), b.arcs.reshape(-1, 18)]), s0=cat([a.s0, b.s0]),
+                  s1=cat([a.s1, b.s1]))
 
 
 def _metric(delta: np.ndarray, angle_scale_m: np.ndarray) -> np.ndarray:
@@ -402,6 +470,7 @@ class Stretch:
     pose: np.ndarray | None = None  #: DWELL: where the tool stands
     dwell_s: float = 0.0
     line: int = 0  #: DWELL: its line
+    more: bool = False  #: RUN: the next stretch continues this run (a piece of a long run)
 
     @property
     def first_line(self) -> int:
@@ -441,7 +510,8 @@ def _path_of(pr: _Prims, idx: np.ndarray, blend_after: np.ndarray, blends: "Blen
     ref[pos_prim] = pr.ref[idx]
     if nb:
         b = blend_after[has]
-        a_i, n_i = idx[:-1][has[:-1]], idx[1:][has[:-1]]
+        a_i = idx[has]
+        n_i = a_i + 1  # (idx is contiguous; a piece's last blend leads into the held move)
         kind[pos_blend] = PrimKind.BLEND
         line[pos_blend] = pr.line[n_i]  # a blend belongs to the block it leads into
         length[pos_blend] = 2.0 * blends.half[b]
@@ -472,94 +542,117 @@ class PathBuilder:
         self.tool = default_tool_length_m
 
     def stretches(self, program, *, home_pose, approach: bool = True) -> list[Stretch]:
-        """All stretches of a program, with the approach from and the return to ``home_pose``.
+        """All stretches of a program, each blended run whole (see :meth:`iter_stretches`)."""
+        return list(self.iter_stretches(program, home_pose=home_pose, approach=approach))
+
+    def iter_stretches(self, program, *, home_pose, approach: bool = True, window_rows: int | None = None):
+        """The stretches of a program, one after the other, with the approach from and the
+        return to ``home_pose``.
 
         The program's first pose is the end of its first straight move: the approach (line 0)
         brings the tool there from home, so that move has nothing left to do (with
         ``approach=False`` the tool is taken to be there already).
+
+        With ``window_rows``, the program is built that many rows at a time (bounded memory on
+        long programs): a blended run longer than a window comes as several pieces, each but
+        the last with ``more`` set; the geometry is the same as built whole (a corner blend
+        depends only on its two moves, so the last move of a window waits for the next one).
         """
         from .gcode import MoveKind
 
         n = len(program)
         kind = np.asarray(program.kind)
-        tool = np.where(np.isnan(program.tool_length_m), self.tool, program.tool_length_m)
-        tol = np.where(np.isnan(program.tolerance_m), self.tolerance, program.tolerance_m)
-        starts = program.starts
         ends = program.end
-        motion = np.flatnonzero(kind != MoveKind.DWELL)
+        exact = np.asarray(program.exact_stop)
+        is_motion = kind != MoveKind.DWELL
+        any_motion = bool(is_motion.any())
+        m_first = int(np.argmax(is_motion)) if any_motion else -1
+        m_last = n - 1 - int(np.argmax(is_motion[::-1])) if any_motion else -1
+
+        def tool_of(rows):
+            t = program.tool_length_m[rows]
+            return np.where(np.isnan(t), self.tool, t)
+
         first = 0
         first_pose = np.asarray(program.start, float)
-        if motion.size and kind[motion[0]] in (MoveKind.RAPID, MoveKind.LINE):
-            first = int(motion[0]) + 1
-            first_pose = ends[motion[0]].copy()
-        home = np.asarray(home_pose, float)
-        # Every motion row after the first becomes one move; rapids and exact stops stand alone.
-        rows = np.arange(first, n)
-        mrows = rows[kind[rows] != MoveKind.DWELL]
-        mk = kind[mrows]
-        is_arc = (mk == MoveKind.ARC_CW) | (mk == MoveKind.ARC_CCW)
-        st0, en0 = starts[mrows].copy(), ends[mrows]
-        if first > 0 and mrows.size and mrows[0] == first:
-            st0[0] = first_pose  # (starts already chain from the first move's end)
-        feed = program.feed_m_s[mrows]
-        rapid = mk == MoveKind.RAPID
-        translates = is_arc | (np.linalg.norm(en0[:, :3] - st0[:, :3], axis=1) > MIN_MOVE_M)
-        ftip = np.where(rapid, np.inf, np.where(translates, feed, np.inf))
-        fang = np.where(rapid, np.inf, np.where(translates, np.inf, feed))
-        pr = build_prims(st0, en0, line=program.line[mrows], kind_is_arc=is_arc, clockwise=mk == MoveKind.ARC_CW,
-                         centre=program.centre[mrows], plane=program.plane[mrows], turns=program.turns[mrows],
-                         feed_tip=ftip, feed_ang=fang, cutting=~rapid, tool=tool[mrows])
-        prow = mrows[pr.row]  # program row of each move
-        blended = (kind[prow] != MoveKind.RAPID) & ~np.asarray(program.exact_stop)[prow]
-        # Runs: consecutive blended moves with no rapid, exact stop, dwell or tool change between.
-        M = prow.size
-        joinable = np.zeros(M, bool)  # move i joins the run of move i-1
-        if M > 1:
-            between = np.zeros(M, bool)
-            # a dwell or any dropped/non-blended row between two moves breaks the run
-            is_break_row = np.ones(n + 1, np.int64)
-            is_break_row[:n] = (kind == MoveKind.DWELL).astype(np.int64)
-            cum = np.concatenate([[0], np.cumsum(is_break_row[:n])])
-            between[1:] = (cum[prow[1:]] - cum[prow[:-1] + 1]) > 0
-            joinable[1:] = blended[1:] & blended[:-1] & ~between[1:] & (pr.tool[1:] == pr.tool[:-1])
-        blends, slowed, bref, blend_after, split = self._blend(pr, joinable, tol[prow])
-        # Walk the program in order, emitting stretches.
-        out: list[Stretch] = []
+        if any_motion and kind[m_first] in (MoveKind.RAPID, MoveKind.LINE):
+            first = m_first + 1
+            first_pose = ends[m_first].copy()
         for d in np.flatnonzero(kind[:first] == MoveKind.DWELL):
-            out.append(self._dwell(program, int(d), np.asarray(program.start, float), float(tool[d])))
+            yield self._dwell(program, int(d), np.asarray(program.start, float), float(tool_of(d)))
         if approach:
-            self._add_rest(out, home, first_pose, tool=float(tool[0]) if n else self.tool)
-        dwell_rows = np.flatnonzero(kind == MoveKind.DWELL)
-        dwell_rows = dwell_rows[dwell_rows >= first]
-        # stretch starts among moves: i where not joinable, or a reversal split
-        starts_i = np.flatnonzero(~joinable | split)
-        bounds = np.concatenate([starts_i, [M]])
-        di = 0
+            yield from self._rest(np.asarray(home_pose, float), first_pose,
+                                  tool=float(tool_of(0)) if n else self.tool)
+        window = max(int(window_rows or (n - first)), 1)
+        carry: tuple[_Prims, int] | None = None  # the last move of the previous window, its row
+        dwells: deque[int] = deque()
         pose_before = first_pose
-        for a, b in zip(bounds[:-1], bounds[1:]):
-            while di < dwell_rows.size and dwell_rows[di] < prow[a]:
-                r = int(dwell_rows[di])
-                out.append(self._dwell(program, r, pose_before, float(tool[r])))
-                di += 1
-            idx = np.arange(a, b)
-            after = blend_after[a:b].copy()
-            after[-1] = -1
-            path = _path_of(pr, idx, after, blends, slowed, bref)
-            if b - a == 1 and not blended[a]:
-                out.append(Stretch(StretchKind.REST, path, float(pr.tool[a]), rapid=bool(kind[prow[a]] == MoveKind.RAPID)))
-            else:
-                out.append(Stretch(StretchKind.RUN if blended[a] else StretchKind.REST, path, float(pr.tool[a])))
-            pose_before = ends[prow[b - 1]]
-        while di < dwell_rows.size:
-            r = int(dwell_rows[di])
-            out.append(self._dwell(program, r, pose_before, float(tool[r])))
-            di += 1
-        last = ends[-1] if n and motion.size else first_pose
-        if motion.size:
-            last = ends[motion[-1]]
+        for r0 in range(first, n, window):
+            r1 = min(n, r0 + window)
+            hold = r1 < n  # keep the last move for the next window's corner
+            rows = np.arange(r0, r1)
+            dwells.extend(rows[kind[rows] == MoveKind.DWELL].tolist())
+            mrows = rows[is_motion[r0:r1]]
+            mk = kind[mrows]
+            is_arc = (mk == MoveKind.ARC_CW) | (mk == MoveKind.ARC_CCW)
+            st0 = ends[np.maximum(mrows - 1, 0)].copy()  # a row starts where the one before ends
+            st0[mrows == 0] = program.start
+            en0 = ends[mrows]
+            feed = program.feed_m_s[mrows]
+            rapid = mk == MoveKind.RAPID
+            translates = is_arc | (np.linalg.norm(en0[:, :3] - st0[:, :3], axis=1) > MIN_MOVE_M)
+            ftip = np.where(rapid, np.inf, np.where(translates, feed, np.inf))
+            fang = np.where(rapid, np.inf, np.where(translates, np.inf, feed))
+            pr = build_prims(st0, en0, line=program.line[mrows], kind_is_arc=is_arc, clockwise=mk == MoveKind.ARC_CW,
+                             centre=program.centre[mrows], plane=program.plane[mrows], turns=program.turns[mrows],
+                             feed_tip=ftip, feed_ang=fang, cutting=~rapid, tool=tool_of(mrows))
+            prow = mrows[pr.row]  # program row of each move
+            if carry is not None:
+                pr = _prims_cat(carry[0], pr)
+                prow = np.concatenate([[carry[1]], prow])
+            M = prow.size
+            if M == 0:
+                continue
+            blended = (kind[prow] != MoveKind.RAPID) & ~exact[prow]
+            # Runs: consecutive blended moves with no rapid, exact stop, dwell or tool change between.
+            joinable = np.zeros(M, bool)  # move i joins the run of move i-1
+            if M > 1:
+                lo = int(prow[0])
+                cum = np.concatenate([[0], np.cumsum(kind[lo:r1] == MoveKind.DWELL)])
+                between = (cum[prow[1:] - lo] - cum[prow[:-1] + 1 - lo]) > 0
+                joinable[1:] = blended[1:] & blended[:-1] & ~between & (pr.tool[1:] == pr.tool[:-1])
+            tol = program.tolerance_m[prow]
+            tol = np.where(np.isnan(tol), self.tolerance, tol)
+            blends, slowed, bref, blend_after, split = self._blend(pr, joinable, tol)
+            bounds = np.concatenate([np.flatnonzero(~joinable | split), [M]])
+            bounds[0] = 0
+            for a, b in zip(bounds[:-1].tolist(), bounds[1:].tolist()):
+                more = hold and b == M
+                if more:
+                    b -= 1  # the held move
+                    if b == a:
+                        break
+                while dwells and dwells[0] < prow[a]:
+                    r = dwells.popleft()
+                    yield self._dwell(program, r, pose_before, float(tool_of(r)))
+                idx = np.arange(a, b)
+                after = blend_after[a:b].copy()
+                if not more:
+                    after[-1] = -1
+                path = _path_of(pr, idx, after, blends, slowed, bref)
+                if b - a == 1 and not blended[a] and not more:
+                    yield Stretch(StretchKind.REST, path, float(pr.tool[a]),
+                                  rapid=bool(kind[prow[a]] == MoveKind.RAPID))
+                else:
+                    yield Stretch(StretchKind.RUN if blended[a] else StretchKind.REST, path, float(pr.tool[a]),
+                                  more=more)
+                pose_before = ends[prow[b - 1]]
+            carry = (_prims_take(pr, M - 1), int(prow[M - 1])) if hold else None
+        for r in dwells:
+            yield self._dwell(program, r, pose_before, float(tool_of(r)))
         if approach:
-            self._add_rest(out, last, home, tool=float(tool[-1]) if n else self.tool)
-        return out
+            last = ends[m_last] if any_motion else first_pose
+            yield from self._rest(last, np.asarray(home_pose, float), tool=float(tool_of(n - 1)) if n else self.tool)
 
     def _blend(self, pr: _Prims, joinable: np.ndarray, tol: np.ndarray):
         """Blends at every corner between joinable moves; reversals split the run instead."""
@@ -612,14 +705,14 @@ class PathBuilder:
         blend_after[c] = np.arange(c.size)
         return res, slowed, np.arange(c.size), blend_after, split
 
-    def _add_rest(self, out, p0, p1, *, tool: float):
+    def _rest(self, p0, p1, *, tool: float):
         p0, p1 = np.asarray(p0, float)[None], np.asarray(p1, float)[None]
         pr = build_prims(p0, p1, line=[0], kind_is_arc=[False], clockwise=[False], centre=np.full((1, 3), np.nan),
                          plane=[17], turns=[0], feed_tip=[np.inf], feed_ang=[np.inf], cutting=[False],
                          tool=np.array([tool]))
         if pr.kind.size:
-            out.append(Stretch(StretchKind.REST, _path_of(pr, np.array([0]), np.array([-1]), None, None, None), tool,
-                               rapid=True))
+            yield Stretch(StretchKind.REST, _path_of(pr, np.array([0]), np.array([-1]), None, None, None), tool,
+                          rapid=True)
 
     def _dwell(self, program, k, pose, tool):
         return Stretch(StretchKind.DWELL, None, float(tool), pose=np.asarray(pose, float).copy(),

@@ -18,12 +18,15 @@ from .kinematics import Kinematics, UnreachableError
 from .machine import JOINT_NAMES, Machine, machine_to_dict
 from .output import COLUMNS  # the table contract lives with the writers
 from .path import PathBuilder, PrimKind, StretchKind
-from .planning import Limits, PlannedStretch, PlanningError, plan_stretch, sample_stretch
+from .planning import Limits, PlannedStretch, PlanningError, RunPlanner, plan_stretch, sample_stretch
 
 __all__ = ["Settings", "Result", "run", "build_stretches", "COLUMNS", "DEFAULT_TOLERANCE_M"]
 
 #: Path tolerance of corner blends where the program's G64 gives no P [m].
 DEFAULT_TOLERANCE_M = 0.05e-3
+#: The program is built and planned this many rows at a time (a blended run longer than that is
+#: planned window by window: see ``planning.RunPlanner``), which bounds memory on long programs.
+WINDOW_ROWS = 4096
 #: Samples per chunk handed to the sink.
 CHUNK_SAMPLES = 65536
 #: At most this many violation records are kept (the count of all is kept too).
@@ -211,13 +214,17 @@ def _ratio_names(lim: Limits):
         "cartesian acceleration", "angular speed", "angular acceleration"]
 
 
-def build_stretches(program, machine: Machine, settings: Settings = Settings()):
-    """The program's stretches (path geometry with blends), as :func:`run` plans them."""
+def build_stretches(program, machine: Machine, settings: Settings = Settings(), window_rows: int | None = None):
+    """The program's stretches (path geometry with blends), as :func:`run` plans them: a list,
+    each run whole; with ``window_rows``, an iterator over pieces (see ``PathBuilder``)."""
     builder = PathBuilder(accel_m_s2=machine.accel_max_m_s2, tolerance_m=settings.tolerance_m,
                           speed_scale=settings.speed_scale, default_tool_length_m=machine.tool_length_m,
                           accel_prismatic_m_s2=machine.prismatic_accel_max_m_s2,
                           accel_wrist_rad_s2=machine.wrist_accel_max_rad_s2)
-    return builder.stretches(program, home_pose=machine.home_pose, approach=settings.approach)
+    if window_rows is None:
+        return builder.stretches(program, home_pose=machine.home_pose, approach=settings.approach)
+    return builder.iter_stretches(program, home_pose=machine.home_pose, approach=settings.approach,
+                                  window_rows=window_rows)
 
 
 def run(program, machine: Machine, settings: Settings = Settings(),
@@ -236,8 +243,9 @@ def run(program, machine: Machine, settings: Settings = Settings(),
         # A programmed pose beyond the machine: infeasible before any planning. (Planning towards
         # it would be planning towards a singularity, or a pose a million kilometres away.)
         warnings.append("programmed poses out of the machine's range: nothing was planned")
-        return _result(program, machine, settings, checks, rate, 0, [], [], 0, 0, [], warnings)
-    stretches = build_stretches(program, machine, settings)
+        return _result(program, machine, settings, checks, rate, 0,
+                       dict(stretches=0, gammas=[], blends=0, slowed_corners=0, corners=[]), warnings)
+    stretches = build_stretches(program, machine, settings, window_rows=WINDOW_ROWS)
     buf: list[np.ndarray] = []
     buffered = 0
 
@@ -258,48 +266,48 @@ def run(program, machine: Machine, settings: Settings = Settings(),
     emit = emit_rows if sink is not None else None
 
     t0 = 0.0
-    planned: list[PlannedStretch] = []
-    blends = slowed_corners = 0
-    corners: list[dict] = []
-    total_len = sum(s.path.length for s in stretches if s.path is not None) or 1.0
-    done_len = 0.0
+    stats = dict(stretches=0, gammas=[], blends=0, slowed_corners=0, corners=[])
+    last_row_line = int(program.line[-1]) if len(program) else 1
     last_pose = np.asarray(machine.home_pose, float)
     last_line = 0
     last_kin = machine.kinematics()
+    run_planner: RunPlanner | None = None
     for st in stretches:
         kin = Kinematics(machine.leg_length_m, st.tool_length_m)
+        if run_planner is None:
+            stats["stretches"] += 1
+        _count_corners(st, stats)
         try:
-            try:
-                ps = plan_stretch(st, planner=settings.planner, lim=lim, rate_hz=rate, t0=t0,
-                                  leg_length_m=machine.leg_length_m, joints=True)
-            except UnreachableError:
-                ps = plan_stretch(st, planner=settings.planner, lim=lim, rate_hz=rate, t0=t0,
-                                  leg_length_m=machine.leg_length_m, joints=False)
+            if st.more or run_planner is not None:  # a piece of a long run: planned window by window
+                if run_planner is None:
+                    run_planner = RunPlanner(lim=lim, rate_hz=rate, leg_length_m=machine.leg_length_m,
+                                             tool_length_m=st.tool_length_m, t0=t0)
+                segments = run_planner.push(st)
+                if not st.more:
+                    run_planner = None
+            else:
+                try:
+                    segments = [plan_stretch(st, planner=settings.planner, lim=lim, rate_hz=rate, t0=t0,
+                                             leg_length_m=machine.leg_length_m, joints=True)]
+                except UnreachableError:
+                    segments = [plan_stretch(st, planner=settings.planner, lim=lim, rate_hz=rate, t0=t0,
+                                             leg_length_m=machine.leg_length_m, joints=False)]
         except PlanningError as e:
             e.file = getattr(program, "source", None)
             raise
-        planned.append(ps)
+        for ps in segments:
+            if ps.gamma > 1.0:
+                stats["gammas"].append(ps.gamma)
+            _emit_stretch(ps, t0, rate, kin, lim, checks, emit)
+            t0 += ps.duration
         if st.path is not None:
-            isb = st.path.kind == PrimKind.BLEND
-            blends += int(isb.sum())
-            slowed_corners += int((isb & st.path.slowed).sum())
-            if isb.any() and len(corners) < 5000:
-                ub = 0.5 * (st.path.u0[:-1] + st.path.u0[1:])[isb]
-                Xb = st.path.evaluate(ub)[0]
-                for k, lno, sl in zip(range(Xb.shape[0]), st.path.line[isb], st.path.slowed[isb]):
-                    corners.append(dict(line=int(lno), x_m=float(Xb[k, 0]), y_m=float(Xb[k, 1]), z_m=float(Xb[k, 2]),
-                                        slowed=bool(sl)))
-        _emit_stretch(ps, t0, rate, kin, lim, checks, emit)
-        t0 += ps.duration
-        if st.path is not None:
-            last_pose = st.path.evaluate(np.array([st.path.length]))[0][0]
-            done_len += st.path.length
-            if progress:
-                progress(done_len / total_len)
+            last_pose = st.path.evaluate(np.array([st.path.u_end]))[0][0]
         else:
             last_pose = st.pose
         last_line = st.last_line
         last_kin = kin
+        if progress:
+            progress(min(max(last_line, 0) / max(last_row_line, 1), 1.0))
     # Rest at the end until the next whole sample, so the last sample is at rest.
     k_end = math.ceil(t0 * rate - 1e-9)
     k_first_pad = math.ceil(t0 * rate - 1e-9) if t0 > 0 else 0
@@ -313,31 +321,52 @@ def run(program, machine: Machine, settings: Settings = Settings(),
                    {k: np.zeros(n) for k in _ratio_names(lim)})
     flush()
     checks.finish()
-    return _result(program, machine, settings, checks, rate, k_end + 1, planned, stretches, blends, slowed_corners,
-                   corners, warnings)
+    if progress:
+        progress(1.0)
+    return _result(program, machine, settings, checks, rate, k_end + 1, stats, warnings)
+
+
+def _count_corners(st, stats: dict) -> None:
+    """Blends and slowed corners of a stretch, and the first 5,000 corners' positions."""
+    if st.path is None:
+        return
+    isb = st.path.kind == PrimKind.BLEND
+    stats["blends"] += int(isb.sum())
+    stats["slowed_corners"] += int((isb & st.path.slowed).sum())
+    room = 5000 - len(stats["corners"])
+    if isb.any() and room > 0:
+        sel = np.flatnonzero(isb)[:room]
+        ub = 0.5 * (st.path.u0[sel] + st.path.u0[sel + 1])
+        Xb = st.path.evaluate(ub, sel)[0]
+        for k, lno, sl in zip(range(Xb.shape[0]), st.path.line[sel], st.path.slowed[sel]):
+            stats["corners"].append(dict(line=int(lno), x_m=float(Xb[k, 0]), y_m=float(Xb[k, 1]),
+                                         z_m=float(Xb[k, 2]), slowed=bool(sl)))
 
 
 def _check_poses(program, machine: Machine, checks: "_Checks") -> bool:
     """Check every programmed pose (each move's end, and the start) as a sample; True if any
-    is out of range. The records carry the move's line and no time."""
+    is out of range. The records carry the move's line and no time. Block by block."""
     from .gcode import MoveKind
 
-    rows = np.flatnonzero(np.asarray(program.kind) != MoveKind.DWELL)
-    X = np.vstack([np.asarray(program.start, float)[None, :], program.end[rows]])
-    lines = np.concatenate([[0], program.line[rows]]).astype(np.int64)
-    tl = np.concatenate([[np.nan], program.tool_length_m[rows]])
-    tl = np.where(np.isnan(tl), machine.tool_length_m, tl)
     before = checks.n_violating
-    for length in np.unique(tl):
-        sel = tl == length
-        with np.errstate(all="ignore"):
-            sol = Kinematics(machine.leg_length_m, float(length)).solve_inverse(X[sel])
-        checks.check_positions(np.full(int(sel.sum()), np.nan), lines[sel], X[sel], sol)
+    n = len(program)
+    for a in [-1, *range(0, n, CHUNK_SAMPLES)]:
+        if a < 0:  # the start pose
+            X, lines, tl = np.asarray(program.start, float)[None, :], np.zeros(1, np.int64), np.array([np.nan])
+        else:
+            b = min(n, a + CHUNK_SAMPLES)
+            rows = a + np.flatnonzero(np.asarray(program.kind[a:b]) != MoveKind.DWELL)
+            X, lines, tl = program.end[rows], program.line[rows].astype(np.int64), program.tool_length_m[rows]
+        tl = np.where(np.isnan(tl), machine.tool_length_m, tl)
+        for length in np.unique(tl):
+            sel = tl == length
+            with np.errstate(all="ignore"):
+                sol = Kinematics(machine.leg_length_m, float(length)).solve_inverse(X[sel])
+            checks.check_positions(np.full(int(sel.sum()), np.nan), lines[sel], X[sel], sol)
     return checks.n_violating > before
 
 
-def _result(program, machine, settings, checks, rate, n_samples, planned, stretches, blends, slowed_corners, corners,
-            warnings) -> "Result":
+def _result(program, machine, settings, checks, rate, n_samples, stats, warnings) -> "Result":
     """The summary of a run (``n_samples`` 0: nothing was planned)."""
     viol = sorted(checks.violations.values(),
                   key=lambda r: (r["time_s"] if r["time_s"] is not None else -1.0, r["line"], r["quantity"]))
@@ -347,7 +376,7 @@ def _result(program, machine, settings, checks, rate, n_samples, planned, stretc
                    speed_line=int(checks.peak_v_line[j]), acceleration_line=int(checks.peak_a_line[j]))
         for j, name in enumerate(JOINT_NAMES)
     }
-    gammas = [ps.gamma for ps in planned if ps.gamma > 1.0]
+    gammas = stats["gammas"]
     if settings.planner == "paper" and gammas:
         warnings.append(f"{len(gammas)} stretch(es) slowed by the joint limits (time scaling up to x{max(gammas):.3f})")
     summary = dict(
@@ -361,18 +390,18 @@ def _result(program, machine, settings, checks, rate, n_samples, planned, stretc
         tolerance_m=settings.tolerance_m,
         path_length_m=checks.path_length,
         cutting_length_m=checks.cut_length,
-        blends=blends,
-        slowed_corners=slowed_corners,
+        blends=stats["blends"],
+        slowed_corners=stats["slowed_corners"],
         feed_adherence=(checks.cut_at_feed / checks.cut_length) if checks.cut_length > 0 else None,
         peak_ratio=peak,
         slowed_stretches=checks.slowed[:MAX_VIOLATIONS],
         slowed_stretch_count=len(checks.slowed),
-        stretches=len(stretches),
+        stretches=stats["stretches"],
         time_scaled_stretches=len(gammas),
         violations=viol,
         violating_samples=checks.n_violating,
         warnings=warnings,
-        corners=corners,
+        corners=stats["corners"],
         machine=machine_to_dict(machine),
         settings=asdict(settings),
     )

@@ -37,7 +37,8 @@ from .errors import InputError
 from .kinematics import Kinematics
 from .path import Path, PrimKind, Stretch, StretchKind
 
-__all__ = ["Limits", "QuinticLaw", "GridLaw", "PlannedStretch", "plan_stretch", "quintic_duration", "topp"]
+__all__ = ["Limits", "QuinticLaw", "GridLaw", "PlannedStretch", "RunPlanner", "plan_stretch", "quintic_duration",
+           "topp"]
 
 #: Edges of the polygon inscribed in the (tangential, normal) acceleration half-disc that stands
 #: for ``|tip acceleration| <= a_max``: with 8 edges over 180 deg, at worst 1.9 % of a_max is lost
@@ -528,11 +529,13 @@ REFINE_FRACTIONS = (1 / 64, 1 / 16, 1 / 4)
 REFINE_ROUNDS = 1
 
 
-def refine_problem(prob: GridProblem, x: np.ndarray, path: Path, kin, lim: Limits, margin: float):
+def refine_problem(prob: GridProblem, x: np.ndarray, path: Path, kin, lim: Limits, margin: float,
+                   first_interval: int = 0):
     """Split the intervals where the planned speed ramps across a whole interval into a speed
     bound at its far end: the fastest law would reach the bound inside the interval (a short
     ramp at a low feed, or after a slowed corner), which a constant uddot over the whole interval
     cannot express. Only the new intervals' rows are computed. Returns None if nothing to split.
+    Intervals before ``first_interval`` are left as they are.
     """
     xm = prob.xmax
     tight_end = x[1:] >= xm[1:] * (1 - 1e-6)
@@ -540,6 +543,7 @@ def refine_problem(prob: GridProblem, x: np.ndarray, path: Path, kin, lim: Limit
     up = tight_end & (x[:-1] < 0.8 * x[1:])  # accelerating into a bound
     down = tight_start & (x[1:] < 0.8 * x[:-1])  # decelerating out of a bound
     split = up | down
+    split[:first_interval] = False
     if not split.any():
         return None
     iv = np.flatnonzero(split)
@@ -584,13 +588,17 @@ def refine_problem(prob: GridProblem, x: np.ndarray, path: Path, kin, lim: Limit
 
 
 def topp(prob: GridProblem, x_start: float = 0.0, x_end: float = 0.0, scale: np.ndarray | None = None,
-         engine: str = "auto") -> np.ndarray:
+         engine: str = "auto", window: bool = False):
     """Largest ``x = udot^2`` (N,) at the grid nodes: backward then forward reachability passes.
 
     ``scale`` (N - 1,) optionally tightens each interval's acceleration rows (C * scale) and its
     end points' speed bounds (xmax * scale^2): the planner's repair. ``engine``: "compiled" (the
     numba kernel of ``_topp_kernel``), "numpy" (the reference), or "auto" (compiled if numba is
     installed). Both give the same result to round-off.
+
+    ``window``: the grid is a window of a longer path that is planned to end at rest here
+    (``x_end`` is ignored); returns ``(x, same)`` where the first ``same`` nodes' controllable
+    speeds do not depend on that end: up to there, ``x`` is the fastest law of any longer path.
     """
     du = prob.du
     A, B, C = prob.A, prob.B, prob.C
@@ -605,12 +613,14 @@ def topp(prob: GridProblem, x_start: float = 0.0, x_end: float = 0.0, scale: np.
     if engine == "compiled" or (engine == "auto" and _topp_kernel.kernel is not None):
         if _topp_kernel.kernel is None:
             raise RuntimeError("the compiled planner needs numba")
+        if window:
+            return _topp_kernel.kernel_window(A, B, C, prob.ptr, du, xmax, float(x_start))
         return _topp_kernel.kernel(A, B, C, prob.ptr, du, xmax, float(x_start), float(x_end))
     Ad, Bd, Cd = dense_rows(GridProblem(prob.u, du, A, B, C, xmax, prob.ptr, prob.xv_start, prob.xv_end, prob.mvc))
-    return _topp_numpy(du, Ad, Bd, Cd, xmax, x_start, x_end)
+    return _topp_numpy(du, Ad, Bd, Cd, xmax, x_start, x_end, window)
 
 
-def _topp_numpy(du, A, B, C, xmax, x_start, x_end) -> np.ndarray:
+def _topp_numpy(du, A, B, C, xmax, x_start, x_end, window: bool = False):
     """The reference implementation: vectorized preparation, pure-Python passes."""
     tiny = 1e-12
     upper = A > tiny
@@ -652,15 +662,40 @@ def _topp_numpy(du, A, B, C, xmax, x_start, x_end) -> np.ndarray:
     P = 1.0 - 2.0 * du[:, None] * bu
     Q = 2.0 * du[:, None] * cu
     Ql, mPl = _pruned_lists(_prune_upper, Q, -P, xmax[:-1])  # lines Q - (-P) x
-    return _passes(Gl, Hl, Ql, mPl, xmax.tolist(), x_start, x_end)
+    return _passes(Gl, Hl, Ql, mPl, xmax.tolist(), x_start, x_end, window)
 
 
-def _passes(Gl, Hl, Ql, mPl, xm, x_start, x_end) -> np.ndarray:
+def _passes(Gl, Hl, Ql, mPl, xm, x_start, x_end, window: bool = False):
     """The backward and forward passes over rows of (ragged) Python lists.
 
     Backward: ``K_i = min(xmax_i, max(0, min_m (G_m K_{i+1} - H_m)))`` from ``K_{N-1} = x_end``.
     Forward: ``x_{i+1} = min(K_{i+1}, max(0, min_k (Q_k - mP_k x_i)))`` from ``x_0 = x_start``.
+    With ``window``, also the number of leading nodes whose K is the same from ``x_end = 0``
+    and from ``x_end = xmax_{N-1}`` (see :func:`_topp_kernel._kernel_window`).
     """
+    K = _backward_lists(Gl, Hl, xm, 0.0 if window else x_end)
+    n = len(xm)
+    x = min(x_start, K[0])
+    out = [0.0] * n
+    out[0] = x
+    for i in range(n - 1):
+        best = K[i + 1]
+        for q, mp in zip(Ql[i], mPl[i]):
+            v = q - mp * x
+            if v < best:
+                best = v
+        x = best if best > 0.0 else 0.0
+        out[i + 1] = x
+    if not window:
+        return np.array(out)
+    K1 = _backward_lists(Gl, Hl, xm, xm[-1])
+    same = 0
+    while same < n and K[same] == K1[same]:
+        same += 1
+    return np.array(out), same
+
+
+def _backward_lists(Gl, Hl, xm, x_end) -> list:
     n = len(xm)
     K = [0.0] * n
     k = min(x_end, xm[-1])
@@ -673,18 +708,7 @@ def _passes(Gl, Hl, Ql, mPl, xm, x_start, x_end) -> np.ndarray:
                 best = v
         k = best if best > 0.0 else 0.0
         K[i] = k
-    x = min(x_start, K[0])
-    out = [0.0] * n
-    out[0] = x
-    for i in range(n - 1):
-        best = K[i + 1]
-        for q, mp in zip(Ql[i], mPl[i]):
-            v = q - mp * x
-            if v < best:
-                best = v
-        x = best if best > 0.0 else 0.0
-        out[i + 1] = x
-    return np.array(out)
+    return K
 
 
 _CHUNK = 2048
@@ -932,20 +956,25 @@ def plan_stretch(st: Stretch, *, planner: str, lim: Limits, rate_hz: float, t0: 
     for rnd in range(REPAIR_ROUNDS):
         if chk.bad_t.size == 0:
             break
-        uu = law.sample(chk.bad_t)[0]
-        iv = np.clip(np.searchsorted(u, uu, side="right") - 1, 0, u.size - 2)
-        f = np.ones(u.size - 1)
-        np.minimum.at(f, iv, 1.0 / chk.bad_worst * 0.999)
-        # neighbours too: a violation near a node may belong to either interval
-        f[1:] = np.minimum(f[1:], f[:-1] ** 0.5)
-        f[:-1] = np.minimum(f[:-1], f[1:] ** 0.5)
-        scale = scale * f
+        scale = scale * _repair_factors(law, u, chk)
         law = GridLaw(u, topp(prob, scale=scale))
         ps = PlannedStretch(st, law, law.duration, repairs=rnd + 1)
         chk = check_samples(ps, t0, rate_hz, kin, lim, joints)
     _gamma_scale(ps, kin, lim, rate_hz, t0, joints, first=chk)
     _guard_duration(st, ps.duration)
     return ps
+
+
+def _repair_factors(law: GridLaw, u: np.ndarray, chk: "_Check") -> np.ndarray:
+    """Per grid interval (u.size - 1,), the factor on its limits that clears the samples over a
+    limit in it (and, less, in its neighbours: a violation near a node may belong to either)."""
+    uu = law.sample(chk.bad_t)[0]
+    iv = np.clip(np.searchsorted(u, uu, side="right") - 1, 0, u.size - 2)
+    f = np.ones(u.size - 1)
+    np.minimum.at(f, iv, 1.0 / chk.bad_worst * 0.999)
+    f[1:] = np.minimum(f[1:], f[:-1] ** 0.5)
+    f[:-1] = np.minimum(f[:-1], f[1:] ** 0.5)
+    return f
 
 
 def _paper_rest_law(st: Stretch, lim: Limits) -> QuinticLaw:
@@ -989,3 +1018,142 @@ def _gamma_scale(ps: PlannedStretch, kin: Kinematics, lim: Limits, rate_hz: floa
         _guard_duration(ps.stretch, ps.duration)
         chk = None
     raise PlanningError("time scaling did not converge")
+
+
+# --- long runs, window by window --------------------------------------------------------------
+
+
+def _concat_problems(a: GridProblem, b: GridProblem) -> GridProblem:
+    """The problem of a's grid followed by b's (``b.u[0] == a.u[-1]``)."""
+    cat = np.concatenate
+    xmax = cat([a.xmax[:-1], b.xmax])
+    xmax[a.du.size] = min(a.xmax[-1], b.xmax[0])
+    return GridProblem(cat([a.u[:-1], b.u]), cat([a.du, b.du]), cat([a.A, b.A]), cat([a.B, b.B]), cat([a.C, b.C]),
+                       xmax, cat([a.ptr[:-1], b.ptr + a.ptr[-1]]), cat([a.xv_start, b.xv_start]),
+                       cat([a.xv_end, b.xv_end]), cat([a.mvc, b.mvc]))
+
+
+def _slice_problem(p: GridProblem, j: int) -> GridProblem:
+    """The problem from node j on (copies: the rest is freed)."""
+    r = p.ptr[j]
+    return GridProblem(p.u[j:].copy(), p.du[j:].copy(), p.A[r:].copy(), p.B[r:].copy(), p.C[r:].copy(),
+                       p.xmax[j:].copy(), p.ptr[j:] - r, p.xv_start[j:].copy(), p.xv_end[j:].copy(), p.mvc[j:].copy())
+
+
+#: A window that has not committed anything after this many pieces commits its first half anyway
+#: (still safe, see :class:`RunPlanner`; only a run whose stopping distance is longer than that
+#: many pieces gets there).
+MAX_WINDOW_PIECES = 4
+
+
+class RunPlanner:
+    """The optimal planner on a blended run that arrives in pieces (``Stretch.more``), with
+    memory bounded by a window of two pieces however long the run.
+
+    Each window (what is left of the previous one, and the next piece) is planned to end at rest,
+    from the speed where the previous commit ended. Its law is committed up to the last primitive
+    boundary before which the controllable speeds do not depend on that rest (see :func:`topp`
+    with ``window``): there the law is exactly that of the run planned whole (the same rows, the
+    same passes). What is committed is sampled, checked and repaired like a whole stretch, and
+    the rows of the rest are kept, not recomputed, for the next window: so the next window's
+    controllable speed at its start is at least the committed speed there (the backward pass is
+    monotone in its end value, also in floating point), and the law joins without a jump.
+
+    Left out against a whole stretch: the exact time scaling (a part of a run cannot be slowed
+    alone without a jump at its ends); repairs must clear every sample. The last piece's
+    refinement applies to its new intervals only.
+    """
+
+    def __init__(self, *, lim: Limits, rate_hz: float, leg_length_m: float, tool_length_m: float, t0: float):
+        self.lim, self.rate = lim, rate_hz
+        self.kin = Kinematics(leg_length_m, tool_length_m)
+        self.tool_length_m = tool_length_m
+        self.joints = True
+        self.path: Path | None = None
+        self.prob: GridProblem | None = None
+        self.x_start = 0.0
+        self.t0 = t0
+        self.pieces = 0
+        self.repairs = 0
+
+    def push(self, st: Stretch) -> list[PlannedStretch]:
+        """Add the next piece of the run; returns the segments committed (the last piece: all)."""
+        from .kinematics import UnreachableError
+
+        last = not st.more
+        piece = st.path.shifted(self.path.u_end if self.path is not None else 0.0)
+        grid = make_grid(piece)
+        try:
+            new = build_problem(piece, grid, self.kin if self.joints else None, self.lim, PLAN_MARGIN)
+        except UnreachableError:  # out of the legs' reach: infeasible, planned on Cartesian limits
+            self.joints = False
+            new = build_problem(piece, grid, None, self.lim, PLAN_MARGIN)
+        n_old = 0 if self.prob is None else self.prob.du.size
+        prob = new if self.prob is None else _concat_problems(self.prob, new)
+        path = piece if self.path is None else Path.concat(self.path, piece)
+        self.pieces += 1
+        x, same = self._passes(prob, last)
+        finer = refine_problem(prob, x, path, self.kin if self.joints else None, self.lim, PLAN_MARGIN,
+                               first_interval=n_old)
+        if finer is not None:
+            prob = finer
+            x, same = self._passes(prob, last)
+        nodes = np.searchsorted(prob.u, path.u0)  # primitive boundaries are grid nodes
+        if last:
+            c = len(path)
+        else:
+            ok = np.flatnonzero(nodes[1:-1] < same) + 1
+            if ok.size:
+                c = int(ok[-1])
+            elif self.pieces < MAX_WINDOW_PIECES:
+                self.path, self.prob = path, prob
+                return []
+            else:
+                c = max(len(path) // 2, 1)
+        out = self._commit(path, prob, x, c, int(nodes[c]), last)
+        self.pieces = 0
+        return [out]
+
+    def _passes(self, prob: GridProblem, last: bool):
+        if last:
+            x = topp(prob, self.x_start, 0.0)
+            return x, x.size
+        return topp(prob, self.x_start, window=True)
+
+    def _commit(self, path: Path, prob: GridProblem, x: np.ndarray, c: int, jc: int, last: bool) -> PlannedStretch:
+        sub = path.take(0, c)
+        seg = Stretch(StretchKind.RUN, sub, self.tool_length_m, more=not last)
+        lim, kin = self.lim, self.kin
+
+        def law_of(xx):
+            law = GridLaw(prob.u[:jc + 1], xx[:jc + 1])
+            _guard_duration(seg, law.duration)
+            return law
+
+        law = law_of(x)
+        ps = PlannedStretch(seg, law, law.duration)
+        chk = check_samples(ps, self.t0, self.rate, kin, lim, self.joints)
+        scale = np.ones(prob.du.size)
+        for rnd in range(REPAIR_ROUNDS):
+            if chk.bad_t.size == 0:
+                break
+            scale[:jc] *= _repair_factors(law, prob.u[:jc + 1], chk)
+            xx = topp(prob, self.x_start, 0.0, scale=scale) if last else topp(prob, self.x_start, scale=scale,
+                                                                               window=True)[0]
+            if xx[0] < self.x_start * (1.0 - 1e-12):
+                raise PlanningError("the planner could not slow this run enough where one planning window joins "
+                                    "the next", line=int(sub.line[0]))
+            x = xx
+            law = law_of(x)
+            ps = PlannedStretch(seg, law, law.duration, repairs=rnd + 1)
+            self.repairs += 1
+            chk = check_samples(ps, self.t0, self.rate, kin, lim, self.joints)
+        ps.samples = chk.samples
+        if not last:
+            self.path = path.take(c, len(path))
+            self.prob = _slice_problem(prob, jc)
+            self.x_start = float(x[jc])
+        else:
+            self.path = self.prob = None
+        self.t0 += ps.duration
+        return ps

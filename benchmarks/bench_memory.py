@@ -34,12 +34,12 @@ def make_program(path: Path, n: int, step_mm: float, feed_mm_min: float) -> None
     (x, y in [-100, 20] mm, z in [-160, -130] mm), the tool tilting by up to 15 deg."""
     length = (n - 1) * step_mm
     # dense curve, then resampled at equal arc length
-    t = np.linspace(0.0, length / 40.0, 4 * n)
+    t = np.linspace(0.0, length / 20.0, 4 * n)  # the curve runs at 20 to 90 mm per unit of t
     x = -40 + 60 * np.sin(t)
     y = -40 + 50 * np.sin(1.37 * t + 0.5)
     z = -145 + 15 * np.sin(0.21 * t)
     s = np.concatenate([[0.0], np.cumsum(np.sqrt(np.diff(x) ** 2 + np.diff(y) ** 2 + np.diff(z) ** 2))])
-    sk = np.arange(n) * step_mm * (s[-1] / max(length, 1e-9))
+    sk = np.arange(n) * step_mm
     x, y, z = (np.interp(sk, s, c) for c in (x, y, z))
     a = 15 * np.sin(sk / 300.0)
     b = 15 * np.cos(sk / 370.0)

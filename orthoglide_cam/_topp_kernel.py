@@ -39,7 +39,7 @@ def _newton_mvc(c, b, kind, R, x):  # pragma: no cover - compiled
                 if v < up:
                     up = v
                     ku = r
-            elif kind[r] == -1:
+            elif kind[r] < 0:  # (-2: lower too, see _compact_one)
                 v = c[r] - b[r] * x
                 if v > lo:
                     lo = v
@@ -165,147 +165,144 @@ def _kernel_window(A, B, C, ptr, du, xmax_in, x_start):  # pragma: no cover - co
     return _forward(A, B, C, ptr, du, K0, x_start), same
 
 
-def _compact_one(a_row, b_row, c_row, R, xs_i, xe_i, du_i, c, b, kind, keep, G, H, outA, outB, outC, i):
-    """Compact the R rows of one interval into row i of outA/outB/outC; returns (mvc, count)."""
+def _compact_one(ar, br, cr, R, xs_i, xe_i, du_i, c, b, kind, v, G, H, outA, outB, outC, pos):
+    """Keep the rows of one interval that can bind (the rules of
+    :func:`orthoglide_cam.planning._compact_rows`, in three passes over the rows), appending them
+    to outA/outB/outC at ``pos``; returns (the acceleration's speed limit, rows kept)."""
+    # 1: kinds, rows divided by their w coefficient, the bound of the rows without w
     xflat = np.inf
     for r in range(R):
-        a = a_row[r]
-        keep[r] = False
+        a = ar[r]
         if a > TINY:
             kind[r] = 1
+            c[r] = cr[r] / a
+            b[r] = br[r] / a
         elif a < -TINY:
             kind[r] = -1
+            c[r] = cr[r] / a
+            b[r] = br[r] / a
         else:
             kind[r] = 0
-            if b_row[r] > 0.0:
-                v = c_row[r] / b_row[r]
-                if v < xflat:
-                    xflat = v
-        if kind[r] != 0:
-            c[r] = c_row[r] / a
-            b[r] = b_row[r] / a
+            if br[r] > 0.0:
+                q = cr[r] / br[r]
+                if q < xflat:
+                    xflat = q
     xhi = xs_i
     if xflat < xhi:
         xhi = xflat
     if xhi > 1e6:
         xhi = 1e6
-    # the acceleration's speed limit
-    x, moved = _newton_mvc(c, b, kind, R, xhi)
-    mvc = x if (moved and x < xflat) else xflat
-    # envelopes: upper min of (c - b x), lower max of (c - b x), on [0, xhi]
-    for side in (1, -1):
-        ia = -1
-        ib = -1
-        fa0 = np.inf
-        fb1 = np.inf
-        for r in range(R):
-            if kind[r] == side:
-                f0 = side * c[r]
-                f1 = side * (c[r] - b[r] * xhi)
-                if f0 < fa0:
-                    fa0 = f0
-                    ia = r
-                if f1 < fb1:
-                    fb1 = f1
-                    ib = r
-        if ia < 0:
-            continue
-        fa1 = side * (c[ia] - b[ia] * xhi)
-        fb0 = side * c[ib]
-        for r in range(R):
-            if kind[r] == side:
-                f0 = side * c[r]
-                f1 = side * (c[r] - b[r] * xhi)
-                if (f1 <= fa1 and f0 <= fb0) or r == ia or r == ib:
-                    keep[r] = True
-    # the backward pass's lines G K - H of the lower rows, K in [0, xe]
+    # 2: each envelope's extreme rows at x = 0 and x = xhi (upper: min of c - b x; lower: max),
+    # and the backward pass's lines G K - H of the lower rows, K in [0, xe]
     two = 2.0 * du_i
     k1 = xe_i if xe_i < 1e6 else 1e6
-    ia = -1
-    ib = -1
-    fa0 = np.inf
-    fb1 = np.inf
+    up_c, iu0, up_v, iu1 = np.inf, -1, np.inf, -1
+    lo_c, il0, lo_v, il1 = -np.inf, -1, -np.inf, -1
+    g0, ig0, g1, ig1 = np.inf, -1, np.inf, -1
     for r in range(R):
-        G[r] = 0.0
-        if kind[r] == -1:
+        k = kind[r]
+        if k == 0:
+            continue
+        q = c[r] - b[r] * xhi
+        v[r] = q
+        if k == 1:
+            if c[r] < up_c:
+                up_c, iu0 = c[r], r
+            if q < up_v:
+                up_v, iu1 = q, r
+        else:
+            if c[r] > lo_c:
+                lo_c, il0 = c[r], r
+            if q > lo_v:
+                lo_v, il1 = q, r
             alpha = 1.0 - two * b[r]
             if alpha > 0.0:
+                kind[r] = -2  # a lower row with a line in the backward pass
                 G[r] = 1.0 / alpha
                 H[r] = two * c[r] / alpha
                 f0 = -H[r]
                 f1 = G[r] * k1 - H[r]
-                if f0 < fa0:
-                    fa0 = f0
-                    ia = r
-                if f1 < fb1:
-                    fb1 = f1
-                    ib = r
-    if ia >= 0:
-        fa1 = G[ia] * k1 - H[ia]
-        fb0 = -H[ib]
-        for r in range(R):
-            if G[r] > 0.0:
-                f0 = -H[r]
-                f1 = G[r] * k1 - H[r]
-                if (f1 <= fa1 and f0 <= fb0) or r == ia or r == ib:
-                    keep[r] = True
+                if f0 < g0:
+                    g0, ig0 = f0, r
+                if f1 < g1:
+                    g1, ig1 = f1, r
+    # the acceleration's speed limit: where the w interval at xhi is empty, Newton from there
+    mvc = xflat
+    if iu1 >= 0 and il1 >= 0 and up_v - lo_v < 0.0 and b[il1] - b[iu1] < 0.0:
+        x, moved = _newton_mvc(c, b, kind, R, xhi)
+        if moved and x < xflat:
+            mvc = x
+    # 3: keep a row where it may be on an envelope that a pass reads (exact, see _keep_envelope)
+    ua1 = v[iu0] if iu0 >= 0 else 0.0
+    uc = c[iu1] if iu1 >= 0 else 0.0
+    la1 = v[il0] if il0 >= 0 else 0.0
+    lc = c[il1] if il1 >= 0 else 0.0
+    ga1 = G[ig0] * k1 - H[ig0] if ig0 >= 0 else 0.0
+    gb0 = -H[ig1] if ig1 >= 0 else 0.0
     m = 0
     for r in range(R):
-        if keep[r]:
-            outA[i, m] = a_row[r]
-            outB[i, m] = b_row[r]
-            outC[i, m] = c_row[r]
+        k = kind[r]
+        if k == 0:
+            continue
+        keep = False
+        if k == 1:
+            keep = (v[r] <= ua1 and c[r] <= uc) or r == iu0 or r == iu1
+        else:
+            keep = (v[r] >= la1 and c[r] >= lc) or r == il0 or r == il1
+            if not keep and k == -2:
+                keep = ((G[r] * k1 - H[r] <= ga1) and (-H[r] <= gb0)) or r == ig0 or r == ig1
+        if keep:
+            outA[pos + m] = ar[r]
+            outB[pos + m] = br[r]
+            outC[pos + m] = cr[r]
             m += 1
     return mvc, m
 
 
-def _compact(A, B, C, xs, xe, du):  # pragma: no cover - compiled
-    """Compiled :func:`orthoglide_cam.planning._compact_rows` (same rules, same result)."""
-    n, R = A.shape
-    outA, outB, outC = np.zeros((n, R)), np.zeros((n, R)), np.ones((n, R))
-    mvc = np.empty(n)
-    count = np.zeros(n, np.int64)
-    c, b, G, H = np.empty(R), np.empty(R), np.empty(R), np.empty(R)
-    kind = np.zeros(R, np.int8)
-    keep = np.zeros(R, np.bool_)
-    width = 1
-    for i in range(n):
-        mvc[i], count[i] = _compact_one(A[i], B[i], C[i], R, xs[i], xe[i], du[i], c, b, kind, keep, G, H,
-                                        outA, outB, outC, i)
-        if count[i] > width:
-            width = count[i]
-    return outA[:, :width].copy(), outB[:, :width].copy(), outC[:, :width].copy(), mvc, count
-
-
-def _compact_points(PA, PB, PC, pxv, n, src, q1, q3, du, xs, xe):  # pragma: no cover - compiled
-    """The same, reading each interval's rows straight from the evaluated points: start point i,
-    middle n + i, end src[i] (x there is x_i + du w and x_i + 2 du w), and the speed bounds at
-    the middle and the quarters; no (n, rows) arrays are formed."""
-    P = PA.shape[1]
+def _compact_scalars(S, xv, n, src, q1, q3, du, xs, xe, cps, sps, c_poly, c_ang, c_joint):  # pragma: no cover
+    """The compacted rows of n intervals, made here from the quantities of the evaluated points
+    (:func:`orthoglide_cam.planning._point_scalars`: start point i, middle n + i, end src[i]),
+    the same rows as :func:`orthoglide_cam.planning._point_rows`, in the same order; at the
+    middle and the end, ``x = x_i + du w`` and ``x_i + 2 du w`` are substituted; then the speed
+    bounds at the middle and the quarters. Returns the kept rows end to end, the speed limit and
+    the count of rows kept per interval."""
+    K = cps.size
+    nj = c_joint.size
+    P = K + 4 + 2 * nj
     R = 3 * P + 3
-    outA, outB, outC = np.zeros((n, R)), np.zeros((n, R)), np.ones((n, R))
+    outA, outB, outC = np.empty(n * R), np.empty(n * R), np.empty(n * R)
     mvc = np.empty(n)
     count = np.zeros(n, np.int64)
     ar, br, cr = np.empty(R), np.empty(R), np.empty(R)
-    c, b, G, H = np.empty(R), np.empty(R), np.empty(R), np.empty(R)
+    c, b, v, G, H = np.empty(R), np.empty(R), np.empty(R), np.empty(R), np.empty(R)
     kind = np.zeros(R, np.int8)
-    keep = np.zeros(R, np.bool_)
-    width = 1
+    pos = 0
     for i in range(n):
         d = du[i]
-        m_ = n + i
-        e = src[i]
-        for k in range(P):
-            ar[k], br[k], cr[k] = PA[i, k], PB[i, k], PC[i, k]
-            ar[P + k], br[P + k], cr[P + k] = PA[m_, k] + d * PB[m_, k], PB[m_, k], PC[m_, k]
-            ar[2 * P + k], br[2 * P + k], cr[2 * P + k] = PA[e, k] + 2.0 * d * PB[e, k], PB[e, k], PC[e, k]
-        ar[3 * P], br[3 * P], cr[3 * P] = d, 1.0, pxv[m_]
-        ar[3 * P + 1], br[3 * P + 1], cr[3 * P + 1] = 0.5 * d, 1.0, q1[i]
-        ar[3 * P + 2], br[3 * P + 2], cr[3 * P + 2] = 1.5 * d, 1.0, q3[i]
-        mvc[i], count[i] = _compact_one(ar, br, cr, R, xs[i], xe[i], d, c, b, kind, keep, G, H, outA, outB, outC, i)
-        if count[i] > width:
-            width = count[i]
-    return outA[:, :width].copy(), outB[:, :width].copy(), outC[:, :width].copy(), mvc, count
+        for w in range(3):
+            p = i if w == 0 else (n + i if w == 1 else src[i])
+            sh = w * d  # x at this point is x_i + sh w (at the start, the rows as they are)
+            o = w * P
+            sp, g, nrm = S[p, 0], S[p, 1], S[p, 2]
+            for k in range(K):
+                aa = sp * cps[k]
+                bb = g * cps[k] + nrm * sps[k]
+                ar[o + k], br[o + k], cr[o + k] = (aa + sh * bb) if w else aa, bb, c_poly
+            o += K
+            for j in range(2 + nj):
+                aa = S[p, 3 + j] if j < 2 else S[p, 5 + j]
+                bb = S[p, 5 + j] if j < 2 else S[p, 10 + j]
+                cc = c_ang if j < 2 else c_joint[j - 2]
+                r = o + 2 * j
+                ar[r], br[r], cr[r] = (aa + sh * bb) if w else aa, bb, cc
+                ar[r + 1], br[r + 1], cr[r + 1] = (-aa + sh * -bb) if w else -aa, -bb, cc
+        o = 3 * P
+        ar[o], br[o], cr[o] = d, 1.0, xv[n + i]
+        ar[o + 1], br[o + 1], cr[o + 1] = 0.5 * d, 1.0, q1[i]
+        ar[o + 2], br[o + 2], cr[o + 2] = 1.5 * d, 1.0, q3[i]
+        mvc[i], count[i] = _compact_one(ar, br, cr, R, xs[i], xe[i], d, c, b, kind, v, G, H, outA, outB, outC, pos)
+        pos += count[i]
+    return outA[:pos].copy(), outB[:pos].copy(), outC[:pos].copy(), mvc, count
 
 
 if njit is not None:
@@ -316,5 +313,4 @@ if njit is not None:
     _forward = njit(cache=True, nogil=True)(_forward)
 kernel = njit(cache=True, nogil=True)(_kernel) if njit is not None else None
 kernel_window = njit(cache=True, nogil=True)(_kernel_window) if njit is not None else None
-compact = njit(cache=True, nogil=True)(_compact) if njit is not None else None
-compact_points = njit(cache=True, nogil=True)(_compact_points) if njit is not None else None
+compact_scalars = njit(cache=True, nogil=True)(_compact_scalars) if njit is not None else None

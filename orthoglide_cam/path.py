@@ -31,6 +31,8 @@ from enum import IntEnum
 
 import numpy as np
 
+from . import _path_kernel
+
 __all__ = ["PrimKind", "Path", "Stretch", "StretchKind", "PathBuilder", "build_prims", "size_blends"]
 
 
@@ -46,6 +48,8 @@ class StretchKind(IntEnum):
     DWELL = 2  #: standing still
 
 
+#: Evaluate blends with the compiled kernel where numba is installed (False: the numpy reference).
+COMPILED = True
 #: Blends are sampled at this many points to measure their deviation and curvature.
 _BLEND_PROBE = 17
 #: A corner turning by more than this (rad) is a reversal: no blend, the run stops there.
@@ -178,6 +182,8 @@ class Path:
         return _arc_eval(self.arcs[r], s)
 
     def _blends(self, r, s):
+        if _path_kernel.blend_eval is not None and COMPILED:
+            return _path_kernel.blend_eval(self.blends, self.blend_len, r, s)
         return _blend_eval(self.blends[r], self.blend_len[r], s)
 
 

@@ -256,28 +256,30 @@ def _rowmax(a: np.ndarray) -> np.ndarray:
     return np.maximum.reduce([a[:, j] for j in range(a.shape[1])]) if a.shape[1] else np.zeros(a.shape[0])
 
 
-def _point_rows(path: Path, u: np.ndarray, idx: np.ndarray, kin: Kinematics | None, lim: Limits,
-                margin: float) -> _Rows:
-    """The constraints at points u (n,) of primitives idx (n,).
+#: Columns of the per-point quantities that the constraint rows are made of (see _point_scalars).
+_S_SP, _S_G, _S_NRM, _S_TH1, _S_TH2, _S_QD, _S_QDD = 0, 1, 2, 3, 5, 7, 12
 
-    ``margin`` scales the accelerations and the joint speeds; the programmed feed and the
-    Cartesian speeds take the much smaller FEED_MARGIN (a planner that slows well below the feed
-    for safety would lose to the paper's on feed-bound programs); samples over any limit are
-    repaired after the check.
+
+def _point_scalars(path: Path, u: np.ndarray, idx: np.ndarray, kin: Kinematics | None, lim: Limits,
+                   margin: float):
+    """What the constraints at points u (n,) of primitives idx (n,) are made of: ``S`` (n, 7 or
+    17) = tip speed |p'|, tangential and normal parts of p'' (g, |p''_n|), theta' (2), theta''
+    (2), and with ``kin`` q' (5), q'' (5); and the speed bound ``xv`` (n,) on ``udot^2``.
+
+    ``margin`` scales the joint speeds (and, in the rows, the accelerations); the programmed
+    feed and the Cartesian speeds take the much smaller FEED_MARGIN (a planner that slows well
+    below the feed for safety would lose to the paper's on feed-bound programs); samples over any
+    limit are repaired after the check.
     """
     X, D1, D2 = path.evaluate(u, idx)
     n = u.shape[0]
-    K = ACCEL_POLYGON_EDGES
-    R = K + 4 + (10 if kin is not None else 0)
-    A = np.empty((n, R))
-    B = np.empty((n, R))
-    C = np.empty((n, R))
+    S = np.empty((n, 17 if kin is not None else 7))
 
     def vel_bound(rate, vmax):
         with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
             return np.where(rate > 0, (vmax / np.maximum(rate, 1e-300)) ** 2, np.inf)
 
-    # Tip: programmed feed, Cartesian speed, and |acceleration| <= a via the inscribed polygon.
+    # Tip: programmed feed, Cartesian speed; the acceleration's tangential and normal parts.
     p1, p2 = D1[:, :3], D2[:, :3]
     sp = np.sqrt(np.einsum("ij,ij->i", p1, p1))
     xv = vel_bound(sp, np.minimum(path.feed_tip_m_s[idx] * lim.speed_scale, lim.tip_speed) * FEED_MARGIN)
@@ -285,21 +287,12 @@ def _point_rows(path: Path, u: np.ndarray, idx: np.ndarray, kin: Kinematics | No
         inv = np.where(sp > 0, 1.0 / np.where(sp > 0, sp, 1.0), 0.0)
     g = np.einsum("ij,ij->i", p1, p2) * inv
     pn = p2 - (g * inv)[:, None] * p1
-    nrm = np.sqrt(np.einsum("ij,ij->i", pn, pn))
-    half = math.pi / (2 * K)
-    psi = (2 * np.arange(K) + 1) * half
-    cps, sps = np.cos(psi), np.sin(psi)
-    A[:, :K] = sp[:, None] * cps
-    B[:, :K] = g[:, None] * cps + nrm[:, None] * sps
-    C[:, :K] = lim.tip_accel * math.cos(half) * margin
-    # Orientation, per angle: rows +alpha, -alpha, +beta, -beta.
-    th1, th2 = D1[:, 3:], D2[:, 3:]
+    S[:, _S_SP], S[:, _S_G], S[:, _S_NRM] = sp, g, np.sqrt(np.einsum("ij,ij->i", pn, pn))
+    th1 = D1[:, 3:]
+    S[:, _S_TH1:_S_TH1 + 2], S[:, _S_TH2:_S_TH2 + 2] = th1, D2[:, 3:]
     angr = np.sqrt(np.einsum("ij,ij->i", th1, th1))
     xv = np.minimum(xv, vel_bound(angr, path.feed_ang_rad_s[idx] * lim.speed_scale * FEED_MARGIN))
     xv = np.minimum(xv, vel_bound(_rowmax(np.abs(th1)), lim.ang_speed * FEED_MARGIN))
-    A[:, K:K + 4:2], A[:, K + 1:K + 4:2] = th1, -th1
-    B[:, K:K + 4:2], B[:, K + 1:K + 4:2] = th2, -th2
-    C[:, K:K + 4] = lim.ang_accel * margin
     # Joints, through the inverse models: q' and q'' are qdot and qddot with u for time.
     if kin is not None:
         jm = kin.joint_motion(X, D1, D2)
@@ -307,11 +300,45 @@ def _point_rows(path: Path, u: np.ndarray, idx: np.ndarray, kin: Kinematics | No
             r = np.abs(jm.qdot) / (lim.joint_speed * margin)
             rm = _rowmax(r)
             xv = np.minimum(xv, np.where(rm > 0, 1.0 / np.maximum(rm, 1e-300) ** 2, np.inf))
+        S[:, _S_QD:_S_QD + 5], S[:, _S_QDD:_S_QDD + 5] = jm.qdot, jm.qddot
+    return S, xv
+
+
+def _row_constants(lim: Limits, margin: float, joints: bool):
+    """The polygon's directions (cos, sin) and the right-hand sides of the acceleration rows."""
+    K = ACCEL_POLYGON_EDGES
+    half = math.pi / (2 * K)
+    psi = (2 * np.arange(K) + 1) * half
+    c_joint = lim.joint_accel * margin if joints else np.zeros(0)
+    return np.cos(psi), np.sin(psi), lim.tip_accel * math.cos(half) * margin, lim.ang_accel * margin, c_joint
+
+
+def _point_rows(path: Path, u: np.ndarray, idx: np.ndarray, kin: Kinematics | None, lim: Limits,
+                margin: float) -> _Rows:
+    """The constraints ``A uddot + B udot^2 <= C`` at points u (n,) of primitives idx (n,):
+    the tip's acceleration within the polygon inscribed in its disc, each angle's acceleration,
+    each joint's acceleration (the rows that :func:`_topp_kernel.compact_scalars` makes itself
+    from the same :func:`_point_scalars`)."""
+    S, xv = _point_scalars(path, u, idx, kin, lim, margin)
+    cps, sps, c_poly, c_ang, c_joint = _row_constants(lim, margin, kin is not None)
+    n, K = u.shape[0], cps.size
+    R = K + 4 + 2 * c_joint.size
+    A, B, C = np.empty((n, R)), np.empty((n, R)), np.empty((n, R))
+    A[:, :K] = S[:, _S_SP, None] * cps
+    B[:, :K] = S[:, _S_G, None] * cps + S[:, _S_NRM, None] * sps
+    C[:, :K] = c_poly
+    # Orientation, per angle: rows +alpha, -alpha, +beta, -beta.
+    th1, th2 = S[:, _S_TH1:_S_TH1 + 2], S[:, _S_TH2:_S_TH2 + 2]
+    A[:, K:K + 4:2], A[:, K + 1:K + 4:2] = th1, -th1
+    B[:, K:K + 4:2], B[:, K + 1:K + 4:2] = th2, -th2
+    C[:, K:K + 4] = c_ang
+    if kin is not None:  # per joint: rows +, -
+        qd, qdd = S[:, _S_QD:_S_QD + 5], S[:, _S_QDD:_S_QDD + 5]
         j0 = K + 4
-        A[:, j0::2], A[:, j0 + 1::2] = jm.qdot, -jm.qdot
-        B[:, j0::2], B[:, j0 + 1::2] = jm.qddot, -jm.qddot
-        C[:, j0::2] = lim.joint_accel * margin
-        C[:, j0 + 1::2] = lim.joint_accel * margin
+        A[:, j0::2], A[:, j0 + 1::2] = qd, -qd
+        B[:, j0::2], B[:, j0 + 1::2] = qdd, -qdd
+        C[:, j0::2] = c_joint
+        C[:, j0 + 1::2] = c_joint
     return _Rows(A, B, C, xv)
 
 
@@ -341,8 +368,9 @@ def _interval_rows(path: Path, ua: np.ndarray, ub: np.ndarray, idx: np.ndarray, 
                    points: bool = False):
     """Rows (A, B, C) of intervals [ua, ub] on primitives idx, and the speed bounds at both ends.
 
-    With ``points``, returns instead what :func:`_topp_kernel.compact_points` reads: the rows of
-    the evaluated points and where each interval's start, middle and end are among them.
+    With ``points``, returns instead what :func:`_topp_kernel.compact_scalars` reads: the
+    quantities of the evaluated points (:func:`_point_scalars`) and where each interval's start,
+    middle and end are among them.
     """
     n = ua.size
     du = ub - ua
@@ -352,13 +380,16 @@ def _interval_rows(path: Path, ua: np.ndarray, ub: np.ndarray, idx: np.ndarray, 
     own_end = np.ones(n, bool)
     own_end[:-1] = (idx[1:] != idx[:-1]) | (ub[:-1] != ua[1:])
     e = np.flatnonzero(own_end)
-    allp = _point_rows(path, np.concatenate([ua, mid, ub[e]]), np.concatenate([idx, idx, idx[e]]), kin, lim, margin)
-    start, midp = (_Rows(allp.A[k * n:(k + 1) * n], allp.B[k * n:(k + 1) * n], allp.C[k * n:(k + 1) * n],
-                         allp.xv[k * n:(k + 1) * n]) for k in range(2))
     src = np.empty(n, np.int64)  # row of each interval's end among the evaluated points
     src[:-1] = np.arange(1, n)
     src[e] = 2 * n + np.arange(e.size)
-    end = _Rows(allp.A[src], allp.B[src], allp.C[src], allp.xv[src])
+    pts, pidx = np.concatenate([ua, mid, ub[e]]), np.concatenate([idx, idx, idx[e]])
+    if points:
+        S, xv = _point_scalars(path, pts, pidx, kin, lim, margin)
+        allp = None
+    else:
+        allp = _point_rows(path, pts, pidx, kin, lim, margin)
+        xv = allp.xv
     # The feed and Cartesian speed bounds at the quarters too: |X'| varies along a blend, and
     # these bounds are planned without a margin.
     q1 = np.full(n, np.inf)
@@ -368,7 +399,10 @@ def _interval_rows(path: Path, ua: np.ndarray, ub: np.ndarray, idx: np.ndarray, 
         q1[bl] = _feed_bound(path, ua[bl] + 0.25 * du[bl], idx[bl], lim)
         q3[bl] = _feed_bound(path, ua[bl] + 0.75 * du[bl], idx[bl], lim)
     if points:
-        return allp, src, q1, q3, du, start.xv, end.xv
+        return S, xv, src, q1, q3, du, xv[:n], xv[src]
+    start, midp = (_Rows(allp.A[k * n:(k + 1) * n], allp.B[k * n:(k + 1) * n], allp.C[k * n:(k + 1) * n],
+                         allp.xv[k * n:(k + 1) * n]) for k in range(2))
+    end = _Rows(allp.A[src], allp.B[src], allp.C[src], allp.xv[src])
     # x is linear in u over an interval: x(mid) = x_i + du w, x(end) = x_i + 2 du w.
     d = du[:, None]
     one = np.ones_like(d)
@@ -424,17 +458,20 @@ def _rows_in_blocks(path, ua, ub, idx, kin, lim, margin):
     xs, xe, mvc = np.empty(n), np.empty(n), np.empty(n)
     counts = np.zeros(n, np.int64)
     flat: list[list[np.ndarray]] = [[], [], []]
-    compiled = _topp_kernel.compact_points is not None and ENGINE != "numpy"
+    compiled = _topp_kernel.compact_scalars is not None and ENGINE != "numpy"
+    consts = _row_constants(lim, margin, kin is not None)
     for a in range(0, n, ROW_BLOCK):
         b = min(n, a + ROW_BLOCK)
         if compiled:
-            allp, src, q1, q3, du, xs[a:b], xe[a:b] = _interval_rows(path, ua[a:b], ub[a:b], idx[a:b], kin, lim,
-                                                                     margin, points=True)
-            Ac, Bc, Cc, mvc[a:b], counts[a:b] = _topp_kernel.compact_points(
-                allp.A, allp.B, allp.C, allp.xv, b - a, src, q1, q3, du, xs[a:b], xe[a:b])
-        else:
-            A, B, C, xs[a:b], xe[a:b] = _interval_rows(path, ua[a:b], ub[a:b], idx[a:b], kin, lim, margin)
-            Ac, Bc, Cc, mvc[a:b], counts[a:b] = _compact_rows(A, B, C, xs[a:b], xe[a:b], ub[a:b] - ua[a:b])
+            S, xv, src, q1, q3, du, xs[a:b], xe[a:b] = _interval_rows(path, ua[a:b], ub[a:b], idx[a:b], kin, lim,
+                                                                      margin, points=True)
+            Af, Bf, Cf, mvc[a:b], counts[a:b] = _topp_kernel.compact_scalars(S, xv, b - a, src, q1, q3, du, xs[a:b],
+                                                                             xe[a:b], *consts)
+            for k, M in enumerate((Af, Bf, Cf)):
+                flat[k].append(M)
+            continue
+        A, B, C, xs[a:b], xe[a:b] = _interval_rows(path, ua[a:b], ub[a:b], idx[a:b], kin, lim, margin)
+        Ac, Bc, Cc, mvc[a:b], counts[a:b] = _compact_rows(A, B, C, xs[a:b], xe[a:b], ub[a:b] - ua[a:b])
         live = np.arange(Ac.shape[1])[None, :] < counts[a:b, None]
         for k, M in enumerate((Ac, Bc, Cc)):
             flat[k].append(M[live])

@@ -147,3 +147,22 @@ def test_every_sample_within_limits_after_planning(machine):
 def test_planned_stretch_type():
     ps = PlannedStretch(stretch=None, law=QuinticLaw(1.0, 1.0), duration=1.0)
     assert ps.gamma == 1.0 and ps.repairs == 0
+
+
+@pytest.mark.skipif(_topp_kernel.compact_scalars is None, reason="numba not installed: only the reference engine")
+@pytest.mark.parametrize("joints", [True, False])
+def test_compiled_rows_equal_the_reference_rows(machine, monkeypatch, joints):
+    """The compiled kernel builds and compacts the rows itself: the same rows, in the same order,
+    with the same speed limits, as the numpy reference (to the last bit)."""
+    from orthoglide_cam import planning
+
+    st = _run_stretch(machine, zigzag(80, seed=3, tilt_deg=25))
+    kin = Kinematics(machine.leg_length_m, st.tool_length_m) if joints else None
+    u = make_grid(st.path)
+    lim = Limits.from_machine(machine)
+    a = build_problem(st.path, u, kin, lim, 0.998)
+    monkeypatch.setattr(planning, "ENGINE", "numpy")
+    b = build_problem(st.path, u, kin, lim, 0.998)
+    assert np.array_equal(a.ptr, b.ptr) and a.ptr[-1] > u.size
+    for f in ("A", "B", "C", "xmax", "mvc", "xv_start", "xv_end"):
+        assert np.array_equal(getattr(a, f), getattr(b, f)), f

@@ -269,6 +269,8 @@ def _print_violations(summary: dict, program: str, limit: int = 5) -> None:
         else:
             msg = f"{rec['quantity']} {rec['value']:.6g}{unit} beyond its limit {rec['limit']:.6g}{unit}"
         when = "programmed pose" if rec["time_s"] is None else f"t = {rec['time_s']:.4f} s"
+        if rec["line"] == 0:  # no line of the program: the start pose, the approach or the return
+            when = f"start pose or the move to or from home, {when}"
         click.echo(f"{program}:{rec['line']}: {msg} ({when})", err=True)
     more = summary["violating_samples"]
     if len(v) > limit or more:

@@ -177,6 +177,8 @@ def _read(source, *, name, start_pose, origin_m, tool_table_m, exact_only: bool)
 def _file_chunks(path: Path) -> Iterator[bytes]:
     """Whole lines of a file, about CHUNK_BYTES at a time, each ending with a newline."""
     with open(path, "rb") as fh:
+        cr_only = _cr_only(fh.read(CR_PROBE_BYTES + 3).removeprefix(b"\xef\xbb\xbf")[:CR_PROBE_BYTES])
+        fh.seek(0)
         carry: list[bytes] = []  # the start of a line longer than a block (joined once: linear)
         first = True
         while True:
@@ -188,6 +190,8 @@ def _file_chunks(path: Path) -> Iterator[bytes]:
             if first:
                 block = block.removeprefix(b"\xef\xbb\xbf")  # UTF-8 byte order mark
                 first = False
+            if cr_only:
+                block = block.replace(b"\r", b"\n")
             cut = block.rfind(b"\n")
             if cut < 0:
                 carry.append(block)
@@ -196,9 +200,20 @@ def _file_chunks(path: Path) -> Iterator[bytes]:
             carry = [block[cut + 1:]]
 
 
+#: A file with CRs and no LF in this many first bytes (after a byte order mark) has CR line ends.
+CR_PROBE_BYTES = 65536
+
+
+def _cr_only(head: bytes) -> bool:
+    """A file whose lines end with CR alone (classic Mac OS): CRs and no LF in its head."""
+    return b"\n" not in head and b"\r" in head
+
+
 def _text_chunks(data: bytes) -> Iterator[bytes]:
     """Like _file_chunks, for text already in memory."""
     data = data.removeprefix(b"\xef\xbb\xbf")
+    if _cr_only(data[:CR_PROBE_BYTES]):
+        data = data.replace(b"\r", b"\n")
     pos = 0
     while pos < len(data):
         cut = data.rfind(b"\n", pos, pos + CHUNK_BYTES)

@@ -453,7 +453,7 @@ class Interpreter:
         if pword is not None:
             p = pword.value
             if p != int(p) or p < 1 or p > MAX_TURNS:
-                raise err("P (number of turns) must be a whole number >= 1", line, pword)
+                raise err(f"P (number of turns) must be a whole number from 1 to {MAX_TURNS}", line, pword)
             turns = int(p)
         ijk = list(_NAN3)
         for w in centre:

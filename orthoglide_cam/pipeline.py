@@ -17,7 +17,7 @@ import numpy as np
 from .kinematics import Kinematics, UnreachableError
 from .machine import JOINT_NAMES, Machine, machine_to_dict
 from .output import COLUMNS  # the table contract lives with the writers
-from .path import PathBuilder, PrimKind, StretchKind
+from .path import Path, PathBuilder, PrimKind, Stretch, StretchKind
 from .planning import Limits, PlannedStretch, PlanningError, RunPlanner, plan_stretch, sample_stretch
 
 __all__ = ["Settings", "Result", "run", "build_stretches", "COLUMNS", "DEFAULT_TOLERANCE_M"]
@@ -280,8 +280,9 @@ def run(program, machine: Machine, settings: Settings = Settings(),
         try:
             if st.more or run_planner is not None:  # a piece of a long run: planned window by window
                 if run_planner is None:
-                    run_planner = RunPlanner(lim=lim, rate_hz=rate, leg_length_m=machine.leg_length_m,
-                                             tool_length_m=st.tool_length_m, t0=t0)
+                    kind = RunPlanner if settings.planner == "optimal" else _WholeRun
+                    run_planner = kind(lim=lim, rate_hz=rate, leg_length_m=machine.leg_length_m,
+                                       tool_length_m=st.tool_length_m, t0=t0)
                 segments = run_planner.push(st)
                 if not st.more:
                     run_planner = None
@@ -324,6 +325,28 @@ def run(program, machine: Machine, settings: Settings = Settings(),
     if progress:
         progress(1.0)
     return _result(program, machine, settings, checks, rate, k_end + 1, stats, warnings)
+
+
+class _WholeRun:
+    """The pieces of a long run joined and planned whole: the paper's planner, whose time scaling
+    needs the worst sample of the whole run before any of it is written (so its memory grows with
+    the run, where the optimal planner's does not)."""
+
+    def __init__(self, *, lim, rate_hz, leg_length_m, tool_length_m, t0):
+        self.args = dict(planner="paper", lim=lim, rate_hz=rate_hz, t0=t0, leg_length_m=leg_length_m)
+        self.tool_length_m = tool_length_m
+        self.path = None
+
+    def push(self, st) -> list:
+        piece = st.path.shifted(self.path.u_end if self.path is not None else 0.0)
+        self.path = piece if self.path is None else Path.concat(self.path, piece)
+        if st.more:
+            return []
+        whole = Stretch(StretchKind.RUN, self.path, self.tool_length_m)
+        try:
+            return [plan_stretch(whole, joints=True, **self.args)]
+        except UnreachableError:
+            return [plan_stretch(whole, joints=False, **self.args)]
 
 
 def _count_corners(st, stats: dict) -> None:

@@ -203,3 +203,13 @@ def test_excursion_between_valid_poses_is_found_in_the_samples_and_drawn(tmp_pat
     r = invoke("convert", prog, "-o", out, "--plots", "pdf")
     assert r.exit_code == 1 and "arc.ngc:3: wrist centre" in r.output
     assert sorted(p.name for p in out.iterdir()) == ["arc.report.pdf", "arc.summary.json"]
+
+
+def test_a_violation_on_no_program_line_says_where_it_is(capsys):
+    from orthoglide_cam.cli import _print_violations
+
+    rec = dict(line=0, quantity="rho1 speed", value=1.3, limit=1.2, unit="m/s", time_s=0.25)
+    _print_violations(dict(violations=[rec], violating_samples=1), "p.ngc")
+    err = capsys.readouterr().err
+    assert err.startswith("p.ngc:0: rho1 speed 1.3 m/s beyond its limit 1.2 m/s (start pose or the move to or from "
+                          "home, t = 0.2500 s)")

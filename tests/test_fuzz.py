@@ -284,6 +284,9 @@ gcodeish = st.lists(st.sampled_from(
 
 def _lines(data: bytes) -> list[str]:
     data = data.removeprefix(b"\xef\xbb\xbf")
+    head = data[:gcode.CR_PROBE_BYTES]
+    if b"\n" not in head and b"\r" in head:  # CR line ends (docs/gcode.md)
+        data = data.replace(b"\r", b"\n")
     return [ln.decode("utf-8", "replace") for ln in data.split(b"\n")]
 
 
@@ -668,8 +671,7 @@ def convert_checked(data: bytes, workdir: Path, fmt: str = "csv", extra=()) -> i
     code = res.exit_code
     _event(f"convert exit {code}")
     files = sorted(os.listdir(out)) if out.exists() else []
-    nlines = data.count(b"\n") + 1
-    check_stderr_lines(res.stderr, str(prog), code, nlines)
+    check_stderr_lines(res.stderr, str(prog), code, len(_lines(data)))
     if code == 0:
         assert files == sorted([f"prog.{fmt}", "prog.summary.json"]), files
         s = check_summary(out / "prog.summary.json")
@@ -829,7 +831,7 @@ def test_motion_too_long_to_plan(tmp_path, label, text):
                           capture_output=True, text=True, timeout=60)
     assert "Traceback" not in proc.stderr, proc.stderr[-300:]
     assert proc.returncode == 2
-    check_stderr_lines(proc.stderr, str(prog), 2, text.count("\n") + 1)
+    check_stderr_lines(proc.stderr, str(prog), 2, len(_lines(text.encode("utf-8", "surrogatepass"))))
     assert not out.exists() or os.listdir(out) == []
 
 
@@ -858,7 +860,7 @@ def test_subprocess_convert(tmp_path, label, data, expected):
                           capture_output=True, text=True, timeout=120)
     assert "Traceback" not in proc.stderr + proc.stdout, proc.stderr
     assert proc.returncode == expected, proc.stderr
-    check_stderr_lines(proc.stderr, str(prog), proc.returncode, data.count(b"\n") + 1)
+    check_stderr_lines(proc.stderr, str(prog), proc.returncode, len(_lines(data)))
     files = sorted(os.listdir(out)) if out.exists() else []
     want = {0: [f"{label}.csv", f"{label}.summary.json"], 1: [f"{label}.summary.json"], 2: []}[expected]
     assert files == sorted(want)

@@ -126,6 +126,18 @@ def test_number_forms(num, value):
     assert p.end[0, 0] == value * 1e-3
 
 
+def test_cr_only_line_ends_are_line_ends(tmp_path):
+    """Classic Mac OS files: CR alone ends each line, in a file and in text; a CR inside an LF
+    file stays a blank."""
+    text = "G21 G90\rG0 X1 Y2\rG1 X3 F100\r\rM30\r"
+    f = tmp_path / "mac.ngc"
+    f.write_bytes(text.encode())
+    for p in (read(text), gcode.read_program(f)):
+        assert p.line.tolist() == [2, 3]
+        np.testing.assert_allclose(p.end[:, :2], [[0.001, 0.002], [0.003, 0.002]])
+    assert read("G0 X1\r2\n").end[0, 0] == pytest.approx(0.012)
+
+
 def test_crlf_and_trailing_blanks_on_exactly_lexed_lines():
     text = "%\r\nG21 G90 \r\nT1 M6\t\r\nS1000 M3 \r\nG1 X1 F100 (c) \r\n/G1 X9 \r\nM30 \r\n%\r\n"
     p = read(text)

@@ -162,3 +162,20 @@ def test_windowed_plan_is_the_same_with_the_reference_engine(monkeypatch, machin
     b = convert_text(text)[1]
     assert a.shape == b.shape
     np.testing.assert_allclose(a, b, rtol=0, atol=1e-9)
+
+
+def test_the_paper_planner_plans_long_runs_whole(monkeypatch, machine):
+    """Its time scaling slows a whole run by its worst sample: the pieces are joined first, and
+    the table is the one of the run built whole (to round-off: the joined pieces' u differs from
+    the whole run's in the last bits, which the accelerations, differences of x over short
+    intervals, magnify)."""
+    text = zigzag(200, step_mm=1.0, feed_mm_min=6000.0)
+    whole_res, whole_T = convert_text(text, planner="paper")
+    monkeypatch.setattr(pipeline, "WINDOW_ROWS", 30)
+    res, T = convert_text(text, planner="paper")
+    assert res.summary["time_scaled_stretches"] == whole_res.summary["time_scaled_stretches"] >= 1
+    assert T.shape == whole_T.shape
+    where = np.r_[0:7, 17:22]  # time, line, pose, joint positions
+    rates = np.r_[7:17, 22:32]
+    np.testing.assert_allclose(T[:, where], whole_T[:, where], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(T[:, rates], whole_T[:, rates], rtol=1e-4, atol=1e-6)

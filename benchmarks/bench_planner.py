@@ -9,7 +9,8 @@
    the joint path of the 5-axis finishing sample's main run, with only the joint speed and
    acceleration limits for both planners; toppra's table is sampled at 1.5 kHz and checked, as
    ours is.
-3. Planning time per 1,000 segments (path with blends + time law + checking every sample).
+3. Planning time per 1,000 segments: path with blends + time law (the floor's measure), and with
+   every controller sample checked; the time law per 1,000 grid points next to toppra's.
 """
 
 from __future__ import annotations
@@ -28,8 +29,9 @@ from orthoglide_cam.gcode import read_program
 from orthoglide_cam.kinematics import Kinematics
 from orthoglide_cam.machine import default_machine
 from orthoglide_cam.path import StretchKind
-from orthoglide_cam.pipeline import Settings, build_stretches, run
-from orthoglide_cam.planning import GridLaw, Limits, PlannedStretch, check_samples, plan_stretch
+from orthoglide_cam.pipeline import Settings, batchable, build_stretches, joins_batch, run
+from orthoglide_cam.planning import (PLAN_MARGIN, Limits, _optimal_problem, build_problem, check_samples, join_paths,
+                                     make_grid, plan_stretch, refine_problem, topp)
 
 CORPUS = Path(__file__).resolve().parents[1].parent / "shared" / "corpus"
 RATE = 1500.0
@@ -52,10 +54,37 @@ def plan_only(program, m, planner: str):
     return t0, time.perf_counter() - t, len(program)
 
 
+def law_only(program, m, lim=None, repeat: int = 3) -> float:
+    """Best time [s] of the path + the optimal time laws, grouped as the pipeline plans them,
+    without sample checks (what the floor of 50 ms per 1,000 segments measures, and what
+    toppra's time compares with)."""
+    lim = lim or Limits.from_machine(m)
+    best = math.inf
+    for _ in range(repeat):
+        t = time.perf_counter()
+        batch: list = []
+        groups = []
+        for st in build_stretches(program, m):
+            if batchable(st):
+                if not joins_batch(batch, st):
+                    groups.append(batch)
+                    batch = []
+                batch.append(st)
+            elif st.path is not None:  # (pieces of long runs come only from iter_stretches)
+                groups.append([st])
+        groups.append(batch)
+        for g in (g for g in groups if g):
+            joined, first = join_paths(g)
+            kin = Kinematics(m.leg_length_m, g[0].tool_length_m)
+            _optimal_problem(joined, kin, lim, rests=joined.u0[first][1:-1])
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
 def cycle_table(paths: list[Path]) -> None:
     m = default_machine()
-    print(f"{'program':<24}{'moves':>7}{'optimal s':>12}{'paper s':>12}{'shorter':>9}{'opt plan ms/1k seg':>20}"
-          f"{'paper plan ms/1k':>18}")
+    print(f"{'program':<24}{'moves':>7}{'optimal s':>12}{'paper s':>12}{'shorter':>9}{'path+law ms/1k':>16}"
+          f"{'+checks ms/1k':>15}{'paper+checks ms/1k':>20}")
     for p in paths:
         try:
             prog = read_program(p, start_pose=m.home_pose)
@@ -67,8 +96,9 @@ def cycle_table(paths: list[Path]) -> None:
             print(f"{p.name:<24} infeasible on this machine (skipped)")
             continue
         (to, so, n), (tp, sp, _) = plan_only(prog, m, "optimal"), plan_only(prog, m, "paper")
-        print(f"{p.name:<24}{n:>7}{to:>12.3f}{tp:>12.3f}{(1 - to / tp) * 100:>8.1f}%{so / n * 1e6:>20.1f}"
-              f"{sp / n * 1e6:>18.1f}")
+        sl = law_only(prog, m)
+        print(f"{p.name:<24}{n:>7}{to:>12.3f}{tp:>12.3f}{(1 - to / tp) * 100:>8.1f}%{sl / n * 1e6:>16.1f}"
+              f"{so / n * 1e6:>15.1f}{sp / n * 1e6:>20.1f}")
 
 
 def versus_toppra(path_file: Path) -> None:
@@ -94,10 +124,16 @@ def versus_toppra(path_file: Path) -> None:
     t = time.perf_counter()
     ps = plan_stretch(run_st, planner="optimal", lim=lim, rate_hz=RATE, t0=0.0, leg_length_m=m.leg_length_m)
     ours_s = time.perf_counter() - t
+    law_s = math.inf
+    for _ in range(3):  # the time law alone (grid, rows, passes, refinement), as toppra's time is
+        t = time.perf_counter()
+        prob = build_problem(path, make_grid(path), kin, lim, PLAN_MARGIN)
+        finer = refine_problem(prob, topp(prob), path, kin, lim, PLAN_MARGIN)
+        if finer is not None:
+            topp(finer)
+        law_s = min(law_s, time.perf_counter() - t)
     chk = check_samples(ps, 0.0, RATE, kin, lim)
     # toppra on the joint path through the same grid nodes.
-    from orthoglide_cam.planning import make_grid
-
     u = make_grid(path)
     u = u[np.concatenate([[True], np.diff(u) > 1e-9])]
     X, _, _ = path.evaluate(u)
@@ -123,6 +159,9 @@ def versus_toppra(path_file: Path) -> None:
     print(f"{'toppra ' + ta.__dict__.get('__version__', ''):<22}{traj.duration:>10.4f}{theirs_s * 1e3:>10.1f}"
           f"{over_v:>17.4f}{over_a:>18.4f}")
     print(f"ours / toppra cycle time: {ps.duration / traj.duration:.4f}")
+    print(f"time law alone per 1,000 grid points: ours {law_s / u.size * 1e6:.1f} ms (per 1,000 primitives "
+          f"{law_s / len(path) * 1e6:.1f} ms), toppra {theirs_s / u.size * 1e6:.1f} ms; ours with every sample "
+          f"checked and repaired: {ours_s / u.size * 1e6:.1f} ms")
 
 
 def main() -> None:

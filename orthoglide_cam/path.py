@@ -131,18 +131,25 @@ class Path:
         return out
 
     @staticmethod
-    def concat(a: "Path", b: "Path") -> "Path":
-        """Path a followed by path b, which starts where a ends (``b.u0[0] == a.u0[-1]``)."""
-        ref = b.ref.copy()
-        for k, name in ((PrimKind.LINE, "lines_p"), (PrimKind.ARC, "arcs"), (PrimKind.BLEND, "blends")):
-            ref[b.kind == k] += getattr(a, name).shape[0]
-        cat = np.concatenate
-        return Path(kind=cat([a.kind, b.kind]), line=cat([a.line, b.line]), u0=cat([a.u0[:-1], b.u0]),
-                    s0=cat([a.s0, b.s0]), feed_tip_m_s=cat([a.feed_tip_m_s, b.feed_tip_m_s]),
-                    feed_ang_rad_s=cat([a.feed_ang_rad_s, b.feed_ang_rad_s]), cutting=cat([a.cutting, b.cutting]),
-                    slowed=cat([a.slowed, b.slowed]), ref=cat([a.ref, ref]), lines_p=cat([a.lines_p, b.lines_p]),
-                    arcs=cat([a.arcs, b.arcs]), blends=cat([a.blends, b.blends]),
-                    blend_len=cat([a.blend_len, b.blend_len]), angle_scale_m=a.angle_scale_m)
+    def concat(*paths: "Path") -> "Path":
+        """Paths laid end to end, each starting where the one before ends (``u0[0]`` of each
+        equal to ``u0[-1]`` of the one before: see :meth:`shifted`)."""
+        refs, offs = [], {name: 0 for name in ("lines_p", "arcs", "blends")}
+        for p in paths:
+            ref = p.ref.copy()
+            for k, name in ((PrimKind.LINE, "lines_p"), (PrimKind.ARC, "arcs"), (PrimKind.BLEND, "blends")):
+                ref[p.kind == k] += offs[name]
+                offs[name] += getattr(p, name).shape[0]
+            refs.append(ref)
+
+        def cat(field):
+            return np.concatenate([getattr(p, field) for p in paths])
+
+        return Path(kind=cat("kind"), line=cat("line"), u0=np.concatenate([p.u0[:-1] for p in paths] + [paths[-1].u0[-1:]]),
+                    s0=cat("s0"), feed_tip_m_s=cat("feed_tip_m_s"), feed_ang_rad_s=cat("feed_ang_rad_s"),
+                    cutting=cat("cutting"), slowed=cat("slowed"), ref=np.concatenate(refs), lines_p=cat("lines_p"),
+                    arcs=cat("arcs"), blends=cat("blends"), blend_len=cat("blend_len"),
+                    angle_scale_m=paths[0].angle_scale_m)
 
     def __len__(self) -> int:
         return int(self.kind.shape[0])
@@ -527,9 +534,10 @@ def _path_of(pr: _Prims, idx: np.ndarray, blend_after: np.ndarray, blends: "Blen
         slow[pos_blend] = slowed[b]
         ref[pos_blend] = bref[b]
     u0 = np.concatenate([[0.0], np.cumsum(length)])
-    return Path(kind=kind, line=line, u0=u0, s0=s0, feed_tip_m_s=ftip, feed_ang_rad_s=fang, cutting=cut, slowed=slow,
-                ref=ref, lines_p=pr.lines_p, arcs=pr.arcs, blends=_BLENDS_EMPTY if blends is None else blends.coef,
-                blend_len=np.zeros(0) if blends is None else 2.0 * blends.half, angle_scale_m=float(pr.tool[idx[0]]))
+    whole = Path(kind=kind, line=line, u0=u0, s0=s0, feed_tip_m_s=ftip, feed_ang_rad_s=fang, cutting=cut, slowed=slow,
+                 ref=ref, lines_p=pr.lines_p, arcs=pr.arcs, blends=_BLENDS_EMPTY if blends is None else blends.coef,
+                 blend_len=np.zeros(0) if blends is None else 2.0 * blends.half, angle_scale_m=float(pr.tool[idx[0]]))
+    return whole.take(0, total)  # with only the parameters of its own primitives
 
 
 _BLENDS_EMPTY = np.zeros((0, 6, 5))

@@ -17,8 +17,9 @@ import numpy as np
 from .kinematics import Kinematics, UnreachableError
 from .machine import JOINT_NAMES, Machine, machine_to_dict
 from .output import COLUMNS  # the table contract lives with the writers
-from .path import Path, PathBuilder, PrimKind, Stretch, StretchKind
-from .planning import Limits, PlannedStretch, PlanningError, RunPlanner, plan_stretch, sample_stretch
+from .path import PathBuilder, PrimKind, Stretch, StretchKind
+from .planning import (BATCH_PRIMITIVES, BATCH_STRETCHES, Limits, PlannedStretch, PlanningError, RunPlanner, plan_rests,
+                       join_paths, plan_stretch, sample_stretch)
 
 __all__ = ["Settings", "Result", "run", "build_stretches", "COLUMNS", "DEFAULT_TOLERANCE_M"]
 
@@ -272,13 +273,58 @@ def run(program, machine: Machine, settings: Settings = Settings(),
     last_line = 0
     last_kin = machine.kinematics()
     run_planner: RunPlanner | None = None
-    for st in stretches:
-        kin = Kinematics(machine.leg_length_m, st.tool_length_m)
-        if run_planner is None:
-            stats["stretches"] += 1
-        _count_corners(st, stats)
+    rests: list = []  # stretches (moves, whole runs) waiting to be planned together (optimal planner)
+
+    def plan_one(st):
         try:
+            return [plan_stretch(st, planner=settings.planner, lim=lim, rate_hz=rate, t0=t0,
+                                 leg_length_m=machine.leg_length_m, joints=True)]
+        except UnreachableError:
+            return [plan_stretch(st, planner=settings.planner, lim=lim, rate_hz=rate, t0=t0,
+                                 leg_length_m=machine.leg_length_m, joints=False)]
+
+    def done(st, segments, new_stretch=True):
+        """Emit a stretch's planned segments, in order, and keep the books."""
+        nonlocal t0, last_pose, last_line, last_kin
+        kin = Kinematics(machine.leg_length_m, st.tool_length_m)
+        stats["stretches"] += int(new_stretch)
+        _count_corners(st, stats)
+        for ps in segments:
+            if ps.gamma > 1.0:
+                stats["gammas"].append(ps.gamma)
+            _emit_stretch(ps, t0, rate, kin, lim, checks, emit)
+            t0 += ps.duration
+        last_pose = st.path.evaluate(np.array([st.path.u_end]))[0][0] if st.path is not None else st.pose
+        last_line = st.last_line
+        last_kin = kin
+        if progress:
+            progress(min(max(last_line, 0) / max(last_row_line, 1), 1.0))
+
+    def plan_rests_waiting():
+        if not rests:
+            return
+        try:
+            planned = plan_rests(rests, lim=lim, rate_hz=rate, t0=t0, leg_length_m=machine.leg_length_m)
+        except UnreachableError:  # one of them leaves the legs' reach: each alone, as usual
+            planned = None
+        if planned is None:
+            for st in rests:
+                done(st, plan_one(st))
+        else:
+            for st, ps in zip(rests, planned):
+                done(st, [ps])
+        rests.clear()
+
+    try:
+        for st in stretches:
+            if run_planner is None and settings.planner == "optimal" and batchable(st):
+                if not joins_batch(rests, st):
+                    plan_rests_waiting()
+                rests.append(st)
+                continue
+            plan_rests_waiting()
             if st.more or run_planner is not None:  # a piece of a long run: planned window by window
+                new_stretch = run_planner is None
                 if run_planner is None:
                     kind = RunPlanner if settings.planner == "optimal" else _WholeRun
                     run_planner = kind(lim=lim, rate_hz=rate, leg_length_m=machine.leg_length_m,
@@ -286,29 +332,13 @@ def run(program, machine: Machine, settings: Settings = Settings(),
                 segments = run_planner.push(st)
                 if not st.more:
                     run_planner = None
+                done(st, segments, new_stretch)
             else:
-                try:
-                    segments = [plan_stretch(st, planner=settings.planner, lim=lim, rate_hz=rate, t0=t0,
-                                             leg_length_m=machine.leg_length_m, joints=True)]
-                except UnreachableError:
-                    segments = [plan_stretch(st, planner=settings.planner, lim=lim, rate_hz=rate, t0=t0,
-                                             leg_length_m=machine.leg_length_m, joints=False)]
-        except PlanningError as e:
-            e.file = getattr(program, "source", None)
-            raise
-        for ps in segments:
-            if ps.gamma > 1.0:
-                stats["gammas"].append(ps.gamma)
-            _emit_stretch(ps, t0, rate, kin, lim, checks, emit)
-            t0 += ps.duration
-        if st.path is not None:
-            last_pose = st.path.evaluate(np.array([st.path.u_end]))[0][0]
-        else:
-            last_pose = st.pose
-        last_line = st.last_line
-        last_kin = kin
-        if progress:
-            progress(min(max(last_line, 0) / max(last_row_line, 1), 1.0))
+                done(st, plan_one(st))
+        plan_rests_waiting()
+    except PlanningError as e:
+        e.file = getattr(program, "source", None)
+        raise
     # Rest at the end until the next whole sample, so the last sample is at rest.
     k_end = math.ceil(t0 * rate - 1e-9)
     k_first_pad = math.ceil(t0 * rate - 1e-9) if t0 > 0 else 0
@@ -327,6 +357,17 @@ def run(program, machine: Machine, settings: Settings = Settings(),
     return _result(program, machine, settings, checks, rate, k_end + 1, stats, warnings)
 
 
+def batchable(st) -> bool:
+    """A stretch that starts and ends at rest, planned with others (see ``planning.plan_rests``)."""
+    return st.kind != StretchKind.DWELL and not st.more
+
+
+def joins_batch(batch: list, st) -> bool:
+    """Whether a batchable stretch joins the batch (same tool, within the batch's size)."""
+    return not batch or (batch[0].tool_length_m == st.tool_length_m and len(batch) < BATCH_STRETCHES
+                         and sum(len(r.path) for r in batch) + len(st.path) <= BATCH_PRIMITIVES)
+
+
 class _WholeRun:
     """The pieces of a long run joined and planned whole: the paper's planner, whose time scaling
     needs the worst sample of the whole run before any of it is written (so its memory grows with
@@ -335,14 +376,13 @@ class _WholeRun:
     def __init__(self, *, lim, rate_hz, leg_length_m, tool_length_m, t0):
         self.args = dict(planner="paper", lim=lim, rate_hz=rate_hz, t0=t0, leg_length_m=leg_length_m)
         self.tool_length_m = tool_length_m
-        self.path = None
+        self.pieces: list = []
 
     def push(self, st) -> list:
-        piece = st.path.shifted(self.path.u_end if self.path is not None else 0.0)
-        self.path = piece if self.path is None else Path.concat(self.path, piece)
+        self.pieces.append(st)
         if st.more:
             return []
-        whole = Stretch(StretchKind.RUN, self.path, self.tool_length_m)
+        whole = Stretch(StretchKind.RUN, join_paths(self.pieces)[0], self.tool_length_m)
         try:
             return [plan_stretch(whole, joints=True, **self.args)]
         except UnreachableError:

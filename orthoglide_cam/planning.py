@@ -37,8 +37,8 @@ from .errors import InputError
 from .kinematics import Kinematics
 from .path import Path, PrimKind, Stretch, StretchKind
 
-__all__ = ["Limits", "QuinticLaw", "GridLaw", "PlannedStretch", "RunPlanner", "plan_stretch", "quintic_duration",
-           "topp"]
+__all__ = ["Limits", "QuinticLaw", "GridLaw", "PlannedStretch", "RunPlanner", "plan_stretch", "plan_rests",
+           "quintic_duration", "topp"]
 
 #: Edges of the polygon inscribed in the (tangential, normal) acceleration half-disc that stands
 #: for ``|tip acceleration| <= a_max``: with 8 edges over 180 deg, at worst 1.9 % of a_max is lost
@@ -974,16 +974,35 @@ def plan_stretch(st: Stretch, *, planner: str, lim: Limits, rate_hz: float, t0: 
         return ps
     if planner != "optimal":
         raise ValueError(f"unknown planner {planner!r}")
-    u = make_grid(path)
     k = kin if joints else None
-    prob = build_problem(path, u, k, lim, PLAN_MARGIN)
+    prob, x = _optimal_problem(path, k, lim)
+    return _checked(st, prob, x, kin, lim, rate_hz, t0, joints)
+
+
+def _optimal_problem(path: Path, kin: Kinematics | None, lim: Limits, rests: np.ndarray | None = None):
+    """The grid problem of a path and its fastest law, refined; ``rests`` (k,) are values of u
+    (grid nodes) where the law must stand still (the ends of stretches planned together)."""
+
+    def stop(prob):
+        if rests is not None:
+            prob.xmax[np.searchsorted(prob.u, rests)] = 0.0
+        return prob
+
+    prob = stop(build_problem(path, make_grid(path), kin, lim, PLAN_MARGIN))
     x = topp(prob)
     for _ in range(REFINE_ROUNDS):
-        finer = refine_problem(prob, x, path, k, lim, PLAN_MARGIN)
+        finer = refine_problem(prob, x, path, kin, lim, PLAN_MARGIN)
         if finer is None:
             break
-        prob = finer
+        prob = stop(finer)
         x = topp(prob)
+    return prob, x
+
+
+def _checked(st: Stretch, prob: GridProblem, x: np.ndarray, kin: Kinematics, lim: Limits, rate_hz: float, t0: float,
+             joints: bool) -> PlannedStretch:
+    """The law x of a stretch, checked at its controller samples from t0, repaired where a sample
+    exceeds a limit, and time-scaled exactly if anything remains."""
     u = prob.u
     scale = np.ones(u.size - 1)
     law = GridLaw(u, x)
@@ -1000,6 +1019,47 @@ def plan_stretch(st: Stretch, *, planner: str, lim: Limits, rate_hz: float, t0: 
     _gamma_scale(ps, kin, lim, rate_hz, t0, joints, first=chk)
     _guard_duration(st, ps.duration)
     return ps
+
+
+def join_paths(stretches: list[Stretch]):
+    """The stretches' paths laid end to end along u, and where each starts among its primitives
+    (with the total count last)."""
+    pieces, first_prim, u = [], [0], 0.0
+    for st in stretches:
+        pieces.append(st.path.shifted(u))
+        u = pieces[-1].u_end
+        first_prim.append(first_prim[-1] + len(st.path))
+    return Path.concat(*pieces), first_prim
+
+
+#: At most this many rest-to-rest stretches, and this many primitives, are planned together.
+BATCH_STRETCHES = 64
+BATCH_PRIMITIVES = 4096
+
+
+def plan_rests(stretches: list[Stretch], *, lim: Limits, rate_hz: float, t0: float,
+               leg_length_m: float) -> list[PlannedStretch]:
+    """Consecutive rest-to-rest stretches of one tool planned by the optimal planner together:
+    their paths laid end to end, one grid, one set of passes with the speed held at zero where
+    one ends and the next begins, so the per-stretch cost of a program of many short moves is
+    paid once. Each stretch's law is then exactly the one it gets alone (the rows are the same,
+    and a node at rest decouples the passes on either side); each is checked, repaired and
+    scaled alone, from its own start time. Raises UnreachableError like :func:`plan_stretch`."""
+    from dataclasses import replace
+
+    kin = Kinematics(leg_length_m, stretches[0].tool_length_m)
+    joined, first_prim = join_paths(stretches)
+    bounds = joined.u0[first_prim]
+    prob, x = _optimal_problem(joined, kin, lim, rests=bounds[1:-1])
+    nodes = np.searchsorted(prob.u, bounds)
+    out = []
+    for k, st in enumerate(stretches):
+        a, b = int(nodes[k]), int(nodes[k + 1])
+        own = replace(st, path=joined.take(first_prim[k], first_prim[k + 1]))
+        ps = _checked(own, _slice_problem(prob, a, b), x[a:b + 1].copy(), kin, lim, rate_hz, t0, True)
+        out.append(ps)
+        t0 += ps.duration
+    return out
 
 
 def _repair_factors(law: GridLaw, u: np.ndarray, chk: "_Check") -> np.ndarray:
@@ -1070,11 +1130,13 @@ def _concat_problems(a: GridProblem, b: GridProblem) -> GridProblem:
                        cat([a.xv_end, b.xv_end]), cat([a.mvc, b.mvc]))
 
 
-def _slice_problem(p: GridProblem, j: int) -> GridProblem:
-    """The problem from node j on (copies: the rest is freed)."""
-    r = p.ptr[j]
-    return GridProblem(p.u[j:].copy(), p.du[j:].copy(), p.A[r:].copy(), p.B[r:].copy(), p.C[r:].copy(),
-                       p.xmax[j:].copy(), p.ptr[j:] - r, p.xv_start[j:].copy(), p.xv_end[j:].copy(), p.mvc[j:].copy())
+def _slice_problem(p: GridProblem, j: int, k: int | None = None) -> GridProblem:
+    """The problem from node j to node k (the end by default); copies, so the rest is freed."""
+    k = p.u.size - 1 if k is None else k
+    r0, r1 = p.ptr[j], p.ptr[k]
+    return GridProblem(p.u[j:k + 1].copy(), p.du[j:k].copy(), p.A[r0:r1].copy(), p.B[r0:r1].copy(),
+                       p.C[r0:r1].copy(), p.xmax[j:k + 1].copy(), p.ptr[j:k + 1] - r0, p.xv_start[j:k].copy(),
+                       p.xv_end[j:k].copy(), p.mvc[j:k].copy())
 
 
 #: A window that has not committed anything after this many pieces commits its first half anyway

@@ -179,3 +179,22 @@ def test_the_paper_planner_plans_long_runs_whole(monkeypatch, machine):
     rates = np.r_[7:17, 22:32]
     np.testing.assert_allclose(T[:, where], whole_T[:, where], rtol=0, atol=1e-9)
     np.testing.assert_allclose(T[:, rates], whole_T[:, rates], rtol=1e-4, atol=1e-6)
+
+
+def test_rest_to_rest_stretches_planned_together_are_planned_as_alone(monkeypatch, machine):
+    """Many short rest-to-rest moves (G61, rapids between) share one grid and one pass: the table
+    is the one of each planned alone, to round-off."""
+    text = zigzag(150, step_mm=3.0, feed_mm_min=4000.0).replace("G64 P0.02", "G61")
+    lines = text.splitlines()
+    lines[10:10] = ["G00 X-40 Y-40 Z-140", "G01 F2500"]  # a rapid in the middle
+    text = "\n".join(lines) + "\n"
+    res, T = convert_text(text)
+    monkeypatch.setattr(pipeline, "BATCH_STRETCHES", 1)
+    alone_res, alone_T = convert_text(text)
+    assert res.summary["stretches"] == alone_res.summary["stretches"] >= 150
+    assert res.feasible and alone_res.feasible
+    _independent_check(T, machine)
+    assert T.shape == alone_T.shape
+    where, rates = np.r_[0:7, 17:22], np.r_[7:17, 22:32]
+    np.testing.assert_allclose(T[:, where], alone_T[:, where], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(T[:, rates], alone_T[:, rates], rtol=1e-4, atol=1e-6)

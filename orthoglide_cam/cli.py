@@ -122,14 +122,19 @@ def _print_pose(r: dict) -> None:
         click.echo("within the workspace and every joint range")
 
 
-@cli.command(context_settings={"ignore_unknown_options": True})  # negative numbers are values
-@click.argument("x", type=float)
-@click.argument("y", type=float)
-@click.argument("z", type=float)
-@click.argument("a", type=float)
-@click.argument("b", type=float)
-@click.option("--json", "as_json", is_flag=True, help="Print JSON.")
-@machine_option
+def _five_values(*names: str):
+    """A command of five numbers (negative ones are values, not options), --json and --machine."""
+
+    def decorate(f):
+        f = click.option("--json", "as_json", is_flag=True, help="Print JSON.")(machine_option(f))
+        for name in reversed(names):
+            f = click.argument(name, type=float)(f)
+        return cli.command(context_settings={"ignore_unknown_options": True})(f)
+
+    return decorate
+
+
+@_five_values("x", "y", "z", "a", "b")
 def ik(x, y, z, a, b, as_json, machine_file):
     """Joints of a tool pose: tip X Y Z in mm, orientation A B in deg.
 
@@ -145,14 +150,7 @@ def ik(x, y, z, a, b, as_json, machine_file):
     sys.exit(0 if r["within_limits"] else int(ExitCode.INFEASIBLE))
 
 
-@cli.command(context_settings={"ignore_unknown_options": True})
-@click.argument("theta1", type=float)
-@click.argument("theta2", type=float)
-@click.argument("rho1", type=float)
-@click.argument("rho2", type=float)
-@click.argument("rho3", type=float)
-@click.option("--json", "as_json", is_flag=True, help="Print JSON.")
-@machine_option
+@_five_values("theta1", "theta2", "rho1", "rho2", "rho3")
 def fk(theta1, theta2, rho1, rho2, rho3, as_json, machine_file):
     """Tool pose of joints: THETA1 THETA2 in deg, RHO1 RHO2 RHO3 in mm.
 

@@ -348,24 +348,18 @@ def figure_tip(columns: Mapping[str, np.ndarray], summary: Mapping | None = None
         _plot(ax, t, _col(columns, f"{a}_m") * 1e3, f"{a}", color=AXIS_COLOURS[a])
     _style(ax, "tip position [mm]")
     ax.set_title("tool tip: translation", fontsize=11)
-    # velocity
-    ax = axs[1, 0]
-    v = np.stack([_col(columns, f"{a}_dot_m_s") for a in "xyz"])
-    for i, a in enumerate("xyz"):
-        _plot(ax, t, v[i], rf"$\dot {a}$", color=AXIS_COLOURS[a])
-    speed = np.sqrt((v**2).sum(axis=0))
-    _plot(ax, t, speed, "|v|", color="k", linewidth=1.4)
-    _limit_lines(ax, [lim.tip_speed_m_s], _extent(speed, v), "limit", "m/s")
-    _style(ax, "tip velocity [m/s]")
-    # acceleration
-    ax = axs[2, 0]
-    acc = np.stack([_col(columns, f"{a}_ddot_m_s2") for a in "xyz"])
-    for i, a in enumerate("xyz"):
-        _plot(ax, t, acc[i], rf"$\ddot {a}$", color=AXIS_COLOURS[a])
-    amag = np.sqrt((acc**2).sum(axis=0))
-    _plot(ax, t, amag, "|a|", color="k", linewidth=1.4)
-    _limit_lines(ax, [lim.tip_accel_m_s2], _extent(amag, acc), "limit", "m/s²")
-    _style(ax, "tip acceleration [m/s²]", xlabel=True)
+    # velocity and acceleration, each axis and the norm against its limit
+    for row, (suffix, dots, norm, limit, unit, label) in enumerate((
+            ("dot_m_s", r"\dot", "|v|", lim.tip_speed_m_s, "m/s", "tip velocity [m/s]"),
+            ("ddot_m_s2", r"\ddot", "|a|", lim.tip_accel_m_s2, "m/s²", "tip acceleration [m/s²]")), start=1):
+        ax = axs[row, 0]
+        comp = np.stack([_col(columns, f"{a}_{suffix}") for a in "xyz"])
+        for i, a in enumerate("xyz"):
+            _plot(ax, t, comp[i], rf"${dots} {a}$", color=AXIS_COLOURS[a])
+        mag = np.sqrt((comp**2).sum(axis=0))
+        _plot(ax, t, mag, norm, color="k", linewidth=1.4)
+        _limit_lines(ax, [limit], _extent(mag, comp), "limit", unit)
+        _style(ax, label, xlabel=row == 2)
     # orientation
     ax = axs[0, 1]
     ang = {a: _col(columns, f"{a}_rad") for a in ("alpha", "beta")}

@@ -274,6 +274,7 @@ def run(program, machine: Machine, settings: Settings = Settings(),
     last_kin = machine.kinematics()
     run_planner: RunPlanner | None = None
     rests: list = []  # stretches (moves, whole runs) waiting to be planned together (optimal planner)
+    share = [0.0]  # of the program done, for the progress callback
 
     def plan_one(st):
         try:
@@ -297,8 +298,9 @@ def run(program, machine: Machine, settings: Settings = Settings(),
         last_pose = st.path.evaluate(np.array([st.path.u_end]))[0][0] if st.path is not None else st.pose
         last_line = st.last_line
         last_kin = kin
-        if progress:
-            progress(min(max(last_line, 0) / max(last_row_line, 1), 1.0))
+        if progress:  # by program line, never backwards (the return to home has line 0)
+            share[0] = max(share[0], min(max(last_line, 0) / max(last_row_line, 1), 1.0))
+            progress(share[0])
 
     def plan_rests_waiting():
         if not rests:

@@ -1098,23 +1098,25 @@ def _gamma_scale(ps: PlannedStretch, kin: Kinematics, lim: Limits, rate_hz: floa
     """The paper's time scaling, repeated until every sample of the stretch is within limits.
 
     Scaling time by k divides rates by k and accelerations by k^2 on the same path, so one step
-    is exact at the old samples; the new samples fall elsewhere, hence the check again.
+    is exact at the old samples; the new samples fall elsewhere, hence the check again. Where the
+    new samples keep landing a little higher (a peak between samples), the later rounds overshoot
+    by a growing margin (1e-5, 4e-5, ... of the time), so that it ends.
     """
     chk = first
-    for _ in range(8):
+    for rnd in range(8):
         if chk is None:
             chk = check_samples(ps, t0, rate_hz, kin, lim, joints)
         gamma = chk.gamma()
         if not gamma > 1.0 + CHECK_SLACK:
             ps.samples = chk.samples  # checked at exactly the final law's samples
             return
-        gamma = gamma * (1.0 + 1e-9) + 1e-12
+        gamma = gamma * (1.0 + 1e-9 + (1e-5 * 4.0 ** (rnd - 2) if rnd >= 2 else 0.0)) + 1e-12
         ps.law = ps.law.scaled(gamma)
         ps.duration = ps.law.duration
         ps.gamma *= gamma
         _guard_duration(ps.stretch, ps.duration)
         chk = None
-    raise PlanningError("time scaling did not converge")
+    raise PlanningError("time scaling did not converge", line=ps.stretch.first_line)
 
 
 # --- long runs, window by window --------------------------------------------------------------
@@ -1139,28 +1141,46 @@ def _slice_problem(p: GridProblem, j: int, k: int | None = None) -> GridProblem:
                        p.xv_end[j:k].copy(), p.mvc[j:k].copy())
 
 
-#: A window that has not committed anything after this many pieces commits its first half anyway
-#: (still safe, see :class:`RunPlanner`; only a run whose stopping distance is longer than that
-#: many pieces gets there).
+#: A window that has not committed anything after this many pieces (or that has grown to this many
+#: times the largest piece) commits its first half anyway (still safe, see :class:`RunPlanner`; only
+#: a run whose stopping distance is longer than that many pieces gets there).
 MAX_WINDOW_PIECES = 4
+#: Rounds of uniform tightening of a committed segment after the local repairs, if samples remain
+#: over a limit (a window cannot be time-scaled alone: this is its last guarantee).
+UNIFORM_ROUNDS = 12
+
+
+@dataclass
+class _Segment:
+    """A committed part of a run: its law on its own grid problem, from a fixed start speed."""
+
+    stretch: Stretch
+    prob: GridProblem  #: its own intervals (sliced out of its window)
+    scale: np.ndarray  #: the repairs' factors on its intervals
+    x_start: float
+    t0: float
+    ps: PlannedStretch
 
 
 class RunPlanner:
     """The optimal planner on a blended run that arrives in pieces (``Stretch.more``), with
-    memory bounded by a window of two pieces however long the run.
+    memory bounded by a window of a few pieces however long the run.
 
     Each window (what is left of the previous one, and the next piece) is planned to end at rest,
     from the speed where the previous commit ended. Its law is committed up to the last primitive
     boundary before which the controllable speeds do not depend on that rest (see :func:`topp`
     with ``window``): there the law is exactly that of the run planned whole (the same rows, the
-    same passes). What is committed is sampled, checked and repaired like a whole stretch, and
-    the rows of the rest are kept, not recomputed, for the next window: so the next window's
-    controllable speed at its start is at least the committed speed there (the backward pass is
-    monotone in its end value, also in floating point), and the law joins without a jump.
+    same passes). The rows of the rest are kept, not recomputed, for the next window: so the next
+    window's controllable speed at its start is at least the committed speed there (the backward
+    pass is monotone in its end value, also in floating point), and the law joins without a jump.
 
-    Left out against a whole stretch: the exact time scaling (a part of a run cannot be slowed
-    alone without a jump at its ends); repairs must clear every sample. The last piece's
-    refinement applies to its new intervals only.
+    What is committed is sampled, checked and repaired like a whole stretch. A repair just after
+    a join may need a lower speed at the join than was committed: so a committed segment is held
+    back (not written) until the next one is settled, and is then planned again to end at the
+    speed the next one can take (its end speed is a bound, its start speed fixed). Instead of the
+    exact time scaling of a whole stretch (a part of a run cannot be slowed alone without a jump
+    at its ends), samples that the local repairs leave over a limit are cleared by tightening the
+    segment's limits uniformly. The last piece's refinement applies to its new intervals only.
     """
 
     def __init__(self, *, lim: Limits, rate_hz: float, leg_length_m: float, tool_length_m: float, t0: float):
@@ -1170,13 +1190,21 @@ class RunPlanner:
         self.joints = True
         self.path: Path | None = None
         self.prob: GridProblem | None = None
-        self.x_start = 0.0
-        self.t0 = t0
+        self.t0 = t0  #: start time of the window
         self.pieces = 0
+        self.largest_piece = 1
         self.repairs = 0
+        self.forced = 0  #: commits forced by the window's size
+        self.pending: _Segment | None = None
+
+    @property
+    def x_start(self) -> float:
+        """Speed (x = udot^2) at the window's start: where the held segment ends."""
+        return float(self.pending.ps.law.x[-1]) if self.pending is not None else 0.0
 
     def push(self, st: Stretch) -> list[PlannedStretch]:
-        """Add the next piece of the run; returns the segments committed (the last piece: all)."""
+        """Add the next piece of the run; returns the segments settled, in order (after the last
+        piece: all that is left)."""
         from .kinematics import UnreachableError
 
         last = not st.more
@@ -1191,6 +1219,7 @@ class RunPlanner:
         prob = new if self.prob is None else _concat_problems(self.prob, new)
         path = piece if self.path is None else Path.concat(self.path, piece)
         self.pieces += 1
+        self.largest_piece = max(self.largest_piece, len(piece))
         x, same = self._passes(prob, last)
         finer = refine_problem(prob, x, path, self.kin if self.joints else None, self.lim, PLAN_MARGIN,
                                first_interval=n_old)
@@ -1202,57 +1231,97 @@ class RunPlanner:
             c = len(path)
         else:
             ok = np.flatnonzero(nodes[1:-1] < same) + 1
-            if ok.size:
-                c = int(ok[-1])
-            elif self.pieces < MAX_WINDOW_PIECES:
+            c = int(ok[-1]) if ok.size else 0
+            if self.pieces >= MAX_WINDOW_PIECES or len(path) > MAX_WINDOW_PIECES * self.largest_piece:
+                self.forced += c < len(path) // 2
+                c = max(c, len(path) // 2, 1)  # forced: the window must not grow further
+            if c == 0:
                 self.path, self.prob = path, prob
                 return []
-            else:
-                c = max(len(path) // 2, 1)
-        out = self._commit(path, prob, x, c, int(nodes[c]), last)
         self.pieces = 0
-        return [out]
+        return self._commit(path, prob, c, int(nodes[c]), last)
 
-    def _passes(self, prob: GridProblem, last: bool):
+    def _passes(self, prob: GridProblem, last: bool, x_start: float | None = None, scale=None):
+        x_start = self.x_start if x_start is None else x_start
         if last:
-            x = topp(prob, self.x_start, 0.0)
+            x = topp(prob, x_start, 0.0, scale=scale)
             return x, x.size
-        return topp(prob, self.x_start, window=True)
+        return topp(prob, x_start, scale=scale, window=True)
 
-    def _commit(self, path: Path, prob: GridProblem, x: np.ndarray, c: int, jc: int, last: bool) -> PlannedStretch:
-        sub = path.take(0, c)
-        seg = Stretch(StretchKind.RUN, sub, self.tool_length_m, more=not last)
-        lim, kin = self.lim, self.kin
+    def _check(self, ps: PlannedStretch, t0: float) -> "_Check":
+        from .kinematics import UnreachableError
 
-        def law_of(xx):
-            law = GridLaw(prob.u[:jc + 1], xx[:jc + 1])
-            _guard_duration(seg, law.duration)
-            return law
+        try:
+            return check_samples(ps, t0, self.rate, self.kin, self.lim, self.joints)
+        except UnreachableError:  # samples out of the legs' reach: infeasible, checked on the rest
+            self.joints = False
+            return check_samples(ps, t0, self.rate, self.kin, self.lim, False)
 
-        law = law_of(x)
-        ps = PlannedStretch(seg, law, law.duration)
-        chk = check_samples(ps, self.t0, self.rate, kin, lim, self.joints)
+    def _commit(self, path: Path, prob: GridProblem, c: int, jc: int, last: bool) -> list[PlannedStretch]:
+        """Settle the window's law up to node jc (primitive c); returns the segments released."""
+        seg = Stretch(StretchKind.RUN, path.take(0, c), self.tool_length_m, more=not last)
         scale = np.ones(prob.du.size)
-        for rnd in range(REPAIR_ROUNDS):
-            if chk.bad_t.size == 0:
+        x = self._passes(prob, last)[0]
+        rounds = 0
+        while True:
+            law = GridLaw(prob.u[:jc + 1], x[:jc + 1])
+            _guard_duration(seg, law.duration)
+            ps = PlannedStretch(seg, law, law.duration, repairs=rounds)
+            chk = self._check(ps, self.t0)
+            if chk.bad_t.size == 0 or rounds >= REPAIR_ROUNDS + UNIFORM_ROUNDS:
                 break
-            scale[:jc] *= _repair_factors(law, prob.u[:jc + 1], chk)
-            xx = topp(prob, self.x_start, 0.0, scale=scale) if last else topp(prob, self.x_start, scale=scale,
-                                                                               window=True)[0]
-            if xx[0] < self.x_start * (1.0 - 1e-12):
-                raise PlanningError("the planner could not slow this run enough where one planning window joins "
-                                    "the next", line=int(sub.line[0]))
-            x = xx
-            law = law_of(x)
-            ps = PlannedStretch(seg, law, law.duration, repairs=rnd + 1)
+            scale[:jc] *= _tightening(law, prob.u[:jc + 1], chk, rounds)
+            rounds += 1
             self.repairs += 1
-            chk = check_samples(ps, self.t0, self.rate, kin, lim, self.joints)
+            x = self._passes(prob, last, scale=scale)[0]
+            if x[0] < self.x_start * (1.0 - 1e-12):
+                # the repair needs a lower speed at the join: end the held segment there
+                k0 = float(self._passes(prob, last, x_start=math.inf, scale=scale)[0][0])
+                self._end_pending_below(k0)
+                x = self._passes(prob, last, scale=scale)[0]
         ps.samples = chk.samples
-        if not last:
+        released = [] if self.pending is None else [self.pending.ps]
+        self.pending = _Segment(seg, _slice_problem(prob, 0, jc), scale[:jc].copy(), self.x_start, self.t0, ps)
+        self.t0 += ps.duration
+        if last:
+            released.append(ps)
+            self.pending = None
+            self.path = self.prob = None
+        else:
             self.path = path.take(c, len(path))
             self.prob = _slice_problem(prob, jc)
-            self.x_start = float(x[jc])
-        else:
-            self.path = self.prob = None
-        self.t0 += ps.duration
-        return ps
+        return released
+
+    def _end_pending_below(self, x_end: float) -> None:
+        """Plan the held segment again to end at x_end or below (its start speed fixed), checked
+        and repaired; the window then starts where it now ends."""
+        seg = self.pending
+        if seg is None:
+            raise PlanningError("the planner could not slow this run enough at its start",
+                                line=int(self.path.line[0]) if self.path is not None else None)
+        rounds = 0
+        while True:
+            x = topp(seg.prob, seg.x_start, x_end, scale=seg.scale)
+            if x[0] < seg.x_start * (1.0 - 1e-12):
+                raise PlanningError("the planner could not slow this run enough where one planning window joins "
+                                    "the next", line=int(seg.stretch.path.line[-1]))
+            law = GridLaw(seg.prob.u, x)
+            _guard_duration(seg.stretch, law.duration)
+            ps = PlannedStretch(seg.stretch, law, law.duration, repairs=seg.ps.repairs + rounds)
+            chk = self._check(ps, seg.t0)
+            if chk.bad_t.size == 0 or rounds >= REPAIR_ROUNDS + UNIFORM_ROUNDS:
+                break
+            seg.scale = seg.scale * _tightening(law, seg.prob.u, chk, rounds)
+            rounds += 1
+            self.repairs += 1
+        ps.samples = chk.samples
+        seg.ps = ps
+        self.t0 = seg.t0 + ps.duration
+
+
+def _tightening(law: GridLaw, u: np.ndarray, chk: "_Check", rounds: int) -> np.ndarray:
+    """Factors on a segment's intervals: the local repair for REPAIR_ROUNDS rounds, then the whole
+    segment tightened by its worst excess (what a part of a run has instead of time scaling)."""
+    if rounds < REPAIR_ROUNDS:
+        return _repair_factors(law, u, chk)
+    return np.full(u.size - 1, 0.999 / float(chk.bad_worst.max()))

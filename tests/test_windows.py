@@ -3,6 +3,8 @@ by window (``PathBuilder.iter_stretches``, ``planning.RunPlanner``)."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -136,17 +138,17 @@ def test_a_stopping_distance_longer_than_the_window(monkeypatch, machine):
     pts = np.column_stack([-100 + 100 * np.sin(th), -60 + 40 * (1 - np.cos(th))])
     text = ("G21 G90 G64 P0.01\nG00 X%.4f Y%.4f Z-150\nG01 F30000\n" % tuple(pts[0])
             + "".join("X%.4f Y%.4f\n" % tuple(p) for p in pts[1:]) + "M30\n")
-    forced = []
-    commit = RunPlanner._commit
+    planners = []
+    init = RunPlanner.__init__
 
-    def spy(self, *args):
-        forced.append(self.pieces >= planning.MAX_WINDOW_PIECES)
-        return commit(self, *args)
+    def spy(self, *args, **kw):
+        init(self, *args, **kw)
+        planners.append(self)
 
-    monkeypatch.setattr(RunPlanner, "_commit", spy)
+    monkeypatch.setattr(RunPlanner, "__init__", spy)
     monkeypatch.setattr(pipeline, "WINDOW_ROWS", 10)
     res, T = convert_text(text)
-    assert sum(forced) >= 10
+    assert sum(p.forced for p in planners) >= 10
     assert res.feasible, res.summary["violations"][:3]
     _independent_check(T, machine)
     assert np.linalg.norm(T[:, 7:10], axis=1).max() > 1.0  # it does run fast: 1.2 m/s
@@ -198,3 +200,57 @@ def test_rest_to_rest_stretches_planned_together_are_planned_as_alone(monkeypatc
     where, rates = np.r_[0:7, 17:22], np.r_[7:17, 22:32]
     np.testing.assert_allclose(T[:, where], alone_T[:, where], rtol=0, atol=1e-9)
     np.testing.assert_allclose(T[:, rates], alone_T[:, rates], rtol=1e-4, atol=1e-6)
+
+
+def test_a_repair_just_after_a_join_slows_the_segment_before_it(monkeypatch, machine):
+    """Tiny windows put joins everywhere; a sample over a limit just after one needs the speed at
+    the join lowered: the held segment before it is planned again to end slower (found by review:
+    this used to be an error)."""
+    text = zigzag(200, step_mm=1.0, feed_mm_min=3000.0)
+    whole = convert_text(text)[0]
+    monkeypatch.setattr(pipeline, "WINDOW_ROWS", 5)
+    res, T = convert_text(text)
+    assert res.feasible and whole.feasible
+    _independent_check(T, machine)
+    assert res.summary["cycle_time_s"] == pytest.approx(whole.summary["cycle_time_s"], rel=5e-3)
+
+
+def test_a_run_leaving_the_legs_reach_between_nodes_is_infeasible_in_windows_too(monkeypatch):
+    """An arc that leaves the legs' reach by a few nanometres between grid nodes: reported as
+    infeasible, windowed or not (found by review: windowed, the error escaped)."""
+    text = ("G21 G90 G94 G64 P0.02\nG00 X0 Y-6 Z-120 A0 B0\nG01 F3000\nG01 X0 Y-4 Z-120\nG01 X0 Y-2 Z-120\n"
+            "G01 X0 Y0 Z-120\nG19 G03 Y3.6422250 Z-120.0182113 J0 K-364.2285687\nG17 G01 X0 Y5 Z-121\n"
+            "G01 X0 Y8 Z-120\nG01 X0 Y10 Z-119\nM30\n")
+    whole = convert_text(text)[0]
+    monkeypatch.setattr(pipeline, "WINDOW_ROWS", 2)
+    res = convert_text(text)[0]
+    assert not whole.feasible and not res.feasible
+    assert {v["quantity"] for v in res.summary["violations"]} == {v["quantity"] for v in whole.summary["violations"]}
+
+
+def test_time_scaling_ends_when_samples_creep_up(monkeypatch):
+    """If each scaling recovers only half of the excess at the new samples (a peak between
+    samples), the later rounds overshoot so that it still ends within its 8 rounds."""
+    need = 1.00025
+    total = []
+
+    def fake_check(ps, *a, **k):
+        total.append(ps.gamma)
+        ratio = math.sqrt(need / ps.gamma) if ps.gamma < need else 1.0
+        return planning._Check(peak={"tip_speed": ratio}, bad_t=np.zeros(0), bad_worst=np.zeros(0))
+
+    monkeypatch.setattr(planning, "check_samples", fake_check)
+    ps = planning.PlannedStretch(None, planning.QuinticLaw(1.0, 1.0), 1.0)
+    planning._gamma_scale(ps, None, None, 1500.0, 0.0)
+    assert need <= ps.gamma < need * 1.001 and len(total) <= 8
+
+
+def test_progress_never_goes_backwards():
+    """By program line; the return to home (line 0) comes last and must not send it back to 0."""
+    from orthoglide_cam.machine import default_machine
+
+    seen = []
+    m = default_machine()
+    prog = read_program(zigzag(20), name="p.ngc", start_pose=m.home_pose)
+    pipeline.run(prog, m, pipeline.Settings(planner="paper"), progress=seen.append)
+    assert len(seen) >= 3 and seen[-1] == 1.0 and all(b >= a for a, b in zip(seen, seen[1:]))

@@ -27,7 +27,7 @@ __all__ = ["Settings", "Result", "run", "build_stretches", "COLUMNS", "DEFAULT_T
 DEFAULT_TOLERANCE_M = 0.05e-3
 #: The program is built and planned this many rows at a time (a blended run longer than that is
 #: planned window by window: see ``planning.RunPlanner``), which bounds memory on long programs.
-WINDOW_ROWS = 4096
+WINDOW_ROWS = 2048
 #: Samples per chunk handed to the sink.
 CHUNK_SAMPLES = 65536
 #: At most this many violation records are kept (the count of all is kept too).

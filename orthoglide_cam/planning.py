@@ -1048,6 +1048,9 @@ def plan_rests(stretches: list[Stretch], *, lim: Limits, rate_hz: float, t0: flo
     from dataclasses import replace
 
     kin = Kinematics(leg_length_m, stretches[0].tool_length_m)
+    if len(stretches) == 1:  # alone (a whole run, often): no copies
+        prob, x = _optimal_problem(stretches[0].path, kin, lim)
+        return [_checked(stretches[0], prob, x, kin, lim, rate_hz, t0, True)]
     joined, first_prim = join_paths(stretches)
     bounds = joined.u0[first_prim]
     prob, x = _optimal_problem(joined, kin, lim, rests=bounds[1:-1])

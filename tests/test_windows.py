@@ -254,3 +254,18 @@ def test_progress_never_goes_backwards():
     prog = read_program(zigzag(20), name="p.ngc", start_pose=m.home_pose)
     pipeline.run(prog, m, pipeline.Settings(planner="paper"), progress=seen.append)
     assert len(seen) >= 3 and seen[-1] == 1.0 and all(b >= a for a, b in zip(seen, seen[1:]))
+
+
+@pytest.mark.parametrize("window", [1, 2, 3])
+def test_the_last_segment_repaired_just_after_a_join(monkeypatch, machine, window):
+    """Shrunk from a random program of the stress tests: the last segment breaks a joint's
+    acceleration 4.8 ms after a join (windows of 1 and 3 rows used to raise)."""
+    text = ("G01 F12201\nG01 X-5.734 Y-16.822 A-14.065 B-23.998\nG01 X-5.745 Y-16.922 Z-168.369\nF1158\n"
+            "G01 X-5.787 Y-16.824 Z-168.380 A-15.259 B-21.507\nG01 X-5.630 Y-16.911 Z-168.406 A-13.734 B-20.515\n"
+            "G01 X-4.426 Y-32.358 Z-168.678 A-13.436 B-20.597\nM30\n")
+    whole = convert_text(text)[0]
+    monkeypatch.setattr(pipeline, "WINDOW_ROWS", window)
+    res, T = convert_text(text)
+    assert res.feasible and whole.feasible
+    _independent_check(T, machine)
+    assert res.summary["cycle_time_s"] == pytest.approx(whole.summary["cycle_time_s"], rel=5e-3)

@@ -928,12 +928,13 @@ class _Check:
 
 
 def check_samples(ps: PlannedStretch, t0: float, rate_hz: float, kin: Kinematics, lim: Limits,
-                  joints: bool = True) -> _Check:
-    """Every controller sample of a stretch against every limit, block by block."""
+                  joints: bool = True, keep_max: int = KEEP_SAMPLES) -> _Check:
+    """Every controller sample of a stretch against every limit, block by block; the samples
+    are kept for the output if there are at most ``keep_max``."""
     t_all = _sample_times(t0, ps.duration, rate_hz)
     peak: dict[str, float] = {}
     bad_t, bad_w = [], []
-    keep: list | None = [] if (joints and t_all.size <= KEEP_SAMPLES) else None
+    keep: list | None = [] if (joints and t_all.size <= keep_max) else None
     for a in range(0, t_all.size, CHECK_BLOCK):
         t = t_all[a : a + CHECK_BLOCK]
         r = sample_ratios(ps, t, kin, lim, joints, keep)
@@ -1254,8 +1255,8 @@ class RunPlanner:
     def _check(self, ps: PlannedStretch, t0: float) -> "_Check":
         from .kinematics import UnreachableError
 
-        try:
-            return check_samples(ps, t0, self.rate, self.kin, self.lim, self.joints)
+        try:  # (a segment is held while the next is planned: keep few samples, for memory)
+            return check_samples(ps, t0, self.rate, self.kin, self.lim, self.joints, keep_max=CHECK_BLOCK)
         except UnreachableError:  # samples out of the legs' reach: infeasible, checked on the rest
             self.joints = False
             return check_samples(ps, t0, self.rate, self.kin, self.lim, False)

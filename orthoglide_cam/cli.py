@@ -312,6 +312,7 @@ def convert_program(program_path: str, outdir: Path, m: Machine, settings, origi
         pass
     finally:
         progress.close()
+    del program  # (a million lines: 110 MB that the figures do not need)
     summary = result.summary
     atomic_write_text(outdir / f"{stem}.summary.json", summary_to_json(summary))
     figures = []

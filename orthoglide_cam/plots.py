@@ -189,7 +189,7 @@ class TableDigest:
     (10000, True, 9.0)
     """
 
-    def __init__(self, max_bins: int = 8192):
+    def __init__(self, max_bins: int = 2048):
         self.max_bins = int(max_bins)
         self.rows = 0
         self._k = 1  # samples per new bin
@@ -207,6 +207,13 @@ class TableDigest:
         self.rows += a.shape[0]
         if self._carry.shape[0]:
             a = np.concatenate([self._carry, a])
+        # bins wide enough that a chunk makes at most max_bins of them (the temporaries stay
+        # small): widen the bins kept so far to match, so that all bins have the same width
+        while a.shape[0] // self._k > self.max_bins:
+            if self._first.size:
+                self._merge()
+            else:
+                self._k *= 2
         k = self._k
         nb = a.shape[0] // k
         if nb:

@@ -195,6 +195,27 @@ def test_digest_keeps_every_bins_extremes():
     assert lab(got) == lab(full)
 
 
+def test_digest_never_holds_more_than_twice_its_bins(monkeypatch):
+    """A chunk far longer than the bins allow is binned wide at once (no chunk-sized temporary
+    of one-sample bins, which took 150 MB on a 65,536-row chunk), and the peaks survive."""
+    c = synthetic_columns(60_000)
+    rows = np.column_stack([c[k] for k in COLUMNS]).astype(float)
+    rows[12_345, 27] = 99.0
+    seen = []
+    merge = plots.TableDigest._merge
+
+    def spy(self):
+        seen.append(self._first.size)
+        merge(self)
+
+    monkeypatch.setattr(plots.TableDigest, "_merge", spy)
+    d = plots.TableDigest(max_bins=128)
+    for i in range(0, len(rows), 30_000):
+        d.add(rows[i:i + 30_000])
+    assert max(seen, default=0) <= 2 * 128 and d._first.size <= 128
+    assert d.columns()[COLUMNS[27]].max() == 99.0
+
+
 def test_digest_of_a_short_table_is_the_table():
     c = synthetic_columns(1000)
     rows = np.column_stack([c[k] for k in COLUMNS]).astype(float)

@@ -8,8 +8,9 @@ the tool tilting (like CAM finishing output): 0.05 mm steps at F1500 for the lin
 steps at F600 for the "hour" program (36 m at 10 mm/s: 5.4 million samples at 1.5 kHz). Each
 convert writes a csv table and no plots, in a temporary folder. Printed next to each run: the
 resident memory of the same interpreter after importing the package and numba's kernels, doing
-nothing (what every run pays), and, up to --whole-max lines, the same convert with the run
-planned whole (the windows made longer than the program: the planner before windows).
+nothing (what every run pays); up to --whole-max lines, the same convert with the run planned
+whole (the windows made longer than the program: the planner before windows); and the same
+convert with its figures (png), as `convert` writes them by default.
 """
 
 from __future__ import annotations
@@ -65,6 +66,7 @@ def main(argv=None) -> int:
     ap.add_argument("--lines", type=int, nargs="*", default=[10_000, 100_000, 1_000_000])
     ap.add_argument("--hour", type=float, default=1.0, help="hours of machining for the long program (0: skip)")
     ap.add_argument("--whole-max", type=int, default=100_000, help="largest program also planned whole")
+    ap.add_argument("--no-figures", action="store_true", help="skip the convert with figures (png)")
     args = ap.parse_args(argv)
     if not os.path.exists(TIME):
         print(f"{TIME} not found (Debian package 'time'): cannot measure peak memory")
@@ -75,7 +77,7 @@ def main(argv=None) -> int:
     whole = [sys.executable, "-c", "import sys, orthoglide_cam.pipeline as p, orthoglide_cam.cli as c; "
              "p.WINDOW_ROWS = 10**12; sys.argv[0] = 'orthoglide-cam'; sys.exit(c.main())"]
     print(f"{'program':34s} {'lines':>9s} {'samples':>10s} {'peak RSS MB':>12s} {'wall s':>8s} "
-          f"{'baseline MB':>12s} {'whole run MB':>13s} {'wall s':>8s}")
+          f"{'baseline MB':>12s} {'whole run MB':>13s} {'wall s':>8s} {'with figures MB':>16s}")
     with tempfile.TemporaryDirectory() as d:
         d = Path(d)
         jobs = [(f"{n:,} lines, 0.05 mm steps, F1500", n, 0.05, 1500.0) for n in args.lines]
@@ -105,8 +107,16 @@ def main(argv=None) -> int:
                     status += f"  (whole: exit {rc2})"
                 for f in out.glob("*"):
                     f.unlink()
+            f_rss = "-"
+            if not args.no_figures:
+                r3, _, rc3 = peak_rss_mb([*exe, "convert", str(prog), "-o", str(out), "--plots", "png", "-q"])
+                f_rss = f"{r3:.0f}"
+                if rc3 != rc:
+                    status += f"  (with figures: exit {rc3})"
+                for f in out.glob("*"):
+                    f.unlink()
             print(f"{label:34s} {n:>9,} {samples:>10s} {rss:>12.0f} {wall:>8.1f} {base:>12.0f} {w_rss:>13s} "
-                  f"{w_wall:>8s}{status}", flush=True)
+                  f"{w_wall:>8s} {f_rss:>16s}{status}", flush=True)
             prog.unlink()
     return 0
 

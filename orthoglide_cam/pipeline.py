@@ -277,12 +277,8 @@ def run(program, machine: Machine, settings: Settings = Settings(),
     share = [0.0]  # of the program done, for the progress callback
 
     def plan_one(st):
-        try:
-            return [plan_stretch(st, planner=settings.planner, lim=lim, rate_hz=rate, t0=t0,
-                                 leg_length_m=machine.leg_length_m, joints=True)]
-        except UnreachableError:
-            return [plan_stretch(st, planner=settings.planner, lim=lim, rate_hz=rate, t0=t0,
-                                 leg_length_m=machine.leg_length_m, joints=False)]
+        return [_plan_reachable(st, planner=settings.planner, lim=lim, rate_hz=rate, t0=t0,
+                                leg_length_m=machine.leg_length_m)]
 
     def done(st, segments, new_stretch=True):
         """Emit a stretch's planned segments, in order, and keep the books."""
@@ -385,10 +381,16 @@ class _WholeRun:
         if st.more:
             return []
         whole = Stretch(StretchKind.RUN, join_paths(self.pieces)[0], self.tool_length_m)
-        try:
-            return [plan_stretch(whole, joints=True, **self.args)]
-        except UnreachableError:
-            return [plan_stretch(whole, joints=False, **self.args)]
+        return [_plan_reachable(whole, **self.args)]
+
+
+def _plan_reachable(st, **args):
+    """plan_stretch within every limit; a stretch that leaves the legs' reach is planned on the
+    Cartesian limits alone (it is infeasible, and still gets a time law for the report)."""
+    try:
+        return plan_stretch(st, joints=True, **args)
+    except UnreachableError:
+        return plan_stretch(st, joints=False, **args)
 
 
 def _count_corners(st, stats: dict) -> None:

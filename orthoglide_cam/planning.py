@@ -1197,7 +1197,6 @@ class RunPlanner:
         self.t0 = t0  #: start time of the window
         self.pieces = 0
         self.largest_piece = 1
-        self.repairs = 0
         self.forced = 0  #: commits forced by the window's size
         self.pending: _Segment | None = None
 
@@ -1243,7 +1242,7 @@ class RunPlanner:
                 self.path, self.prob = path, prob
                 return []
         self.pieces = 0
-        return self._commit(path, prob, c, int(nodes[c]), last)
+        return self._commit(path, prob, x, c, int(nodes[c]), last)
 
     def _passes(self, prob: GridProblem, last: bool, x_start: float | None = None, scale=None):
         x_start = self.x_start if x_start is None else x_start
@@ -1255,17 +1254,17 @@ class RunPlanner:
     def _check(self, ps: PlannedStretch, t0: float) -> "_Check":
         from .kinematics import UnreachableError
 
-        try:  # (a segment is held while the next is planned: keep few samples, for memory)
-            return check_samples(ps, t0, self.rate, self.kin, self.lim, self.joints, keep_max=CHECK_BLOCK)
+        try:  # (a segment is held while the next is planned: two keep theirs, so each half as many)
+            return check_samples(ps, t0, self.rate, self.kin, self.lim, self.joints, keep_max=KEEP_SAMPLES // 2)
         except UnreachableError:  # samples out of the legs' reach: infeasible, checked on the rest
             self.joints = False
             return check_samples(ps, t0, self.rate, self.kin, self.lim, False)
 
-    def _commit(self, path: Path, prob: GridProblem, c: int, jc: int, last: bool) -> list[PlannedStretch]:
-        """Settle the window's law up to node jc (primitive c); returns the segments released."""
+    def _commit(self, path: Path, prob: GridProblem, x: np.ndarray, c: int, jc: int,
+                last: bool) -> list[PlannedStretch]:
+        """Settle the window's law x up to node jc (primitive c); returns the segments released."""
         seg = Stretch(StretchKind.RUN, path.take(0, c), self.tool_length_m, more=not last)
         scale = np.ones(prob.du.size)
-        x = self._passes(prob, last)[0]
         rounds = 0
         while True:
             law = GridLaw(prob.u[:jc + 1], x[:jc + 1])
@@ -1276,7 +1275,6 @@ class RunPlanner:
                 break
             scale[:jc] *= _tightening(law, prob.u[:jc + 1], chk, rounds)
             rounds += 1
-            self.repairs += 1
             x = self._passes(prob, last, scale=scale)[0]
             if x[0] < self.x_start * (1.0 - 1e-12):
                 # the repair needs a lower speed at the join: end the held segment there
@@ -1317,7 +1315,6 @@ class RunPlanner:
                 break
             seg.scale = seg.scale * _tightening(law, seg.prob.u, chk, rounds)
             rounds += 1
-            self.repairs += 1
         ps.samples = chk.samples
         seg.ps = ps
         self.t0 = seg.t0 + ps.duration

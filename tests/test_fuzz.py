@@ -728,17 +728,22 @@ def test_convert_out_of_workspace(warm, text):
     assert code == 1
 
 
-@fuzz(60)
-@given(mutated(programs(max_moves=4)))
-def test_convert_mutated_programs(warm, data):
-    """Mutated programs: exit 0, 1 or 2 with every invariant (those too long to plan in a test
-    are only read)."""
+def convert_or_read(data: bytes) -> None:
+    """Convert with every invariant checked; a program too long to plan in a test is only read."""
     if not cheap_to_run(data):
         _event("too long to convert: only read")
         read_checked(data)
         return
     with tempfile.TemporaryDirectory() as d:
         convert_checked(data, Path(d))
+
+
+@fuzz(60)
+@given(mutated(programs(max_moves=4)))
+def test_convert_mutated_programs(warm, data):
+    """Mutated programs: exit 0, 1 or 2 with every invariant (those too long to plan in a test
+    are only read)."""
+    convert_or_read(data)
 
 
 @fuzz(50)
@@ -746,23 +751,13 @@ def test_convert_mutated_programs(warm, data):
 def test_convert_renumbered_programs(warm, data):
     """Valid syntax, odd values: zero-length and tiny moves, huge feeds, arcs that no longer
     close, moves far out of the workspace."""
-    if not cheap_to_run(data):
-        _event("too long to convert: only read")
-        read_checked(data)
-        return
-    with tempfile.TemporaryDirectory() as d:
-        convert_checked(data, Path(d))
+    convert_or_read(data)
 
 
 @fuzz(40)
 @given(st.one_of(st.binary(max_size=300), gcodeish.map(lambda s: s.encode("utf-8", "surrogatepass"))))
 def test_convert_random_input(warm, data):
-    if not cheap_to_run(data):
-        _event("too long to convert: only read")
-        read_checked(data)
-        return
-    with tempfile.TemporaryDirectory() as d:
-        convert_checked(data, Path(d))
+    convert_or_read(data)
 
 
 @pytest.mark.parametrize("fmt", ["npz", "mat"])
@@ -797,16 +792,22 @@ ABSURD = [
 ]
 
 
-@pytest.mark.parametrize("label, text", ABSURD, ids=[a[0] for a in ABSURD])
-def test_absurd_values_exit_1(tmp_path, label, text):
+def _convert_process(tmp_path, name: str, text: str):
+    """The installed command converting text in a real process: (program, output folder, process)."""
     if not EXE.exists():
         pytest.skip(f"{EXE} not installed")
-    prog = tmp_path / "absurd.ngc"
+    prog = tmp_path / name
     prog.write_text(text)
     out = tmp_path / "out"
     proc = subprocess.run([str(EXE), "convert", str(prog), "-o", str(out), "--plots", "none", "-q"],
                           capture_output=True, text=True, timeout=60)
     assert "Traceback" not in proc.stderr, proc.stderr[-300:]
+    return prog, out, proc
+
+
+@pytest.mark.parametrize("label, text", ABSURD, ids=[a[0] for a in ABSURD])
+def test_absurd_values_exit_1(tmp_path, label, text):
+    prog, out, proc = _convert_process(tmp_path, "absurd.ngc", text)
     assert proc.returncode == 1
     assert sorted(os.listdir(out)) == ["absurd.summary.json"]
 
@@ -822,14 +823,7 @@ TOO_LONG = [
 
 @pytest.mark.parametrize("label, text", TOO_LONG, ids=[a[0] for a in TOO_LONG])
 def test_motion_too_long_to_plan(tmp_path, label, text):
-    if not EXE.exists():
-        pytest.skip(f"{EXE} not installed")
-    prog = tmp_path / "long.ngc"
-    prog.write_text(text)
-    out = tmp_path / "out"
-    proc = subprocess.run([str(EXE), "convert", str(prog), "-o", str(out), "--plots", "none", "-q"],
-                          capture_output=True, text=True, timeout=60)
-    assert "Traceback" not in proc.stderr, proc.stderr[-300:]
+    prog, out, proc = _convert_process(tmp_path, "long.ngc", text)
     assert proc.returncode == 2
     check_stderr_lines(proc.stderr, str(prog), 2, len(_lines(text.encode("utf-8", "surrogatepass"))))
     assert not out.exists() or os.listdir(out) == []

@@ -23,6 +23,7 @@ from typing import Any, Callable
 import numpy as np
 
 from .errors import MachineError
+from .kinematics import Kinematics
 
 __all__ = [
     "Machine",
@@ -30,6 +31,7 @@ __all__ = [
     "load_machine",
     "machine_to_toml",
     "machine_to_dict",
+    "machine_from_dict",
     "JOINT_NAMES",
 ]
 
@@ -101,8 +103,6 @@ class Machine:
 
     def kinematics(self, tool_length_m: float | None = None):
         """The machine's :class:`~orthoglide_cam.kinematics.Kinematics` (optionally another tool)."""
-        from .kinematics import Kinematics
-
         return Kinematics(self.leg_length_m, self.tool_length_m if tool_length_m is None else tool_length_m)
 
 
@@ -217,8 +217,6 @@ def _validate(m: Machine, source: str) -> Machine:
         j, k = (i + 1) % 3, (i + 2) % 3
         if np.any(corners[:, j] ** 2 + corners[:, k] ** 2 >= m.leg_length_m**2):
             raise err("[workspace] the wrist-centre box reaches beyond the legs (c_j^2 + c_k^2 >= L^2)")
-    from .kinematics import Kinematics  # local: kinematics needs no machine
-
     home = np.array(m.home_pose)[None, :]
     kin = Kinematics(m.leg_length_m, m.tool_length_m)
     sol = kin.solve_inverse(home)
@@ -292,6 +290,28 @@ def load_machine(path: str | Path | None = None) -> Machine:
         {f.name: getattr(default_machine(), f.name) for f in fields(Machine)}, _read_toml(path), str(path)
     )
     return _validate(Machine(**values), str(path))
+
+
+def machine_from_dict(data: dict[str, Any], source: str = "<dict>", *, lenient: bool = False) -> Machine:
+    """The machine of a dict in the TOML layout (:func:`machine_to_dict`'s), over the default.
+
+    ``lenient``: a section or key whose value is unusable keeps the default's (a summary edited
+    by hand still plots); otherwise the first one raises :class:`MachineError`.
+    """
+    values = {f.name: getattr(default_machine(), f.name) for f in fields(Machine)}
+    if not lenient:
+        return _validate(Machine(**_apply(values, data, source)), source)
+    for top, value in (data.items() if isinstance(data, dict) else ()):
+        items = value.items() if isinstance(value, dict) else [(None, value)]
+        for key, v in items:
+            try:
+                values = _apply(values, {top: {key: v}} if key is not None else {top: v}, source)
+            except MachineError:
+                continue
+    try:
+        return _validate(Machine(**values), source)
+    except MachineError:
+        return default_machine()
 
 
 def with_overrides(m: Machine, **changes: Any) -> Machine:

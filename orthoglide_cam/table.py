@@ -1,0 +1,113 @@
+"""The table contract: the columns of the controller's joint table, and a table you index by name.
+
+One row per controller sample, the 32 columns of :data:`COLUMNS` in this order, SI units with the
+unit in every name (``docs/formats.md``). In memory a table (or a chunk of one, as the pipeline
+streams it) is a :class:`Table`: a float64 array (n, 32) in column order, where ``line`` is
+carried as a float, read by column name.
+
+>>> t = Table(np.zeros((3, N_COLUMNS)))
+>>> len(t), t["rho1_ddot_m_s2"].shape, t["line"].dtype.name, t.columns[:2]
+(3, (3,), 'int64', ('t_s', 'line'))
+>>> Table.concat([t, t[:1]]).data.shape
+(4, 32)
+"""
+
+from __future__ import annotations
+
+from typing import Iterable
+
+import numpy as np
+
+__all__ = ["COLUMNS", "N_COLUMNS", "LINE_COLUMN", "UNITS", "Table", "column_index"]
+
+#: The table contract: one column per name, in this order.
+COLUMNS: tuple[str, ...] = (
+    "t_s", "line",
+    "x_m", "y_m", "z_m", "alpha_rad", "beta_rad",
+    "x_dot_m_s", "y_dot_m_s", "z_dot_m_s", "alpha_dot_rad_s", "beta_dot_rad_s",
+    "x_ddot_m_s2", "y_ddot_m_s2", "z_ddot_m_s2", "alpha_ddot_rad_s2", "beta_ddot_rad_s2",
+    "theta1_rad", "theta2_rad", "rho1_m", "rho2_m", "rho3_m",
+    "theta1_dot_rad_s", "theta2_dot_rad_s", "rho1_dot_m_s", "rho2_dot_m_s", "rho3_dot_m_s",
+    "theta1_ddot_rad_s2", "theta2_ddot_rad_s2", "rho1_ddot_m_s2", "rho2_ddot_m_s2", "rho3_ddot_m_s2",
+)  # fmt: skip
+N_COLUMNS = len(COLUMNS)
+LINE_COLUMN = COLUMNS.index("line")
+_INDEX = {c: i for i, c in enumerate(COLUMNS)}
+#: The unit of each column, read off its name's suffix.
+UNITS: dict[str, str] = {
+    c: ("s" if c == "t_s" else "1" if c == "line" else
+        {"m": "m", "rad": "rad", "m_s": "m/s", "rad_s": "rad/s", "m_s2": "m/s^2", "rad_s2": "rad/s^2"}[
+            c.split("_", 1)[1].removeprefix("dot_").removeprefix("ddot_")])
+    for c in COLUMNS
+}  # fmt: skip
+
+#: Where the pose, its rates, the joints and theirs start among the columns (5 columns each).
+POSE, POSE_DOT, POSE_DDOT, JOINTS, JOINTS_DOT, JOINTS_DDOT = 2, 7, 12, 17, 22, 27
+
+
+def column_index(name: str) -> int:
+    """The position of a column in the contract; a KeyError names the known ones."""
+    try:
+        return _INDEX[name]
+    except KeyError:
+        raise KeyError(f"no column {name!r} in the table (columns: {', '.join(COLUMNS)})") from None
+
+
+class Table:
+    """Rows of the joint table: ``data`` (n, 32) float64 in :data:`COLUMNS` order.
+
+    ``table["rho1_m"]`` is a column (a view; ``line`` as int64); ``table[a:b]`` a Table of rows;
+    ``np.asarray(table)`` the (n, 32) array, which the writers take.
+    """
+
+    __slots__ = ("data",)
+
+    def __init__(self, data) -> None:
+        a = np.asarray(data, dtype=np.float64)
+        if a.ndim != 2 or a.shape[1] != N_COLUMNS:
+            raise ValueError(f"a table has shape (n, {N_COLUMNS}); got {a.shape}")
+        self.data = a
+
+    @classmethod
+    def empty(cls) -> "Table":
+        return cls(np.zeros((0, N_COLUMNS)))
+
+    @classmethod
+    def concat(cls, parts: Iterable["Table | np.ndarray"]) -> "Table":
+        arrays = [np.asarray(p) for p in parts]
+        return cls(np.concatenate(arrays)) if arrays else cls.empty()
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        return COLUMNS
+
+    def __len__(self) -> int:
+        return self.data.shape[0]
+
+    def __getitem__(self, key):
+        if isinstance(key, str):
+            j = column_index(key)
+            col = self.data[:, j]
+            return col.astype(np.int64) if j == LINE_COLUMN else col
+        return Table(self.data[key])
+
+    def __array__(self, dtype=None, copy=None):
+        if dtype is not None and np.dtype(dtype) != self.data.dtype:
+            return self.data.astype(dtype)
+        return self.data.copy() if copy else self.data
+
+    def to_dict(self) -> dict[str, np.ndarray]:
+        """Columns by name (copies; ``line`` int64), as the readers return them."""
+        return {c: (self.data[:, j].astype(np.int64) if j == LINE_COLUMN else self.data[:, j].copy())
+                for j, c in enumerate(COLUMNS)}
+
+    def to_structured(self) -> np.ndarray:
+        """A numpy structured array (n,), one field per column (``line`` int64)."""
+        dt = np.dtype([(c, np.int64 if j == LINE_COLUMN else np.float64) for j, c in enumerate(COLUMNS)])
+        out = np.empty(len(self), dt)
+        for j, c in enumerate(COLUMNS):
+            out[c] = self.data[:, j]
+        return out
+
+    def __repr__(self) -> str:
+        return f"Table({len(self)} rows x {N_COLUMNS} columns)"

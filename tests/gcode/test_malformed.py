@@ -1,5 +1,5 @@
-"""The malformed corpus (issue 8): tests/malformed/*.ngc, each with the error it must produce in
-tests/malformed/expected.toml (see its header for the format).
+"""The malformed corpus (issue 8): tests/gcode/malformed/*.ngc, each with the error it must produce in
+tests/gcode/malformed/expected.toml (see its header for the format).
 
 Every case goes through the reader API (read_program on the file, and on its bytes with name=)
 and through the command line in-process (click's CliRunner); a sample also through the installed

@@ -615,7 +615,7 @@ def test_sample_finishing_5axis():
 
 def test_sample_finishing_is_what_the_generator_writes(tmp_path):
     spec = importlib.util.spec_from_file_location(
-        "make_finishing_sample", Path(__file__).resolve().parents[1] / "benchmarks" / "make_finishing_sample.py")
+        "make_finishing_sample", Path(__file__).resolve().parents[2] / "benchmarks" / "make_finishing_sample.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     out = tmp_path / "f.ngc"

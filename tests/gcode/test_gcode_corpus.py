@@ -12,7 +12,7 @@ import orthoglide_cam.gcode as gcode
 from orthoglide_cam.errors import GCodeError
 from orthoglide_cam.gcode import program_stats, read_program
 
-CORPUS = Path(__file__).resolve().parents[1].parent / "shared" / "corpus"
+CORPUS = Path(__file__).resolve().parents[3] / "shared" / "corpus"
 FILES = sorted(CORPUS.glob("*.ngc")) if CORPUS.is_dir() else []
 pytestmark = pytest.mark.skipif(not FILES, reason=f"corpus folder {CORPUS} absent")
 

@@ -1,0 +1,149 @@
+"""Table writers: exact round trips in every format, determinism, safe writes."""
+
+from __future__ import annotations
+
+import csv
+import os
+import re
+
+import numpy as np
+import pytest
+
+from orthoglide_cam.io import FORMATS, open_table_writer, read_table
+from orthoglide_cam.table import COLUMNS, Table
+
+
+class Boom(Exception):
+    pass
+
+
+def assert_same_table(got: Table, rows: np.ndarray) -> None:
+    """Every column as written, bit for bit (-0.0 kept), ``line`` as int64."""
+    assert isinstance(got, Table) and len(got) == len(rows)
+    assert got["line"].dtype == np.int64
+    for j, c in enumerate(COLUMNS):
+        assert np.array_equal(got[c], rows[:, j]), c
+        if c != "line":
+            assert np.array_equal(got[c].view(np.uint64), rows[:, j].view(np.uint64)), c
+
+
+# -- round trips -----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_round_trip_is_exact(tmp_path, fmt, rows_of, write):
+    a = rows_of(2345)
+    a[5, 7:12] = [-0.0, 5e-324, 1e-300, 1e300, 2.0**-1074]
+    p = write(tmp_path / f"t.{fmt}", fmt, a, chunk=700)
+    assert_same_table(read_table(p), a)
+    assert sorted(os.listdir(tmp_path)) == [f"t.{fmt}"]
+
+
+@pytest.mark.parametrize("fmt", ["npz", "mat"])
+def test_round_trip_through_the_spool(tmp_path, fmt, rows_of, write):
+    a = rows_of(1000, seed=3)
+    p = write(tmp_path / f"t.{fmt}", fmt, a, chunk=170, spool_rows=300)
+    assert_same_table(read_table(p), a)
+    assert sorted(os.listdir(tmp_path)) == [f"t.{fmt}"]
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_writers_take_tables(tmp_path, fmt, rows_of, write):
+    a = rows_of(500, seed=4)
+    p = tmp_path / f"t.{fmt}"
+    with open_table_writer(p, fmt) as w:
+        w.write(Table(a[:200]))
+        w.write(Table(a)[200:])
+    assert w.rows == 500
+    assert p.read_bytes() == write(tmp_path / f"u.{fmt}", fmt, a).read_bytes()
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_empty_table(tmp_path, fmt):
+    p = tmp_path / f"e.{fmt}"
+    with open_table_writer(p, fmt):
+        pass
+    t = read_table(p)
+    assert len(t) == 0 and t["rho1_m"].size == 0
+
+
+def test_csv_layout_and_other_readers(tmp_path, rows_of, write):
+    a = rows_of(300, seed=5)
+    p = write(tmp_path / "t.csv", "csv", a)
+    with open(p, newline="") as f:
+        rows = list(csv.reader(f))
+    assert rows[0] == list(COLUMNS)
+    got = np.array([[float(x) for x in r] for r in rows[1:]])
+    assert np.array_equal(got, a)
+    line = COLUMNS.index("line")
+    assert all(re.fullmatch(r"-?\d+", r[line]) for r in rows[1:])
+    via_numpy = np.loadtxt(p, delimiter=",", skiprows=1)
+    assert np.array_equal(via_numpy, a)
+
+
+# -- determinism -----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_same_rows_give_identical_bytes(tmp_path, fmt, rows_of, write):
+    a = rows_of(2000, seed=9)
+    summary = {"program": "x.ngc", "samples": 2000, "warnings": []}
+    p1 = write(tmp_path / f"a.{fmt}", fmt, a, chunk=1000, summary=summary, spool_rows=512)
+    p2 = write(tmp_path / f"b.{fmt}", fmt, a, chunk=333, summary=summary, spool_rows=512)  # other chunking
+    p3 = write(tmp_path / f"c.{fmt}", fmt, a, chunk=2000, summary=summary)  # all in memory
+    assert p1.read_bytes() == p2.read_bytes() == p3.read_bytes()
+
+
+# -- safe writes -----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+@pytest.mark.parametrize("exc", [Boom, KeyboardInterrupt])
+def test_interrupted_write_leaves_nothing(tmp_path, fmt, exc, rows_of):
+    a = rows_of(1000)
+    with pytest.raises(exc):
+        with open_table_writer(tmp_path / f"t.{fmt}", fmt, spool_rows=100) as w:  # npz/mat spool by then
+            w.write(a)
+            assert len(os.listdir(tmp_path)) >= (1 if fmt == "csv" else 2)  # the temporaries exist meanwhile
+            raise exc()
+    assert os.listdir(tmp_path) == []
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_failed_write_keeps_the_previous_file(tmp_path, fmt, rows_of, write):
+    p = write(tmp_path / f"t.{fmt}", fmt, rows_of(10))
+    before = p.read_bytes()
+    with pytest.raises(Boom):
+        with open_table_writer(p, fmt) as w:
+            w.write(rows_of(20, seed=1))
+            raise Boom()
+    assert p.read_bytes() == before
+    assert os.listdir(tmp_path) == [p.name]
+
+
+def test_bad_chunk_is_refused_and_nothing_is_left(tmp_path):
+    with pytest.raises(ValueError, match=r"\(n, 32\)"):
+        with open_table_writer(tmp_path / "t.csv", "csv") as w:
+            w.write(np.zeros((3, 31)))
+    with pytest.raises(ValueError, match="line"):
+        with open_table_writer(tmp_path / "t.npz", "npz") as w:
+            bad = np.zeros((3, 32))
+            bad[1, COLUMNS.index("line")] = 2.5
+            w.write(bad)
+    assert os.listdir(tmp_path) == []
+    with pytest.raises(ValueError, match="unknown table format"):
+        open_table_writer(tmp_path / "t.xlsx", None)
+    with pytest.raises(ValueError, match="spool_rows"):
+        open_table_writer(tmp_path / "t.mat", spool_rows=0)
+    assert os.listdir(tmp_path) == []
+
+
+def test_abort_discards(tmp_path, rows_of):
+    w = open_table_writer(tmp_path / "t.npz", "npz")
+    w.write(rows_of(10))
+    w.abort()
+    assert os.listdir(tmp_path) == []
+    w = open_table_writer(tmp_path / "u.csv", "csv")
+    w.write(rows_of(10))
+    del w  # dropped without close: discarded
+    assert os.listdir(tmp_path) == []

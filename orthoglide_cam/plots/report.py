@@ -1,0 +1,185 @@
+"""The report and the files: the summary page, PNG files or one PDF, and plotting a table file.
+
+:func:`write_plots` draws every figure of :data:`FIGURES` and writes each as ``STEM.NAME.png``
+or all of them, after the summary page (:func:`figure_summary`), as one ``STEM.report.pdf``;
+every file is written to a temporary and renamed into place. :func:`plot_table` reads a table
+file and its summary and plots them beside it.
+"""
+
+from __future__ import annotations
+
+import os
+import textwrap
+from pathlib import Path
+from typing import Callable, Mapping
+
+import numpy as np
+from matplotlib.backends.backend_pdf import PdfPages
+from matplotlib.figure import Figure
+
+from ..io import atomic_path, read_summary, read_table
+from ..machine import JOINT_NAMES
+from .draw import JOINT_LABELS, TableLike, column, fmt_g, joint_ratios, machine_limits, new_figure
+from .figures import figure_joints, figure_limits, figure_tip
+from .path_figure import figure_path
+
+__all__ = ["figure_summary", "write_plots", "plot_table", "FIGURES", "FIGURE_BUILDERS"]
+
+#: The figures by name, in the order of files and report pages: each draws a table and a summary.
+FIGURE_BUILDERS: Mapping[str, Callable[[TableLike, Mapping | None], Figure]] = {
+    "tip": figure_tip, "joints": figure_joints, "limits": figure_limits, "path": figure_path,
+}  # fmt: skip
+#: The names of the figures, in the order of files and report pages.
+FIGURES = tuple(FIGURE_BUILDERS)
+#: Resolution of the PNG files [dpi]: 1400 x 900 pixels.
+PNG_DPI = 100
+#: Lines of warnings and violations that fit on the report's first page.
+SUMMARY_MAX_LINES = 38
+
+
+def _overview_lines(table: TableLike, summary: Mapping | None) -> list[str]:
+    s = dict(summary or {})
+    t = column(table, "t_s")
+    out = []
+
+    def row(k, v):
+        out.append(f"{k:<17}{v}")
+
+    prog = str(s.get("program") or "(unknown)")
+    row("program", prog if len(prog) <= 44 else "…" + prog[-43:])
+    if "planner" in s:
+        row("planner", s["planner"])
+    if "feasible" in s:
+        row("verdict", "feasible" if s["feasible"] else "NOT FEASIBLE")
+    ct = s.get("cycle_time_s", float(t[-1] - t[0]) if t.size else None)
+    if ct is not None:
+        row("cycle time", f"{ct:.3f} s" + (f"  ({ct / 60:.1f} min)" if ct >= 120 else ""))
+    n = s.get("samples", t.size)
+    rate = s.get("rate_hz")
+    row("samples", f"{n}" + (f" at {rate:g} Hz" if rate else ""))
+    if s.get("speed_scale") not in (None, 1, 1.0):
+        row("speed scale K", f"{s['speed_scale']:g}")
+    if s.get("path_length_m") is not None:
+        row("path length", f"{s['path_length_m'] * 1e3:.2f} mm")
+    if "blends" in s or "slowed_corners" in s:
+        row("corner blends", f"{s.get('blends', '?')}  (slowed: {s.get('slowed_corners', '?')})")
+    fa = s.get("feed_adherence", "missing")
+    if fa != "missing":
+        row("feed adherence", "n/a (no cutting move)" if fa is None else f"{100 * fa:.1f} % of the cut at feed")
+    out.append("")
+    out.append("peak share of the joint limits")
+    out.append("(G-code line of the peak)")
+    pr = s.get("peak_ratio")
+    if not isinstance(pr, Mapping):  # computed from the table
+        lim = machine_limits(summary)
+        rv, ra = joint_ratios(table, lim)
+        line = np.asarray(table["line"])
+        pr = {}
+        for j in JOINT_NAMES:
+            if not rv[j].size:
+                continue
+            iv, ia = int(np.argmax(rv[j])), int(np.argmax(ra[j]))
+            pr[j] = dict(speed=float(rv[j][iv]), speed_line=int(line[iv]), acceleration=float(ra[j][ia]),
+                         acceleration_line=int(line[ia]))
+    out.append(f"  {'joint':<7}{'speed':>9}{'line':>7}{'accel.':>10}{'line':>7}")
+    for j in JOINT_NAMES:
+        d = pr.get(j, {}) if isinstance(pr, Mapping) else {}
+        sp, ac = d.get("speed"), d.get("acceleration")
+        out.append(f"  {JOINT_LABELS[j]:<7}{'' if sp is None else f'{100 * sp:.1f} %':>9}{d.get('speed_line', ''):>7}"
+                   f"{'' if ac is None else f'{100 * ac:.1f} %':>10}{d.get('acceleration_line', ''):>7}")
+    return out
+
+
+def _issue_lines(summary: Mapping | None, max_lines: int = SUMMARY_MAX_LINES, width: int = 72) -> list[str]:
+    s = dict(summary or {})
+    warnings = [str(w) for w in (s.get("warnings") or [])]
+    viol = list(s.get("violations") or [])
+    nv = s.get("violating_samples")
+    out = [f"warnings ({len(warnings)})"]
+    wl: list[str] = []
+    for i, w in enumerate(warnings):
+        piece = textwrap.wrap(w, width - 4) or [""]
+        if len(wl) + len(piece) > max_lines // 3:
+            wl.append(f"  … and {len(warnings) - i} more (see the summary JSON)")
+            break
+        wl += ["  - " + piece[0]] + ["    " + x for x in piece[1:]]
+    out += wl or ["  none"]
+    out.append("")
+    out.append(f"violations ({len(viol)} recorded" + (f", {nv} violating samples)" if nv else ")"))
+    room = max_lines - len(out) - 1
+    for i, v in enumerate(viol):
+        if i >= room:
+            out.append(f"  … and {len(viol) - i} more (see the summary JSON)")
+            break
+        if isinstance(v, Mapping):
+            val, limv, u = v.get("value"), v.get("limit"), v.get("unit", "")
+            tt = v.get("time_s")
+            out.append(f"  line {v.get('line', '?')}: {v.get('quantity', '?')} {'' if val is None else fmt_g(val)}"
+                       f" {u} > {'' if limv is None else fmt_g(limv)} {u}" + ("" if tt is None else f" at {tt:.3f} s"))
+        else:
+            out.append(f"  {v}")
+    if not viol:
+        out.append("  none: every sample is within the machine's limits")
+    return out
+
+
+def figure_summary(table: TableLike, summary: Mapping | None = None):
+    """A text page: program, verdict, cycle time, peak ratios, feed adherence, warnings, violations."""
+    fig = new_figure((11.69, 8.27))  # A4 landscape
+    fig.text(0.04, 0.95, "orthoglide-cam report", fontsize=18, fontweight="bold", va="top")
+    fig.text(0.04, 0.88, "\n".join(_overview_lines(table, summary)), fontsize=10, family="monospace", va="top",
+             linespacing=1.4)
+    fig.text(0.47, 0.88, "\n".join(_issue_lines(summary)), fontsize=9, family="monospace", va="top",
+             linespacing=1.35)
+    fig.text(0.04, 0.03, "Pages: 2 tool tip vs time · 3 joints vs time · 4 share of the joint limits · "
+             "5 tool path coloured by feed.  Units: SI unless an axis says otherwise.", fontsize=8, color="0.35")
+    return fig
+
+
+def write_plots(table: TableLike, summary: Mapping | None, out_dir: str | os.PathLike, stem: str,
+                fmt: str = "png", *, figures: Mapping[str, Callable] | None = None) -> list[Path]:
+    """Draw every figure of a table and write it into ``out_dir``; returns the paths written.
+
+    ``fmt="png"``: STEM.tip.png, STEM.joints.png, STEM.limits.png, STEM.path.png. ``fmt="pdf"``:
+    one STEM.report.pdf, a summary page then the four figures. ``"none"`` writes nothing.
+    ``figures``: the figures to draw, name -> ``builder(table, summary)`` returning a Figure
+    (default :data:`FIGURE_BUILDERS`). Each file is written to a temporary and renamed into
+    place (no partial file on error).
+    """
+    if fmt == "none":
+        return []
+    if fmt not in ("png", "pdf"):
+        raise ValueError(f"unknown plot format {fmt!r}; expected png, pdf or none")
+    figures = FIGURE_BUILDERS if figures is None else figures
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    if fmt == "png":
+        for name, build in figures.items():
+            fig = build(table, summary)
+            path = out_dir / f"{stem}.{name}.png"
+            with atomic_path(path) as tmp:
+                fig.savefig(tmp, format="png", dpi=PNG_DPI, metadata={"Software": None})
+            written.append(path)
+        return written
+    path = out_dir / f"{stem}.report.pdf"
+    with atomic_path(path) as tmp:
+        with PdfPages(tmp, metadata={"Creator": "orthoglide-cam", "Producer": None, "CreationDate": None}) as pdf:
+            pdf.savefig(figure_summary(table, summary))
+            for build in figures.values():
+                pdf.savefig(build(table, summary))
+    written.append(path)
+    return written
+
+
+def plot_table(table: str | os.PathLike, out_dir: str | os.PathLike | None = None, fmt: str = "png",
+               summary: Mapping | None = None) -> list[Path]:
+    """Read a table (csv/npz/mat) and its summary, if any, and write its figures beside it.
+
+    Backs ``orthoglide-cam plot TABLE``: ``out_dir`` defaults to the table's folder.
+    """
+    p = Path(table)
+    rows = read_table(p)
+    if summary is None:
+        summary = read_summary(p)
+    return write_plots(rows, summary, p.parent if out_dir is None else out_dir, p.stem, fmt)

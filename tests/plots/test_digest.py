@@ -1,0 +1,70 @@
+"""Decimation and the digest of a streamed table: every extreme, and so every peak, survives."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from orthoglide_cam.plots import TableDigest, decimate, figure_limits
+from orthoglide_cam.table import COLUMNS, Table, column_index
+
+
+def test_decimate_keeps_extremes():
+    rng = np.random.default_rng(1)
+    y = rng.standard_normal(100_003)
+    t = np.arange(y.size, dtype=float)
+    td, yd = decimate(t, y, 1000)
+    assert len(td) <= 1004 and np.all(np.diff(td) > 0)
+    assert yd.max() == y.max() and yd.min() == y.min() and td[0] == 0 and td[-1] == t[-1]
+    short = np.arange(10.0)
+    assert decimate(short, short, 1000)[1] is short
+
+
+def test_digest_keeps_every_bins_extremes(synthetic):
+    rows = np.asarray(synthetic(50_000)).copy()
+    rows[31_337, column_index("rho1_dot_m_s")] = 3.0  # one-sample spikes
+    rows[777, column_index("rho1_ddot_m_s2")] = -20.0
+    d = TableDigest(max_bins=256)
+    for i in range(0, len(rows), 7_001):
+        d.add(rows[i:i + 7_001])
+    got = d.table()
+    assert isinstance(got, Table) and d.rows == 50_000 and len(got) < 256 * 8
+    assert np.all(np.diff(got["t_s"]) > 0) and got["t_s"][0] == 0 and got["t_s"][-1] == rows[-1, column_index("t_s")]
+    full = Table(rows)
+    for k in COLUMNS:
+        assert got[k].max() == full[k].max() and got[k].min() == full[k].min(), k
+    assert got["line"].dtype == np.int64
+    # the limits figure finds the same peaks and lines from the digest as from the whole table
+    # (given here as a mapping of columns: any table indexable by name draws)
+    lab = lambda t: sorted(ln.get_label() for ax in figure_limits(t).axes for ln in ax.get_lines())  # noqa: E731
+    assert lab(got) == lab({k: full[k] for k in COLUMNS})
+
+
+def test_digest_never_holds_more_than_twice_its_bins(synthetic, monkeypatch):
+    """A chunk far longer than the bins allow is binned wide at once (no chunk-sized temporary
+    of one-sample bins, which took 150 MB on a 65,536-row chunk), and the peaks survive."""
+    rows = np.asarray(synthetic(60_000)).copy()
+    rows[12_345, column_index("theta1_ddot_rad_s2")] = 99.0
+    seen = []
+    merge = TableDigest._merge
+
+    def spy(self):
+        seen.append(self._first.size)
+        merge(self)
+
+    monkeypatch.setattr(TableDigest, "_merge", spy)
+    d = TableDigest(max_bins=128)
+    for i in range(0, len(rows), 30_000):
+        d.add(Table(rows[i:i + 30_000]))
+    assert max(seen, default=0) <= 2 * 128 and d._first.size <= 128
+    assert d.table()["theta1_ddot_rad_s2"].max() == 99.0
+
+
+def test_digest_of_a_short_table_is_the_table(synthetic):
+    t = synthetic(1000)
+    d = TableDigest()
+    d.add(t[:400])
+    d.add(t[400:])
+    assert np.array_equal(np.asarray(d.table()), np.asarray(t))
+    got = d.table()
+    got["x_m"][:] = 0.0  # the digest's table is a copy
+    assert np.array_equal(np.asarray(d.table()), np.asarray(t))

@@ -1,0 +1,87 @@
+"""The files: PNG figures and the PDF report, written safely, from a table or a table file."""
+
+from __future__ import annotations
+
+import os
+import re
+
+import numpy as np
+import pytest
+
+from orthoglide_cam.io import open_table_writer
+from orthoglide_cam.plots import FIGURES, plot_table, write_plots
+from orthoglide_cam.plots.report import FIGURE_BUILDERS
+from orthoglide_cam.table import COLUMNS, Table, column_index
+
+
+def count_pdf_pages(data: bytes) -> int:
+    return len(re.findall(rb"/Type\s*/Page\b", data))
+
+
+def test_png_figures(tmp_path, synthetic, any_summary):
+    paths = write_plots(synthetic(), any_summary, tmp_path, "part", "png")
+    assert [p.name for p in paths] == [f"part.{f}.png" for f in FIGURES]
+    for p in paths:
+        data = p.read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000
+    assert sorted(os.listdir(tmp_path)) == sorted(p.name for p in paths)
+
+
+@pytest.mark.parametrize("full", [False, True], ids=["none", "full"])
+def test_pdf_report(tmp_path, synthetic, full_summary, full):
+    (path,) = write_plots(synthetic(), full_summary if full else None, tmp_path, "part", "pdf")
+    assert path.name == "part.report.pdf"
+    data = path.read_bytes()
+    assert data.startswith(b"%PDF") and count_pdf_pages(data) == 1 + len(FIGURES)
+    assert os.listdir(tmp_path) == ["part.report.pdf"]
+
+
+def test_none_writes_nothing_and_bad_format_is_refused(tmp_path, synthetic):
+    assert write_plots(synthetic(10), None, tmp_path, "p", "none") == []
+    with pytest.raises(ValueError):
+        write_plots(synthetic(10), None, tmp_path, "p", "svg")
+    assert os.listdir(tmp_path) == []
+
+
+@pytest.mark.parametrize("n", [1, 2, 7])
+def test_tiny_tables_draw(tmp_path, synthetic, n):
+    assert len(write_plots(synthetic(n), None, tmp_path, "tiny", "png")) == 4
+
+
+def test_constant_table_draws(tmp_path, synthetic):
+    rows = np.asarray(synthetic(500)).copy()
+    for k in COLUMNS:
+        if k not in ("t_s", "line"):
+            rows[:, column_index(k)] = 0.0
+    assert len(write_plots(Table(rows), {}, tmp_path, "rest", "pdf")) == 1
+
+
+def test_failed_figure_leaves_no_file(tmp_path, synthetic):
+    def boom(table, summary=None):
+        raise RuntimeError("drawing failed")
+
+    figures = {**FIGURE_BUILDERS, "path": boom}
+    with pytest.raises(RuntimeError):
+        write_plots(synthetic(), None, tmp_path, "p", "pdf", figures=figures)
+    assert os.listdir(tmp_path) == []
+    with pytest.raises(RuntimeError):
+        write_plots(synthetic(), None, tmp_path, "p", "png", figures=figures)
+    assert all(not n.startswith(".") for n in os.listdir(tmp_path))  # no temporaries
+    assert "p.path.png" not in os.listdir(tmp_path)
+
+
+def test_a_chosen_figure_only(tmp_path, synthetic):
+    paths = write_plots(synthetic(100), None, tmp_path, "p", "png", figures={"limits": FIGURE_BUILDERS["limits"]})
+    assert [p.name for p in paths] == ["p.limits.png"]
+
+
+def test_long_table_files_stay_small(tmp_path, synthetic):
+    for p in write_plots(synthetic(400_000), None, tmp_path, "long", "png"):
+        assert p.stat().st_size < 1_000_000
+
+
+def test_plot_table_from_a_file(tmp_path, synthetic, full_summary):
+    with open_table_writer(tmp_path / "part.npz", "npz", summary=full_summary) as w:
+        w.write(synthetic(800))
+    paths = plot_table(tmp_path / "part.npz", fmt="pdf")
+    assert paths == [tmp_path / "part.report.pdf"]

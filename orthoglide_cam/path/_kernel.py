@@ -1,9 +1,10 @@
 """Corner blends evaluated in one compiled loop (numba), for speed.
 
-The same polynomials as :func:`orthoglide_cam.path._blend_eval` (the reference, used where numba
-is missing and in the test that compares the two), by Horner's rule, reading each blend's
-coefficients in place instead of gathering them into an (n, 6, 5) array first. Blends are most of
-what the planner and the sample checks evaluate on CAM finishing programs.
+The same polynomials as :func:`orthoglide_cam.path.primitives.blend_eval_numpy` (the reference,
+used where numba is missing, with ``engine="numpy"`` and in the test that compares the two), by
+Horner's rule, reading each blend's coefficients in place instead of gathering them into an
+(n, 6, 5) array first. Blends are most of what the planner and the sample checks evaluate on CAM
+finishing programs.
 """
 
 from __future__ import annotations

@@ -1,0 +1,311 @@
+"""A read program turned into stretches: the parts of the motion between two rests.
+
+- a rest-to-rest move (G00, a move under exact stop G61/G61.1, the approach and the return);
+- a blended run: consecutive G01/G02/G03 moves under G64, with a corner blend at every corner;
+- a dwell (G04), standing still.
+
+Where a blend's size bound binds (the path tolerance, half a neighbour's length), the corner is
+*slowed* to ``sqrt(a_max R)``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+from enum import IntEnum
+
+import numpy as np
+
+from ..gcode import MoveKind
+from .blends import BlendResult, size_blends
+from .moves import MIN_MOVE_M, Prims, build_prims
+from .primitives import Path, PrimKind
+
+__all__ = ["Stretch", "StretchKind", "PathBuilder"]
+
+#: A corner turning by more than this (rad) is a reversal: no blend, the run stops there.
+REVERSAL_ANGLE_RAD = math.radians(175.0)
+#: A corner turning by less than this (rad) is tangent: no blend needed.
+TANGENT_ANGLE_RAD = 1e-6
+
+
+class StretchKind(IntEnum):
+    REST = 0  #: one move, rest to rest
+    RUN = 1  #: blended run
+    DWELL = 2  #: standing still
+
+
+@dataclass
+class Stretch:
+    """A part of the motion between two rests."""
+
+    kind: StretchKind
+    path: Path | None
+    tool_length_m: float
+    rapid: bool = False  #: G00 (rest-to-rest at the machine's rapid limits)
+    pose: np.ndarray | None = None  #: DWELL: where the tool stands
+    dwell_s: float = 0.0
+    line: int = 0  #: DWELL: its line
+    more: bool = False  #: RUN: the next stretch continues this run (a piece of a long run)
+
+    @property
+    def first_line(self) -> int:
+        return int(self.path.line[0]) if self.path is not None else self.line
+
+    @property
+    def last_line(self) -> int:
+        return int(self.path.line[-1]) if self.path is not None else self.line
+
+
+_BLENDS_EMPTY = np.zeros((0, 6, 5))
+
+
+def _path_of(pr: Prims, idx: np.ndarray, blend_after: np.ndarray, blends: BlendResult | None,
+             slowed: np.ndarray | None, bref: np.ndarray | None) -> Path:
+    """A Path of moves idx (k,) of ``pr`` with the blends after each (``blend_after`` (k,) index
+    into the blend arrays, or -1)."""
+    k = idx.size
+    has = blend_after >= 0
+    nb = int(has.sum())
+    total = k + nb
+    pos_prim = np.arange(k) + np.concatenate([[0], np.cumsum(has)[:-1]])
+    pos_blend = pos_prim[has] + 1
+    kind = np.empty(total, np.int8)
+    line = np.empty(total, np.int64)
+    length = np.empty(total)
+    s0 = np.zeros(total)
+    ftip = np.empty(total)
+    fang = np.empty(total)
+    cut = np.empty(total, bool)
+    slow = np.zeros(total, bool)
+    ref = np.empty(total, np.int64)
+    kind[pos_prim] = pr.kind[idx]
+    line[pos_prim] = pr.line[idx]
+    length[pos_prim] = pr.s1[idx] - pr.s0[idx]
+    s0[pos_prim] = pr.s0[idx]
+    ftip[pos_prim] = pr.feed_tip[idx]
+    fang[pos_prim] = pr.feed_ang[idx]
+    cut[pos_prim] = pr.cutting[idx]
+    ref[pos_prim] = pr.ref[idx]
+    if nb:
+        b = blend_after[has]
+        a_i = idx[has]
+        n_i = a_i + 1  # (idx is contiguous; a piece's last blend leads into the held move)
+        kind[pos_blend] = PrimKind.BLEND
+        line[pos_blend] = pr.line[n_i]  # a blend belongs to the block it leads into
+        length[pos_blend] = 2.0 * blends.half[b]
+        ftip[pos_blend] = np.minimum(pr.feed_tip[a_i], pr.feed_tip[n_i])
+        fang[pos_blend] = np.minimum(pr.feed_ang[a_i], pr.feed_ang[n_i])
+        cut[pos_blend] = pr.cutting[a_i] & pr.cutting[n_i]
+        slow[pos_blend] = slowed[b]
+        ref[pos_blend] = bref[b]
+    u0 = np.concatenate([[0.0], np.cumsum(length)])
+    whole = Path(kind=kind, line=line, u0=u0, s0=s0, feed_tip_m_s=ftip, feed_ang_rad_s=fang, cutting=cut, slowed=slow,
+                 ref=ref, lines_p=pr.lines_p, arcs=pr.arcs, blends=_BLENDS_EMPTY if blends is None else blends.coef,
+                 blend_len=np.zeros(0) if blends is None else 2.0 * blends.half, angle_scale_m=float(pr.tool[idx[0]]))
+    return whole.take(0, total)  # with only the parameters of its own primitives
+
+
+def _first_move(program, kind: np.ndarray, motion: np.ndarray) -> tuple[int, np.ndarray]:
+    """The first program row left to plan, and the program's first pose: the end of its first
+    move if that is straight (the approach brings the tool there), else the start."""
+    if motion.size and kind[motion[0]] in (MoveKind.RAPID, MoveKind.LINE):
+        return int(motion[0]) + 1, program.end[motion[0]].copy()
+    return 0, np.asarray(program.start, float)
+
+
+def _joinable(kind: np.ndarray, prow: np.ndarray, r1: int, blended: np.ndarray, tool: np.ndarray) -> np.ndarray:
+    """Whether each move (program rows ``prow``, up to row r1) joins the run of the move before:
+    both blended, with no rapid, exact stop, dwell or tool change between."""
+    joinable = np.zeros(prow.size, bool)
+    if prow.size > 1:
+        lo = int(prow[0])
+        cum = np.concatenate([[0], np.cumsum(kind[lo:r1] == MoveKind.DWELL)])
+        between = (cum[prow[1:] - lo] - cum[prow[:-1] + 1 - lo]) > 0
+        joinable[1:] = blended[1:] & blended[:-1] & ~between & (tool[1:] == tool[:-1])
+    return joinable
+
+
+class PathBuilder:
+    """Turns a read program into stretches (see module docstring)."""
+
+    def __init__(self, *, accel_m_s2: float, tolerance_m: float, speed_scale: float, default_tool_length_m: float,
+                 accel_prismatic_m_s2: float = math.inf, accel_wrist_rad_s2: float = math.inf):
+        self.accel = accel_m_s2
+        self.accel_prismatic = accel_prismatic_m_s2
+        self.accel_wrist = accel_wrist_rad_s2
+        self.tolerance = tolerance_m
+        self.scale = speed_scale
+        self.tool = default_tool_length_m
+
+    def stretches(self, program, *, home_pose, approach: bool = True) -> list[Stretch]:
+        """All stretches of a program, each blended run whole (see :meth:`iter_stretches`)."""
+        return list(self.iter_stretches(program, home_pose=home_pose, approach=approach))
+
+    def iter_stretches(self, program, *, home_pose, approach: bool = True, window_rows: int | None = None):
+        """The stretches of a program, one after the other, with the approach from and the
+        return to ``home_pose``.
+
+        The program's first pose is the end of its first straight move: the approach (line 0)
+        brings the tool there from home, so that move has nothing left to do (with
+        ``approach=False`` the tool is taken to be there already).
+
+        With ``window_rows``, the program is built that many rows at a time (bounded memory on
+        long programs): a blended run longer than a window comes as several pieces, each but
+        the last with ``more`` set; the geometry is the same as built whole (a corner blend
+        depends only on its two moves, so the last move of a window waits for the next one).
+        """
+        n = len(program)
+        kind = np.asarray(program.kind)
+        motion = np.flatnonzero(kind != MoveKind.DWELL)
+        first, first_pose = _first_move(program, kind, motion)
+        home = np.asarray(home_pose, float)
+        for d in np.flatnonzero(kind[:first] == MoveKind.DWELL):
+            yield self._dwell(program, int(d), np.asarray(program.start, float))
+        if approach:
+            yield from self._rest(home, first_pose, tool=self._tool_of_row(program, 0))
+        window = max(int(window_rows or (n - first)), 1)
+        carry: tuple[Prims, int] | None = None  # the last move of the previous window, its row
+        dwells: deque[int] = deque()
+        pose_before = first_pose
+        for r0 in range(first, n, window):
+            r1 = min(n, r0 + window)
+            hold = r1 < n  # keep the last move for the next window's corner
+            rows = np.arange(r0, r1)
+            dwells.extend(rows[kind[rows] == MoveKind.DWELL].tolist())
+            pr, prow = self._moves(program, rows[kind[rows] != MoveKind.DWELL])
+            if carry is not None:
+                pr, prow = carry[0].then(pr), np.concatenate([[carry[1]], prow])
+            if prow.size == 0:
+                continue
+            pose_before = yield from self._window_stretches(program, pr, prow, r1, hold, dwells, pose_before)
+            carry = (pr.move(prow.size - 1), int(prow[-1])) if hold else None
+        for r in dwells:
+            yield self._dwell(program, r, pose_before)
+        if approach:
+            last = program.end[motion[-1]] if motion.size else first_pose
+            yield from self._rest(last, home, tool=self._tool_of_row(program, n - 1))
+
+    def _tools(self, program, rows):
+        """Tool length of each program row [m] (the default where the program sets none)."""
+        t = program.tool_length_m[rows]
+        return np.where(np.isnan(t), self.tool, t)
+
+    def _tool_of_row(self, program, row: int) -> float:
+        return float(self._tools(program, row)) if len(program) else self.tool
+
+    def _moves(self, program, mrows: np.ndarray) -> tuple[Prims, np.ndarray]:
+        """The moves of program rows ``mrows`` (no dwells), and the program row of each (moves of
+        no length are dropped)."""
+        mk = np.asarray(program.kind)[mrows]
+        is_arc = (mk == MoveKind.ARC_CW) | (mk == MoveKind.ARC_CCW)
+        st0 = program.end[np.maximum(mrows - 1, 0)].copy()  # a row starts where the one before ends
+        st0[mrows == 0] = program.start
+        en0 = program.end[mrows]
+        feed = program.feed_m_s[mrows]
+        rapid = mk == MoveKind.RAPID
+        translates = is_arc | (np.linalg.norm(en0[:, :3] - st0[:, :3], axis=1) > MIN_MOVE_M)
+        ftip = np.where(rapid, np.inf, np.where(translates, feed, np.inf))
+        fang = np.where(rapid, np.inf, np.where(translates, np.inf, feed))
+        pr = build_prims(st0, en0, line=program.line[mrows], kind_is_arc=is_arc, clockwise=mk == MoveKind.ARC_CW,
+                         centre=program.centre[mrows], plane=program.plane[mrows], turns=program.turns[mrows],
+                         feed_tip=ftip, feed_ang=fang, cutting=~rapid, tool=self._tools(program, mrows))
+        return pr, mrows[pr.row]
+
+    def _window_stretches(self, program, pr: Prims, prow: np.ndarray, r1: int, hold: bool, dwells: deque,
+                          pose_before: np.ndarray):
+        """Yield the stretches of a window's moves ``pr`` (program rows ``prow``, up to row r1),
+        with the dwells before each; with ``hold``, the last move is left for the next window.
+        Returns the pose after the last stretch yielded."""
+        kind = np.asarray(program.kind)
+        M = prow.size
+        blended = (kind[prow] != MoveKind.RAPID) & ~np.asarray(program.exact_stop)[prow]
+        joinable = _joinable(kind, prow, r1, blended, pr.tool)
+        tol = program.tolerance_m[prow]
+        tol = np.where(np.isnan(tol), self.tolerance, tol)
+        blends, slowed, bref, blend_after, split = self._blend(pr, joinable, tol)
+        bounds = np.concatenate([np.flatnonzero(~joinable | split), [M]])
+        bounds[0] = 0
+        for a, b in zip(bounds[:-1].tolist(), bounds[1:].tolist()):
+            more = hold and b == M
+            if more:
+                b -= 1  # the held move
+                if b == a:
+                    break
+            while dwells and dwells[0] < prow[a]:
+                yield self._dwell(program, dwells.popleft(), pose_before)
+            after = blend_after[a:b].copy()
+            if not more:
+                after[-1] = -1
+            path = _path_of(pr, np.arange(a, b), after, blends, slowed, bref)
+            if b - a == 1 and not blended[a] and not more:
+                yield Stretch(StretchKind.REST, path, float(pr.tool[a]), rapid=bool(kind[prow[a]] == MoveKind.RAPID))
+            else:
+                yield Stretch(StretchKind.RUN if blended[a] else StretchKind.REST, path, float(pr.tool[a]), more=more)
+            pose_before = program.end[prow[b - 1]]
+        return pose_before
+
+    def _blend(self, pr: Prims, joinable: np.ndarray, tol: np.ndarray):
+        """Blends at every corner between joinable moves; reversals split the run instead."""
+        M = pr.kind.shape[0]
+        split = np.zeros(M, bool)
+        blend_after = np.full(M, -1, np.int64)
+        c = np.flatnonzero(joinable[1:])  # corner between move c and c + 1
+        if c.size == 0:
+            return None, None, None, blend_after, split
+        _, t_out, _ = pr.evaluate(c, pr.length[c])
+        _, t_in, _ = pr.evaluate(c + 1, np.zeros(c.size))
+        cosang = (t_out * t_in).sum(axis=1) / (np.linalg.norm(t_out, axis=1) * np.linalg.norm(t_in, axis=1))
+        ang = np.arccos(np.clip(cosang, -1.0, 1.0))
+        rev = ang > REVERSAL_ANGLE_RAD
+        split[c[rev] + 1] = True
+        keep = (~rev) & (ang > TANGENT_ANGLE_RAD)
+        c = c[keep]
+        if c.size == 0:
+            return None, None, None, blend_after, split
+        d_max = 0.5 * np.minimum(pr.length[c], pr.length[c + 1])
+        v = np.minimum(pr.feed_tip[c], pr.feed_tip[c + 1]) * self.scale
+        v = np.where(np.isfinite(v), v, 0.0)
+        corner = pr.evaluate(c, pr.length[c])[0]
+
+        def ends_a(d, sl):
+            cc = c[sl]
+            return pr.evaluate(cc, pr.length[cc] - d)
+
+        def starts_b(d, sl):
+            return pr.evaluate(c[sl] + 1, d)
+
+        # The tool's orientation and the wrist centre turn at the corner too: reach far enough
+        # that their rates change within the wrist's and the sliders' acceleration (a quintic
+        # blend changes a rate dX' over 2 d with a peak acceleration 15/8 dX' v^2 / (2 d)).
+        ta, tb = t_out[keep], t_in[keep]
+        tool = pr.tool[c]
+        sa, ca, sb, cb = (f(corner[:, k]) for k, f in ((3, np.sin), (3, np.cos), (4, np.sin), (4, np.cos)))
+        z = np.zeros_like(sa)
+        d_a = np.stack([z, -ca * cb, -sa * cb], axis=1)
+        d_b = np.stack([cb, sa * sb, -ca * sb], axis=1)
+        dth = tb[:, 3:] - ta[:, 3:]
+        dc = (tb[:, :3] - ta[:, :3]) + tool[:, None] * (d_a * dth[:, :1] + d_b * dth[:, 1:])
+        v_u = v / np.maximum(np.linalg.norm(ta[:, :3], axis=1), 1e-9)
+        d_joint = 15.0 / 16.0 * v_u**2 * np.maximum(np.linalg.norm(dc, axis=1) / self.accel_prismatic,
+                                                      np.abs(dth).max(axis=1) / self.accel_wrist)
+        res = size_blends(ends_a, starts_b, corner[:, :3], v, self.accel, tol[c + 1], d_max, d_joint)
+        slowed = res.curvature * v**2 > self.accel * (1.0 + 1e-6)
+        pr.s1[c] = pr.length[c] - res.half
+        pr.s0[c + 1] = res.half
+        blend_after[c] = np.arange(c.size)
+        return res, slowed, np.arange(c.size), blend_after, split
+
+    def _rest(self, p0, p1, *, tool: float):
+        p0, p1 = np.asarray(p0, float)[None], np.asarray(p1, float)[None]
+        pr = build_prims(p0, p1, line=[0], kind_is_arc=[False], clockwise=[False], centre=np.full((1, 3), np.nan),
+                         plane=[17], turns=[0], feed_tip=[np.inf], feed_ang=[np.inf], cutting=[False],
+                         tool=np.array([tool]))
+        if pr.kind.size:
+            yield Stretch(StretchKind.REST, _path_of(pr, np.array([0]), np.array([-1]), None, None, None), tool,
+                          rapid=True)
+
+    def _dwell(self, program, k: int, pose) -> Stretch:
+        return Stretch(StretchKind.DWELL, None, self._tool_of_row(program, k), pose=np.asarray(pose, float).copy(),
+                       dwell_s=float(program.dwell_s[k]), line=int(program.line[k]))

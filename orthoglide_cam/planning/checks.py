@@ -1,0 +1,95 @@
+"""Every controller sample of a planned stretch against every limit.
+
+The time laws are planned on a grid; what the controller runs are its samples. So every sample
+of every stretch is checked at the global time it will be written at; the planner repairs what
+exceeds a limit (see :mod:`.planner`). The shares of the limits are named by
+:class:`~orthoglide_cam.limits.Ratio`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..kinematics import Kinematics
+from ..limits import ACCEL_RATIOS, SPEED_RATIOS, Limits, Ratio
+from .grid import rowmax
+from .laws import PlannedStretch, sample_stretch, sample_times
+
+__all__ = ["SampleCheck", "check_samples", "sample_ratios", "CHECK_SLACK", "KEEP_SAMPLES"]
+
+#: Relative round-off allowed over a limit at a sample (the same as the output checks').
+CHECK_SLACK = 1e-9
+#: Samples per block when checking a stretch (bounded memory on long stretches).
+CHECK_BLOCK = 65536
+#: A stretch of at most this many samples keeps its checked samples for the output (about
+#: 70 MB at most), so that they are not computed twice.
+KEEP_SAMPLES = 4 * CHECK_BLOCK
+
+
+def _norm(a: np.ndarray) -> np.ndarray:
+    return np.sqrt(np.einsum("ij,ij->i", a, a))
+
+
+def sample_ratios(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, lim: Limits, joints: bool = True,
+                  keep: list | None = None) -> dict[Ratio, np.ndarray]:
+    """Share of each limit at the samples at local times t_local (n,): Ratio -> (n,) (the joints'
+    only with ``joints``). ``keep``, if given, receives the sampled motion (t, X, V, A, lines,
+    primitive index, joint motion) for reuse."""
+    X, V, Acc, lines, idx = sample_stretch(ps, t_local)
+    path = ps.stretch.path
+    feed = np.minimum(path.feed_tip_m_s[idx] * lim.speed_scale, lim.tip_speed)
+    out = {
+        Ratio.FEED: _norm(V[:, :3]) / feed,
+        Ratio.TIP_ACCEL: _norm(Acc[:, :3]) * (1.0 / lim.tip_accel),
+        Ratio.ANGULAR_FEED: _norm(V[:, 3:]) / (path.feed_ang_rad_s[idx] * lim.speed_scale),
+        Ratio.ANGULAR_SPEED: rowmax(np.abs(V[:, 3:])) * (1.0 / lim.ang_speed),
+        Ratio.ANGULAR_ACCEL: rowmax(np.abs(Acc[:, 3:])) * (1.0 / lim.ang_accel),
+    }
+    if joints:
+        jm = kin.joint_motion(X, V, Acc)
+        out[Ratio.JOINT_SPEED] = rowmax(np.abs(jm.qdot) * (1.0 / lim.joint_speed))
+        out[Ratio.JOINT_ACCEL] = rowmax(np.abs(jm.qddot) * (1.0 / lim.joint_accel))
+        if keep is not None:
+            keep.append((t_local, X, V, Acc, lines, idx, jm))
+    return out
+
+
+@dataclass
+class SampleCheck:
+    """Worst share of each limit over a stretch's samples, and the samples over a limit."""
+
+    peak: dict[Ratio, float]
+    bad_t: np.ndarray  #: local times of samples over a limit
+    bad_worst: np.ndarray  #: their worst share
+    samples: list | None = None  #: the sampled motion, block by block, when short enough to keep
+
+    def gamma(self) -> float:
+        """The paper's factor max(gamma_V, sqrt(gamma_A)) over these samples."""
+        gv = max((self.peak.get(k, 0.0) for k in SPEED_RATIOS), default=0.0)
+        ga = max((self.peak.get(k, 0.0) for k in ACCEL_RATIOS), default=0.0)
+        return max(gv, math.sqrt(max(ga, 0.0)))
+
+
+def check_samples(ps: PlannedStretch, t0: float, rate_hz: float, kin: Kinematics, lim: Limits,
+                  joints: bool = True, keep_max: int = KEEP_SAMPLES) -> SampleCheck:
+    """Every controller sample of a stretch starting at global time t0 against every limit, block
+    by block; the samples are kept for the output if there are at most ``keep_max``."""
+    t_all = sample_times(t0, ps.duration, rate_hz)
+    peak: dict[Ratio, float] = {}
+    bad_t, bad_w = [], []
+    keep: list | None = [] if (joints and t_all.size <= keep_max) else None
+    for a in range(0, t_all.size, CHECK_BLOCK):
+        t = t_all[a : a + CHECK_BLOCK]
+        r = sample_ratios(ps, t, kin, lim, joints, keep)
+        for k, v in r.items():
+            peak[k] = max(peak.get(k, 0.0), float(v.max()))
+        worst = np.maximum.reduce(list(r.values()))
+        bad = worst > 1.0 + CHECK_SLACK
+        if bad.any():
+            bad_t.append(t[bad])
+            bad_w.append(worst[bad])
+    cat = (lambda xs: np.concatenate(xs) if xs else np.zeros(0))
+    return SampleCheck(peak, cat(bad_t), cat(bad_w), keep)

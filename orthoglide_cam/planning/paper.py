@@ -1,0 +1,84 @@
+"""The paper's planner (after Caro et al. 2015): the quintic rest-to-rest law with the corrected
+duration of the notes, and the time scaling that brings a stretch within the joint limits."""
+
+from __future__ import annotations
+
+import math
+from typing import Callable
+
+import numpy as np
+
+from ..limits import Limits
+from ..path import Stretch, tip_curvature
+from .checks import CHECK_SLACK, SampleCheck
+from .laws import PlannedStretch, PlanningError, QuinticLaw, guard_duration
+
+__all__ = ["quintic_duration", "paper_rest_law", "gamma_scale"]
+
+
+def quintic_duration(D_T: float, D_R: float, kV_T: float, kA_T: float, kV_R: float, kA_R: float,
+                     kappa_max: float = 0.0) -> float:
+    """Rest-to-rest duration [s] of the quintic law within Cartesian limits (notes, corrected).
+
+    ``t_f = max(15 D_T / (8 kV_T), 15 D_R / (8 kV_R), sqrt(10 D_T / (sqrt 3 kA_T)),
+    sqrt(10 D_R / (sqrt 3 kA_R)))``, and on a curved path also ``15 D_T / 8 sqrt(kappa / kA_T)``,
+    which keeps the normal acceleration at the peak speed within kA_T.
+
+    >>> round(quintic_duration(0.2003, 0.349, 1.2, 11.77, 3.27, 270.0), 4)
+    0.3135
+    """
+    terms = [
+        15.0 * D_T / (8.0 * kV_T),
+        15.0 * D_R / (8.0 * kV_R),
+        math.sqrt(10.0 * D_T / (math.sqrt(3.0) * kA_T)),
+        math.sqrt(10.0 * D_R / (math.sqrt(3.0) * kA_R)),
+    ]
+    if kappa_max > 0:
+        terms.append(15.0 * D_T / 8.0 * math.sqrt(kappa_max / kA_T))
+    return max(terms)
+
+
+def paper_rest_law(stretch: Stretch, lim: Limits) -> QuinticLaw:
+    """The quintic law of a rest-to-rest stretch within the Cartesian limits (the feed's, or the
+    rapid limits for G00)."""
+    path = stretch.path
+    uu = np.linspace(0.0, path.length, 65)
+    _, D1, D2 = path.evaluate(uu)
+    tip_len = float(np.trapezoid(np.linalg.norm(D1[:, :3], axis=1), uu))
+    ang_len = float(np.trapezoid(np.linalg.norm(D1[:, 3:], axis=1), uu))
+    kappa = float(tip_curvature(D1, D2).max())
+    if stretch.rapid:
+        vT, vR = lim.tip_speed, lim.ang_speed
+    else:
+        vT = min(float(path.feed_tip_m_s[0]) * lim.speed_scale, lim.tip_speed)
+        vR = min(float(path.feed_ang_rad_s[0]) * lim.speed_scale, lim.ang_speed)
+    tf = quintic_duration(tip_len, ang_len, vT, lim.tip_accel, vR, lim.ang_accel, kappa)
+    # D_R is the norm of the angular motion: the per-angle limits then hold as well.
+    return QuinticLaw(path.length, tf)
+
+
+def gamma_scale(ps: PlannedStretch, check: Callable[[PlannedStretch], SampleCheck],
+                first: SampleCheck | None = None) -> None:
+    """The paper's time scaling, repeated until every sample of the stretch is within limits.
+
+    ``check`` checks the samples of a planned stretch (``first``: the check of ``ps`` as it is,
+    if done already). Scaling time by k divides rates by k and accelerations by k^2 on the same
+    path, so one step is exact at the old samples; the new samples fall elsewhere, hence the
+    check again. Where the new samples keep landing a little higher (a peak between samples),
+    the later rounds overshoot by a growing margin (1e-5, 4e-5, ... of the time), so that it ends.
+    """
+    chk = first
+    for rnd in range(8):
+        if chk is None:
+            chk = check(ps)
+        gamma = chk.gamma()
+        if not gamma > 1.0 + CHECK_SLACK:
+            ps.samples = chk.samples  # checked at exactly the final law's samples
+            return
+        gamma = gamma * (1.0 + 1e-9 + (1e-5 * 4.0 ** (rnd - 2) if rnd >= 2 else 0.0)) + 1e-12
+        ps.law = ps.law.scaled(gamma)
+        ps.duration = ps.law.duration
+        ps.gamma *= gamma
+        guard_duration(ps.stretch, ps.duration)
+        chk = None
+    raise PlanningError("time scaling did not converge", line=ps.stretch.first_line)

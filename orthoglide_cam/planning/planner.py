@@ -1,0 +1,190 @@
+"""Planning whole stretches: one alone (either planner), or consecutive rest-to-rest stretches
+together (the optimal planner), each checked at its controller samples and repaired.
+
+The optimal planner's law is sampled at the controller's instants and checked there; any sample
+over a limit tightens the grid intervals around it and the stretch is planned again (at most
+:data:`REPAIR_ROUNDS` rounds), and a last exact time scaling guarantees every limit at every
+written sample.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from functools import partial
+
+import numpy as np
+
+from ..kinematics import Kinematics, UnreachableError
+from ..limits import Limits
+from ..path import Path, Stretch, StretchKind
+from .checks import SampleCheck, check_samples
+from .grid import MAX_GRID_INTERVALS, GridProblem, build_problem, make_grid, refine_problem, slice_problem
+from .laws import GridLaw, PlannedStretch, guard_duration
+from .paper import gamma_scale, paper_rest_law
+from .topp import topp
+
+__all__ = ["plan_stretch", "plan_within_reach", "plan_rests", "optimal_problem", "join_paths", "groupable",
+           "joins_group", "repair_factors", "PLAN_MARGIN", "REPAIR_ROUNDS", "GROUP_STRETCHES", "GROUP_PRIMITIVES"]
+
+#: The optimal planner plans to this fraction of each acceleration limit and joint speed limit,
+#: to absorb what varies between grid points; samples are then checked against the full limits.
+PLAN_MARGIN = 0.998
+#: Rounds of local tightening before the exact time scaling is applied.
+REPAIR_ROUNDS = 6
+#: Rounds of refinement of the grid (each reaches 64 times finer; a second round gains 0.03 % of
+#: cycle time on the finishing sample for 12 % more planning time).
+REFINE_ROUNDS = 1
+#: At most this many rest-to-rest stretches, and this many primitives, are planned together.
+GROUP_STRETCHES = 64
+GROUP_PRIMITIVES = 4096
+
+
+def plan_stretch(stretch: Stretch, *, planner: str, lim: Limits, rate_hz: float, t0: float, leg_length_m: float,
+                 joints: bool = True, engine: str = "auto",
+                 max_grid_intervals: int = MAX_GRID_INTERVALS) -> PlannedStretch:
+    """Time law of one stretch starting at global time t0, checked at its controller samples.
+
+    ``planner`` is "optimal" or "paper". ``joints=False`` plans with the Cartesian limits only
+    (for a stretch that leaves the reach of the legs: it is infeasible anyway, but still gets a
+    time law for the report). ``engine`` runs the planner's kernels (see
+    :data:`~orthoglide_cam.path.ENGINES`); a stretch whose grid needs more than
+    ``max_grid_intervals`` intervals is refused. Raises UnreachableError where the legs cannot
+    reach the path with ``joints``.
+    """
+    if stretch.kind == StretchKind.DWELL:
+        guard_duration(stretch, stretch.dwell_s)
+        return PlannedStretch(stretch, None, stretch.dwell_s)
+    kin = Kinematics(leg_length_m, stretch.tool_length_m)
+    check = partial(check_samples, t0=t0, rate_hz=rate_hz, kin=kin, lim=lim, joints=joints)
+    path = stretch.path
+    if planner == "paper":
+        if stretch.kind == StretchKind.REST:
+            law = paper_rest_law(stretch, lim)
+        else:
+            u = make_grid(path, max_intervals=max_grid_intervals)
+            law = GridLaw(u, topp(build_problem(path, u, None, lim, 1.0, engine=engine), engine=engine))
+        guard_duration(stretch, law.duration)
+        ps = PlannedStretch(stretch, law, law.duration)
+        gamma_scale(ps, check)
+        guard_duration(stretch, ps.duration)
+        return ps
+    if planner != "optimal":
+        raise ValueError(f"unknown planner {planner!r}")
+    prob, x = optimal_problem(path, kin if joints else None, lim, engine=engine, max_grid_intervals=max_grid_intervals)
+    return _checked(stretch, prob, x, check, engine)
+
+
+def plan_within_reach(stretch: Stretch, **plan_args) -> PlannedStretch:
+    """:func:`plan_stretch` within every limit; a stretch that leaves the legs' reach is planned
+    on the Cartesian limits alone (it is infeasible, and still gets a time law for the report)."""
+    try:
+        return plan_stretch(stretch, joints=True, **plan_args)
+    except UnreachableError:
+        return plan_stretch(stretch, joints=False, **plan_args)
+
+
+def optimal_problem(path: Path, kin: Kinematics | None, lim: Limits, *, rests: np.ndarray | None = None,
+                    engine: str = "auto", max_grid_intervals: int = MAX_GRID_INTERVALS):
+    """The grid problem of a path and its fastest law, refined; ``rests`` (k,) are values of u
+    (grid nodes) where the law must stand still (the ends of stretches planned together)."""
+
+    def stop(prob):
+        if rests is not None:
+            prob.xmax[np.searchsorted(prob.u, rests)] = 0.0
+        return prob
+
+    u = make_grid(path, max_intervals=max_grid_intervals)
+    prob = stop(build_problem(path, u, kin, lim, PLAN_MARGIN, engine=engine))
+    x = topp(prob, engine=engine)
+    for _ in range(REFINE_ROUNDS):
+        finer = refine_problem(prob, x, path, kin, lim, PLAN_MARGIN, engine=engine)
+        if finer is None:
+            break
+        prob = stop(finer)
+        x = topp(prob, engine=engine)
+    return prob, x
+
+
+def repair_factors(law: GridLaw, u: np.ndarray, chk: SampleCheck) -> np.ndarray:
+    """Per grid interval (u.size - 1,), the factor on its limits that clears the samples over a
+    limit in it (and, less, in its neighbours: a violation near a node may belong to either)."""
+    uu = law.sample(chk.bad_t)[0]
+    iv = np.clip(np.searchsorted(u, uu, side="right") - 1, 0, u.size - 2)
+    f = np.ones(u.size - 1)
+    np.minimum.at(f, iv, 1.0 / chk.bad_worst * 0.999)
+    f[1:] = np.minimum(f[1:], f[:-1] ** 0.5)
+    f[:-1] = np.minimum(f[:-1], f[1:] ** 0.5)
+    return f
+
+
+def _checked(stretch: Stretch, prob: GridProblem, x: np.ndarray, check, engine: str) -> PlannedStretch:
+    """The law x of a stretch, checked at its controller samples (``check``, see
+    :func:`plan_stretch`), repaired where a sample exceeds a limit, and time-scaled exactly if
+    anything remains."""
+    u = prob.u
+    scale = np.ones(u.size - 1)
+    law = GridLaw(u, x)
+    guard_duration(stretch, law.duration)
+    ps = PlannedStretch(stretch, law, law.duration)
+    chk = check(ps)
+    for rnd in range(REPAIR_ROUNDS):
+        if chk.bad_t.size == 0:
+            break
+        scale = scale * repair_factors(law, u, chk)
+        law = GridLaw(u, topp(prob, scale=scale, engine=engine))
+        ps = PlannedStretch(stretch, law, law.duration, repairs=rnd + 1)
+        chk = check(ps)
+    gamma_scale(ps, check, first=chk)
+    guard_duration(stretch, ps.duration)
+    return ps
+
+
+def join_paths(stretches: list[Stretch]):
+    """The stretches' paths laid end to end along u, and where each starts among its primitives
+    (with the total count last)."""
+    pieces, first_prim, u = [], [0], 0.0
+    for stretch in stretches:
+        pieces.append(stretch.path.shifted(u))
+        u = pieces[-1].u_end
+        first_prim.append(first_prim[-1] + len(stretch.path))
+    return Path.concat(*pieces), first_prim
+
+
+def groupable(stretch: Stretch) -> bool:
+    """A stretch that starts and ends at rest, planned with others (see :func:`plan_rests`)."""
+    return stretch.kind != StretchKind.DWELL and not stretch.more
+
+
+def joins_group(group: list[Stretch], stretch: Stretch) -> bool:
+    """Whether a groupable stretch joins the group (same tool, within the group's size)."""
+    return not group or (group[0].tool_length_m == stretch.tool_length_m and len(group) < GROUP_STRETCHES
+                         and sum(len(r.path) for r in group) + len(stretch.path) <= GROUP_PRIMITIVES)
+
+
+def plan_rests(stretches: list[Stretch], *, lim: Limits, rate_hz: float, t0: float, leg_length_m: float,
+               engine: str = "auto", max_grid_intervals: int = MAX_GRID_INTERVALS) -> list[PlannedStretch]:
+    """Consecutive rest-to-rest stretches of one tool (a group) planned by the optimal planner
+    together: their paths laid end to end, one grid, one set of passes with the speed held at
+    zero where one ends and the next begins, so the per-stretch cost of a program of many short
+    moves is paid once. Each stretch's law is then exactly the one it gets alone (the rows are the
+    same, and a node at rest decouples the passes on either side); each is checked, repaired and
+    scaled alone, from its own start time. Raises UnreachableError like :func:`plan_stretch`."""
+    kin = Kinematics(leg_length_m, stretches[0].tool_length_m)
+    grid_args = dict(engine=engine, max_grid_intervals=max_grid_intervals)
+    if len(stretches) == 1:  # alone (a whole run, often): no copies
+        prob, x = optimal_problem(stretches[0].path, kin, lim, **grid_args)
+        check = partial(check_samples, t0=t0, rate_hz=rate_hz, kin=kin, lim=lim)
+        return [_checked(stretches[0], prob, x, check, engine)]
+    joined, first_prim = join_paths(stretches)
+    bounds = joined.u0[first_prim]
+    prob, x = optimal_problem(joined, kin, lim, rests=bounds[1:-1], **grid_args)
+    nodes = np.searchsorted(prob.u, bounds)
+    out = []
+    for k, stretch in enumerate(stretches):
+        a, b = int(nodes[k]), int(nodes[k + 1])
+        own = replace(stretch, path=joined.take(first_prim[k], first_prim[k + 1]))
+        check = partial(check_samples, t0=t0, rate_hz=rate_hz, kin=kin, lim=lim)
+        ps = _checked(own, slice_problem(prob, a, b), x[a:b + 1].copy(), check, engine)
+        out.append(ps)
+        t0 += ps.duration
+    return out

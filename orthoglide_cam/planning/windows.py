@@ -1,0 +1,225 @@
+"""Long blended runs planned as they arrive in pieces: :class:`RunPlanner` (the optimal planner,
+window by window, memory bounded by the window) and :class:`WholeRunPlanner` (the paper's, which
+joins the pieces and plans the run whole). See ``docs/planning.md``, "Long runs, window by window".
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..kinematics import Kinematics, UnreachableError
+from ..limits import Limits
+from ..path import Path, Stretch, StretchKind
+from .checks import KEEP_SAMPLES, SampleCheck, check_samples
+from .grid import (MAX_GRID_INTERVALS, GridProblem, build_problem, concat_problems, make_grid, refine_problem,
+                   slice_problem)
+from .laws import GridLaw, PlannedStretch, PlanningError, guard_duration
+from .planner import PLAN_MARGIN, REPAIR_ROUNDS, join_paths, plan_within_reach, repair_factors
+from .topp import topp
+
+__all__ = ["RunPlanner", "WholeRunPlanner", "MAX_WINDOW_PIECES", "UNIFORM_ROUNDS"]
+
+#: A window that has not committed anything after this many pieces (or that has grown to this many
+#: times the largest piece) commits its first half anyway (still safe, see :class:`RunPlanner`; only
+#: a run whose stopping distance is longer than that many pieces gets there).
+MAX_WINDOW_PIECES = 4
+#: Rounds of uniform tightening of a committed segment after the local repairs, if samples remain
+#: over a limit (a window cannot be time-scaled alone: this is its last guarantee).
+UNIFORM_ROUNDS = 12
+
+
+@dataclass
+class _Segment:
+    """A committed part of a run: its law on its own grid problem, from a fixed start speed."""
+
+    stretch: Stretch
+    prob: GridProblem  #: its own intervals (sliced out of its window)
+    scale: np.ndarray  #: the repairs' factors on its intervals
+    x_start: float
+    t0: float
+    ps: PlannedStretch
+
+
+class RunPlanner:
+    """The optimal planner on a blended run that arrives in pieces (``Stretch.more``), with
+    memory bounded by a window of a few pieces however long the run.
+
+    Each window (what is left of the previous one, and the next piece) is planned to end at rest,
+    from the speed where the previous commit ended. Its law is committed up to the last primitive
+    boundary before which the controllable speeds do not depend on that rest (see :func:`topp`
+    with ``window``): there the law is exactly that of the run planned whole (the same rows, the
+    same passes). The rows of the rest are kept, not recomputed, for the next window: so the next
+    window's controllable speed at its start is at least the committed speed there (the backward
+    pass is monotone in its end value, also in floating point), and the law joins without a jump.
+
+    What is committed is sampled, checked and repaired like a whole stretch. A repair just after
+    a join may need a lower speed at the join than was committed: so a committed segment is held
+    back (not written) until the next one is settled, and is then planned again to end at the
+    speed the next one can take (its end speed is a bound, its start speed fixed). Instead of the
+    exact time scaling of a whole stretch (a part of a run cannot be slowed alone without a jump
+    at its ends), samples that the local repairs leave over a limit are cleared by tightening the
+    segment's limits uniformly. The last piece's refinement applies to its new intervals only.
+    """
+
+    def __init__(self, *, lim: Limits, rate_hz: float, leg_length_m: float, tool_length_m: float, t0: float,
+                 engine: str = "auto", max_grid_intervals: int = MAX_GRID_INTERVALS):
+        self.lim, self.rate = lim, rate_hz
+        self.engine, self.max_grid_intervals = engine, max_grid_intervals
+        self.kin = Kinematics(leg_length_m, tool_length_m)
+        self.tool_length_m = tool_length_m
+        self.joints = True
+        self.path: Path | None = None
+        self.prob: GridProblem | None = None
+        self.t0 = t0  #: start time of the window
+        self.pieces = 0
+        self.largest_piece = 1
+        self.forced = 0  #: commits forced by the window's size
+        self.pending: _Segment | None = None
+
+    @property
+    def x_start(self) -> float:
+        """Speed (x = udot^2) at the window's start: where the held segment ends."""
+        return float(self.pending.ps.law.x[-1]) if self.pending is not None else 0.0
+
+    def push(self, stretch: Stretch) -> list[PlannedStretch]:
+        """Add the next piece of the run; returns the segments settled, in order (after the last
+        piece: all that is left)."""
+        last = not stretch.more
+        piece = stretch.path.shifted(self.path.u_end if self.path is not None else 0.0)
+        grid = make_grid(piece, max_intervals=self.max_grid_intervals)
+        try:
+            new = build_problem(piece, grid, self.kin if self.joints else None, self.lim, PLAN_MARGIN,
+                                engine=self.engine)
+        except UnreachableError:  # out of the legs' reach: infeasible, planned on Cartesian limits
+            self.joints = False
+            new = build_problem(piece, grid, None, self.lim, PLAN_MARGIN, engine=self.engine)
+        n_old = 0 if self.prob is None else self.prob.du.size
+        prob = new if self.prob is None else concat_problems(self.prob, new)
+        path = piece if self.path is None else Path.concat(self.path, piece)
+        self.pieces += 1
+        self.largest_piece = max(self.largest_piece, len(piece))
+        x, same = self._passes(prob, last)
+        finer = refine_problem(prob, x, path, self.kin if self.joints else None, self.lim, PLAN_MARGIN,
+                               first_interval=n_old, engine=self.engine)
+        if finer is not None:
+            prob = finer
+            x, same = self._passes(prob, last)
+        nodes = np.searchsorted(prob.u, path.u0)  # primitive boundaries are grid nodes
+        if last:
+            c = len(path)
+        else:
+            ok = np.flatnonzero(nodes[1:-1] < same) + 1
+            c = int(ok[-1]) if ok.size else 0
+            if self.pieces >= MAX_WINDOW_PIECES or len(path) > MAX_WINDOW_PIECES * self.largest_piece:
+                self.forced += c < len(path) // 2
+                c = max(c, len(path) // 2, 1)  # forced: the window must not grow further
+            if c == 0:
+                self.path, self.prob = path, prob
+                return []
+        self.pieces = 0
+        return self._commit(path, prob, x, c, int(nodes[c]), last)
+
+    def _passes(self, prob: GridProblem, last: bool, x_start: float | None = None, scale=None):
+        x_start = self.x_start if x_start is None else x_start
+        if last:
+            x = topp(prob, x_start, 0.0, scale=scale, engine=self.engine)
+            return x, x.size
+        return topp(prob, x_start, scale=scale, engine=self.engine, window=True)
+
+    def _check(self, ps: PlannedStretch, t0: float) -> SampleCheck:
+        try:  # (a segment is held while the next is planned: two keep theirs, so each half as many)
+            return check_samples(ps, t0, self.rate, self.kin, self.lim, self.joints, keep_max=KEEP_SAMPLES // 2)
+        except UnreachableError:  # samples out of the legs' reach: infeasible, checked on the rest
+            self.joints = False
+            return check_samples(ps, t0, self.rate, self.kin, self.lim, False)
+
+    def _commit(self, path: Path, prob: GridProblem, x: np.ndarray, c: int, jc: int,
+                last: bool) -> list[PlannedStretch]:
+        """Settle the window's law x up to node jc (primitive c); returns the segments released."""
+        seg = Stretch(StretchKind.RUN, path.take(0, c), self.tool_length_m, more=not last)
+        scale = np.ones(prob.du.size)
+        rounds = 0
+        while True:
+            law = GridLaw(prob.u[:jc + 1], x[:jc + 1])
+            guard_duration(seg, law.duration)
+            ps = PlannedStretch(seg, law, law.duration, repairs=rounds)
+            chk = self._check(ps, self.t0)
+            if chk.bad_t.size == 0 or rounds >= REPAIR_ROUNDS + UNIFORM_ROUNDS:
+                break
+            scale[:jc] *= _tightening(law, prob.u[:jc + 1], chk, rounds)
+            rounds += 1
+            x = self._passes(prob, last, scale=scale)[0]
+            if x[0] < self.x_start * (1.0 - 1e-12):
+                # the repair needs a lower speed at the join: end the held segment there
+                k0 = float(self._passes(prob, last, x_start=math.inf, scale=scale)[0][0])
+                self._end_pending_below(k0)
+                x = self._passes(prob, last, scale=scale)[0]
+        ps.samples = chk.samples
+        released = [] if self.pending is None else [self.pending.ps]
+        self.pending = _Segment(seg, slice_problem(prob, 0, jc), scale[:jc].copy(), self.x_start, self.t0, ps)
+        self.t0 += ps.duration
+        if last:
+            released.append(ps)
+            self.pending = None
+            self.path = self.prob = None
+        else:
+            self.path = path.take(c, len(path))
+            self.prob = slice_problem(prob, jc)
+        return released
+
+    def _end_pending_below(self, x_end: float) -> None:
+        """Plan the held segment again to end at x_end or below (its start speed fixed), checked
+        and repaired; the window then starts where it now ends."""
+        seg = self.pending
+        if seg is None:
+            raise PlanningError("the planner could not slow this run enough at its start",
+                                line=int(self.path.line[0]) if self.path is not None else None)
+        rounds = 0
+        while True:
+            x = topp(seg.prob, seg.x_start, x_end, scale=seg.scale, engine=self.engine)
+            if x[0] < seg.x_start * (1.0 - 1e-12):
+                raise PlanningError("the planner could not slow this run enough where one planning window joins "
+                                    "the next", line=int(seg.stretch.path.line[-1]))
+            law = GridLaw(seg.prob.u, x)
+            guard_duration(seg.stretch, law.duration)
+            ps = PlannedStretch(seg.stretch, law, law.duration, repairs=seg.ps.repairs + rounds)
+            chk = self._check(ps, seg.t0)
+            if chk.bad_t.size == 0 or rounds >= REPAIR_ROUNDS + UNIFORM_ROUNDS:
+                break
+            seg.scale = seg.scale * _tightening(law, seg.prob.u, chk, rounds)
+            rounds += 1
+        ps.samples = chk.samples
+        seg.ps = ps
+        self.t0 = seg.t0 + ps.duration
+
+
+def _tightening(law: GridLaw, u: np.ndarray, chk: SampleCheck, rounds: int) -> np.ndarray:
+    """Factors on a segment's intervals: the local repair for REPAIR_ROUNDS rounds, then the whole
+    segment tightened by its worst excess (what a part of a run has instead of time scaling)."""
+    if rounds < REPAIR_ROUNDS:
+        return repair_factors(law, u, chk)
+    return np.full(u.size - 1, 0.999 / float(chk.bad_worst.max()))
+
+
+class WholeRunPlanner:
+    """The pieces of a long run joined and planned whole: the paper's planner, whose time scaling
+    needs the worst sample of the whole run before any of it is written (so its memory grows with
+    the run, where the optimal planner's does not). The same interface as :class:`RunPlanner`."""
+
+    def __init__(self, *, lim: Limits, rate_hz: float, leg_length_m: float, tool_length_m: float, t0: float,
+                 engine: str = "auto", max_grid_intervals: int = MAX_GRID_INTERVALS):
+        self.plan_args = dict(planner="paper", lim=lim, rate_hz=rate_hz, t0=t0, leg_length_m=leg_length_m,
+                              engine=engine, max_grid_intervals=max_grid_intervals)
+        self.tool_length_m = tool_length_m
+        self.pieces: list[Stretch] = []
+
+    def push(self, stretch: Stretch) -> list[PlannedStretch]:
+        """Add the next piece of the run; after the last, returns the run planned whole."""
+        self.pieces.append(stretch)
+        if stretch.more:
+            return []
+        whole = Stretch(StretchKind.RUN, join_paths(self.pieces)[0], self.tool_length_m)
+        return [plan_within_reach(whole, **self.plan_args)]

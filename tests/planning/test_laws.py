@@ -1,0 +1,55 @@
+"""Time laws and their samples."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from orthoglide_cam.planning import GridLaw, PlannedStretch, QuinticLaw, sample_index
+from orthoglide_cam.planning.laws import sample_times
+
+
+def test_quintic_law_peaks_and_ends():
+    law = QuinticLaw(length=0.3, tf=0.5)
+    t = np.linspace(0, 0.5, 20001)
+    u, ud, udd = law.sample(t)
+    assert u[0] == 0 and u[-1] == pytest.approx(0.3) and ud[0] == 0 and ud[-1] == pytest.approx(0, abs=1e-12)
+    assert ud.max() == pytest.approx(15 / 8 * 0.3 / 0.5, rel=1e-6)
+    assert np.abs(udd).max() == pytest.approx(10 / math.sqrt(3) * 0.3 / 0.5**2, rel=1e-4)
+    np.testing.assert_allclose(np.gradient(u, t), ud, atol=1e-6)
+
+
+def test_grid_law_sampling_is_consistent():
+    u = np.linspace(0, 1, 11)
+    x = np.array([0, 1, 2, 3, 3, 3, 3, 2, 1, 0.5, 0.0])
+    law = GridLaw(u, x)
+    t = np.linspace(0, law.duration, 5001)
+    uu, ud, udd = law.sample(t)
+    assert uu[0] == 0 and uu[-1] == 1 and ud[-1] == 0
+    np.testing.assert_allclose(ud[1:-1] ** 2, np.interp(uu[1:-1], u, x), rtol=1e-9, atol=1e-9)
+    scaled = law.scaled(2.0)
+    u2, ud2, udd2 = scaled.sample(2 * t)
+    np.testing.assert_allclose(u2, uu, atol=1e-12)
+    np.testing.assert_allclose(ud2, ud / 2, atol=1e-12)
+    np.testing.assert_allclose(udd2, udd / 4, atol=1e-12)
+
+
+def test_planned_stretch_type():
+    ps = PlannedStretch(stretch=None, law=QuinticLaw(1.0, 1.0), duration=1.0)
+    assert ps.gamma == 1.0 and ps.repairs == 0
+
+
+def test_samples_fall_on_the_controller_clock():
+    """A stretch's samples are the controller's ticks in [t0, t0 + duration): consecutive
+    stretches share none and miss none, also where a boundary falls on a tick to round-off."""
+    rate = 1500.0
+    assert sample_index(2.0, rate) == 3000 and sample_index(2.0 - 1e-13, rate) == 3000
+    assert sample_index(2.0 + 1e-6, rate) == 3001
+    t0, cuts = 0.0, [0.1, 1 / 3, 2 / rate, 0.25]
+    ticks = []
+    for d in cuts:
+        ticks.append(np.round((sample_times(t0, d, rate) + t0) * rate).astype(int))
+        t0 += d
+    assert np.array_equal(np.concatenate(ticks), np.arange(sample_index(t0, rate)))

@@ -1,9 +1,9 @@
-"""The io package: its public names, and that it imports neither matplotlib nor click."""
+"""The io package: its public names, and what it imports (neither matplotlib nor click)."""
 
 from __future__ import annotations
 
-import subprocess
-import sys
+import ast
+from pathlib import Path
 
 import orthoglide_cam.io as io_package
 
@@ -18,7 +18,16 @@ def test_public_names():
 
 
 def test_io_imports_neither_matplotlib_nor_click():
-    code = ("import sys, numpy as np, orthoglide_cam.io as o; o.format_csv_rows(np.zeros((2, 32)));"
-            "print(any(m.split('.')[0] in ('matplotlib', 'click') for m in sys.modules))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "False"
+    """Its modules import numpy, scipy, the standard library, each other and the table contract
+    (table, errors), nothing else of the package: so never matplotlib or click."""
+    outside, relative = set(), set()
+    for path in Path(io_package.__file__).parent.glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Import):
+                outside |= {a.name.split(".")[0] for a in node.names}
+            elif isinstance(node, ast.ImportFrom) and node.level == 0:
+                outside.add(node.module.split(".")[0])
+            elif isinstance(node, ast.ImportFrom) and node.level == 2:
+                relative.add(node.module)
+    assert not outside & {"matplotlib", "click", "mpl_toolkits", "orthoglide_cam"}
+    assert relative == {"table", "errors"}

@@ -7,24 +7,30 @@ import pytest
 
 from orthoglide_cam.path import Path, StretchKind
 
-MIXED = "\n".join([
-    "G21 G90 G94 G64 P0.02",
-    "G04 P0.2",  # a dwell before the first move
-    "G00 X-50 Y-50 Z-150 A0 B0",
-    "G01 F3000",
-    *[f"G01 X{-50 + 2 * i:.3f} Y{-50 + (i % 3):.3f} Z-150 A{i % 5:.1f} B0" for i in range(1, 12)],
-    "G01 X-28 Y-49",
-    "G01 X-28 Y-49",  # zero length: dropped
-    "G02 X-18 Y-49 I5 J0",  # a reversal (the arc starts back up): the run splits here
-    "G01 X-30 Y-49",
-    "G04 P0.1",
-    *[f"G01 X{-30 - 1.5 * i:.3f} Y{-49 + (i % 4):.3f}" for i in range(1, 8)],
-    "G61",
-    "G01 X-30 Y-30",
-    "G64",
-    "G00 X-40 Y-40 Z-140",
-    "M30",
-]) + "\n"
+#: Every kind of boundary: a dwell first, runs, a zero-length move, an arc starting with a
+#: reversal, a dwell inside the program, an exact stop, a rapid.
+MIXED = """G21 G90 G94 G64 P0.02
+G04 P0.2
+G00 X-60 Y-40 Z-150 A0 B0
+G01 F3000 X-56 Y-41 A1
+X-52 Y-39 A2
+X-48 Y-41 A3
+X-44 Y-39 A4
+X-40 Y-41 A5
+X-36 Y-38
+X-36 Y-40
+X-36 Y-40
+G02 X-26 Y-40 I5 J0
+G01 X-38 Y-40
+G04 P0.1
+G01 X-40 Y-38
+X-42 Y-41 B2
+X-44 Y-38 B4
+X-46 Y-41 B2
+G61 G01 X-46 Y-30
+G64 G00 X-40 Y-40 Z-140
+M30
+"""
 
 
 def _kinds(stretches):
@@ -38,28 +44,33 @@ def test_stretches_of_a_program(build):
     # dwell, the run after it, the exact stop, the rapid, the return home
     assert _kinds(stretches) == [(D, False), (R, True), (RUN, False), (RUN, False), (D, False), (RUN, False),
                                  (R, False), (R, True), (R, True)]
-    assert [s.first_line for s in stretches] == [2, 0, 5, 18, 20, 21, 29, 31, 0]
+    assert [s.first_line for s in stretches] == [2, 0, 4, 12, 14, 15, 19, 20, 0]
     assert not any(s.more for s in stretches)
+
+
+def _runs(stretches):
+    """(kind, path) of each stretch, the pieces of a long run laid end to end in one path."""
+    out, pieces = [], []
+    for s in stretches:
+        pieces.append(s.path)
+        if not s.more:
+            shifted = []
+            for p in pieces if pieces[0] is not None else []:
+                shifted.append(p.shifted(shifted[-1].u_end if shifted else 0.0))
+            out.append((s.kind, Path.concat(*shifted) if shifted else None))
+            pieces = []
+    return out
 
 
 @pytest.mark.parametrize("window", [1, 2, 5])
 def test_windowed_geometry_is_the_whole_geometry(build, window):
-    whole = build(MIXED)[1]
+    """A corner blend depends only on its two moves: built a few rows at a time, each run's pieces
+    laid end to end are the run built whole."""
     pieces = build(MIXED, window_rows=window)[1]
     assert any(s.more for s in pieces)
-    joined, open_path = [], None
-    for s in pieces:  # the pieces of each run laid end to end, as the planner sees them
-        if s.more or open_path is not None:
-            p = s.path.shifted(open_path.u_end if open_path is not None else 0.0)
-            open_path = p if open_path is None else Path.concat(open_path, p)
-            if not s.more:
-                joined.append((s.kind, open_path))
-                open_path = None
-            continue
-        joined.append((s.kind, s.path))
-    assert [k for k, _ in joined] == [s.kind for s in whole]
-    for (_, b), s in zip(joined, whole):
-        a = s.path
+    whole, windowed = _runs(build(MIXED)[1]), _runs(pieces)
+    assert [k for k, _ in windowed] == [k for k, _ in whole]
+    for (_, a), (_, b) in zip(whole, windowed):
         if a is None:
             assert b is None
             continue

@@ -71,11 +71,9 @@ def test_windowed_geometry_is_the_whole_geometry(build, window):
     whole, windowed = _runs(build(MIXED)[1]), _runs(pieces)
     assert [k for k, _ in windowed] == [k for k, _ in whole]
     for (_, a), (_, b) in zip(whole, windowed):
-        if a is None:
-            assert b is None
-            continue
-        assert np.array_equal(a.kind, b.kind) and np.array_equal(a.line, b.line)
-        np.testing.assert_allclose(a.u0, b.u0, rtol=0, atol=1e-12)
-        u = 0.5 * (a.u0[:-1] + a.u0[1:])
-        for da, db in zip(a.evaluate(u, np.arange(len(a))), b.evaluate(u, np.arange(len(b)))):
-            np.testing.assert_allclose(da, db, rtol=0, atol=1e-9)
+        assert (a is None) == (b is None)
+        if a is not None:  # the same primitives, to round-off (the pieces' u is summed piece by piece)
+            assert a.kind.tolist() == b.kind.tolist() and a.line.tolist() == b.line.tolist()
+            mid = 0.5 * (a.u0[:-1] + a.u0[1:])
+            np.testing.assert_allclose(b.u0 - a.u0, 0.0, rtol=0, atol=1e-12)
+            np.testing.assert_allclose(np.hstack(b.evaluate(mid)), np.hstack(a.evaluate(mid)), rtol=0, atol=1e-9)

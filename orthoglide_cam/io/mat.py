@@ -16,7 +16,6 @@ import re
 from typing import Any, BinaryIO
 
 import numpy as np
-import scipy.io
 
 from ..table import COLUMNS
 from .spool import ColumnSpool
@@ -81,6 +80,8 @@ def _mat_value(v: Any) -> Any:
 def _mat_struct_elements(summary: dict) -> bytes:
     """The summary as a MATLAB struct ``summary`` plus its JSON text ``summary_json`` (exact)."""
     bio = io.BytesIO()
+    import scipy.io  # (imported when a mat file is first written or read: it takes 0.4 s)
+
     scipy.io.savemat(bio, {"summary": _mat_value(plain(summary)), "summary_json": summary_to_json(summary)},
                      format="5", long_field_names=True, do_compression=False, oned_as="column")
     return bio.getvalue()[128:]  # its elements, without its (timestamped) header

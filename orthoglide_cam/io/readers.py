@@ -20,7 +20,6 @@ import zipfile
 from pathlib import Path
 
 import numpy as np
-import scipy.io
 
 from ..errors import InputError
 from ..table import COLUMNS, LINE_COLUMN, N_COLUMNS, Table
@@ -107,6 +106,8 @@ def _read_npz(path: Path) -> Table:
 
 def _loadmat(path: Path, names: list[str]) -> dict:
     try:
+        import scipy.io  # (imported when a mat file is first written or read: it takes 0.4 s)
+
         return scipy.io.loadmat(path, variable_names=names)
     except (OSError, ValueError, TypeError, NotImplementedError) as e:
         raise InputError(f"not a readable MAT table ({e})", file=str(path)) from None

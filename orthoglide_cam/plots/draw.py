@@ -17,11 +17,12 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Mapping, Union
+from typing import TYPE_CHECKING, Mapping, Union
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 from ..limits import Limits
 from ..machine import JOINT_NAMES, default_machine, machine_from_dict
@@ -54,8 +55,13 @@ def machine_limits(summary: Mapping | None) -> Limits:
     return Limits.from_machine(machine)
 
 
-def new_figure(size: tuple[float, float] = FIG_SIZE_IN) -> Figure:
+def new_figure(size: tuple[float, float] = FIG_SIZE_IN) -> "Figure":
     """An empty figure on its own Agg canvas (constrained layout)."""
+    # matplotlib is imported when a figure is first drawn: importing it takes most of a second,
+    # which every command would pay otherwise
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
     fig = Figure(figsize=size, layout="constrained")
     FigureCanvasAgg(fig)
     return fig

@@ -10,10 +10,6 @@ import math
 from typing import Mapping
 
 import numpy as np
-from matplotlib import colormaps
-from matplotlib.collections import LineCollection
-from matplotlib.colors import ListedColormap, Normalize
-from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
 from .draw import TableLike, column, figure_title, new_figure
 
@@ -52,6 +48,11 @@ def figure_path(table: TableLike, summary: Mapping | None = None):
     idx = _path_indices(P, MAX_PATH_POINTS)
     Pd, sd = P[idx], speed[idx]
     fig = new_figure()
+    from matplotlib import colormaps  # (imported when first drawn: see draw.new_figure)
+    from matplotlib.collections import LineCollection
+    from matplotlib.colors import ListedColormap, Normalize
+    from mpl_toolkits.mplot3d.art3d import Line3DCollection
+
     gs = fig.add_gridspec(1, 2, width_ratios=[1.25, 1.0])
     ax3 = fig.add_subplot(gs[0, 0], projection="3d")
     ax2 = fig.add_subplot(gs[0, 1])

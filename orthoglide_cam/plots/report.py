@@ -11,11 +11,12 @@ from __future__ import annotations
 import os
 import textwrap
 from pathlib import Path
-from typing import Callable, Mapping
+from typing import TYPE_CHECKING, Callable, Mapping
 
 import numpy as np
-from matplotlib.backends.backend_pdf import PdfPages
-from matplotlib.figure import Figure
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 from ..io import atomic_path, read_summary, read_table
 from ..machine import JOINT_NAMES
@@ -26,7 +27,7 @@ from .path_figure import figure_path
 __all__ = ["figure_summary", "write_plots", "plot_table", "FIGURES", "FIGURE_BUILDERS"]
 
 #: The figures by name, in the order of files and report pages: each draws a table and a summary.
-FIGURE_BUILDERS: Mapping[str, Callable[[TableLike, Mapping | None], Figure]] = {
+FIGURE_BUILDERS: Mapping[str, Callable[[TableLike, Mapping | None], "Figure"]] = {
     "tip": figure_tip, "joints": figure_joints, "limits": figure_limits, "path": figure_path,
 }  # fmt: skip
 #: The names of the figures, in the order of files and report pages.
@@ -162,6 +163,8 @@ def write_plots(table: TableLike, summary: Mapping | None, out_dir: str | os.Pat
                 fig.savefig(tmp, format="png", dpi=PNG_DPI, metadata={"Software": None})
             written.append(path)
         return written
+    from matplotlib.backends.backend_pdf import PdfPages  # (imported when first drawn: see draw.new_figure)
+
     path = out_dir / f"{stem}.report.pdf"
     with atomic_path(path) as tmp:
         with PdfPages(tmp, metadata={"Creator": "orthoglide-cam", "Producer": None, "CreationDate": None}) as pdf:

@@ -1,6 +1,6 @@
 """G-code lexing: a vectorized lexer for whole chunks and an exact lexer for single lines.
 
-The reader (:mod:`orthoglide_cam.gcode`) cuts a program into chunks of whole lines. Each chunk goes
+The reader (:mod:`.reader`) cuts a program into chunks of whole lines. Each chunk goes
 through :func:`lex_chunk`, which works on the bytes of the chunk with numpy only (no Python loop
 over lines or words) and fills a *line table*: one row per source line, one column per word that
 the fast interpreter understands (:data:`COLUMNS`). Every line that it cannot vouch for -- a
@@ -25,7 +25,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .errors import GCodeError
+from ..errors import GCodeError
+from .codes import gcode10
 
 # ---------------------------------------------------------------------------------------------
 # The line table
@@ -335,6 +336,30 @@ def lex_line(text: str, *, file: str, line: int) -> tuple[str, list[Word]]:
             raise fail(_bad_char_message(text, tok.start("bad")), tok.start("bad"))
         # blanks and comments separate words and are otherwise ignored
     return LINE_WORDS, words
+
+
+_TABLE_COL = {c: i for i, c in enumerate(FAST_LETTERS)}
+
+
+def table_words(words: list[Word], i: int, cells: list) -> bool:
+    """Queue (column, line, value) cells for the words of an exactly lexed line i when the fast
+    path can take them (the rules of lex_chunk); return False (nothing queued) otherwise."""
+    cols: dict[int, float] = {}
+    for k, w in enumerate(words):
+        if w.letter == "G":
+            code = gcode10(w.value)
+            col = FAST_G.get(code) if code is not None else None
+            value = float(code) if code is not None else 0.0
+        else:
+            col = _TABLE_COL.get(w.letter)
+            value = w.value
+            if w.letter == "N" and k:
+                return False
+        if col is None or col in cols:
+            return False
+        cols[col] = value
+    cells.extend((col, i, value) for col, value in cols.items())
+    return True
 
 
 def _shown(text: str) -> str:

@@ -12,10 +12,11 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as hs
 
-import orthoglide_cam.gcode as gcode
-from orthoglide_cam import gcode_interp as gi
+import orthoglide_cam
 from orthoglide_cam.errors import GCodeError
-from orthoglide_cam.gcode import MoveKind, Program, arc_sweep_rad, program_stats, read_program, rotary_only_moves
+from orthoglide_cam.gcode import (HOME_POSE, PLANE_AXES, MoveKind, Program, arc_sweep_rad, program_stats,
+                                  read_program, rotary_only_moves)
+from orthoglide_cam.gcode.lexer import NCOL, lex_chunk, lex_line, table_words
 
 ZERO = (0.0, 0.0, 0.0, 0.0, 0.0)
 DEG = math.pi / 180
@@ -41,10 +42,7 @@ def where(text: str, **kw) -> tuple[int, int]:
 
 def exact(text: str, **kw) -> Program:
     """The same program read with every line through the exact interpreter."""
-    kw.setdefault("start_pose", ZERO)
-    kw.setdefault("origin_m", (0, 0, 0))
-    kw.setdefault("tool_table_m", None)
-    return gcode._read(text, name="t.ngc", exact_only=True, **kw)
+    return read(text, fast=False, **kw)
 
 
 def assert_same(a: Program, b: Program) -> None:
@@ -57,8 +55,10 @@ def assert_same(a: Program, b: Program) -> None:
 
 # --- interface --------------------------------------------------------------------------------
 
-def test_move_kind_values_match_interpreter():
-    assert [int(k) for k in MoveKind] == [gi.RAPID, gi.LINE, gi.ARC_CW, gi.ARC_CCW, gi.DWELL] == [0, 1, 2, 3, 4]
+def test_move_kind_values_are_motion_codes():
+    assert [int(k) for k in MoveKind] == [0, 1, 2, 3, 4]
+    assert [MoveKind(g // 10) for g in (0, 10, 20, 30)] == [MoveKind.RAPID, MoveKind.LINE, MoveKind.ARC_CW,
+                                                         MoveKind.ARC_CCW]
 
 
 def test_program_columns_shapes_dtypes():
@@ -132,7 +132,7 @@ def test_cr_only_line_ends_are_line_ends(tmp_path):
     text = "G21 G90\rG0 X1 Y2\rG1 X3 F100\r\rM30\r"
     f = tmp_path / "mac.ngc"
     f.write_bytes(text.encode())
-    for p in (read(text), gcode.read_program(f)):
+    for p in (read(text), read_program(f)):
         assert p.line.tolist() == [2, 3]
         np.testing.assert_allclose(p.end[:, :2], [[0.001, 0.002], [0.003, 0.002]])
     assert read("G0 X1\r2\n").end[0, 0] == pytest.approx(0.012)
@@ -436,7 +436,7 @@ def test_error_after_many_fast_lines_names_exact_line():
     assert (e.line, e.column) == (5001, 12)
 
 
-def test_chunk_boundaries_do_not_matter(monkeypatch):
+def test_chunk_boundaries_do_not_matter():
     rng = np.random.default_rng(3)
     lines = ["G21 G90 G64 P0.01", "G0 X0 Y0 Z0", "F1500"]
     for i in range(3000):
@@ -450,10 +450,8 @@ def test_chunk_boundaries_do_not_matter(monkeypatch):
     text = "\n".join(lines) + "\nM30\n"
     ref = read(text)
     for size in (64, 1000, 4096):
-        monkeypatch.setattr(gcode, "CHUNK_BYTES", size)
-        assert_same(read(text), ref)
-    monkeypatch.setattr(gcode, "CHUNK_BYTES", 200)
-    e = error(text.replace("M30", "G1 X1 C1"))
+        assert_same(read(text, chunk_bytes=size), ref)
+    e = error(text.replace("M30", "G1 X1 C1"), chunk_bytes=200)
     assert e.line == text.count("\n")
 
 
@@ -501,19 +499,15 @@ def _blocks(draw):
        hs.sampled_from(["\n", "\r\n", " \n"]))
 def test_fast_path_matches_exact_interpreter(blocks, chunk, eol):
     text = eol.join(["G0 X0 Y0 Z0 F1000"] + "\n".join(blocks).split("\n")) + eol
-    old = gcode.CHUNK_BYTES
-    gcode.CHUNK_BYTES = chunk
+    kw = dict(tool_table_m={1: 0.08}, chunk_bytes=chunk)
     try:
-        try:
-            fast = read(text, tool_table_m={1: 0.08})
-        except GCodeError as e:
-            with pytest.raises(GCodeError) as info:
-                exact(text, tool_table_m={1: 0.08})
-            assert str(info.value) == str(e)
-            return
-        assert_same(fast, exact(text, tool_table_m={1: 0.08}))
-    finally:
-        gcode.CHUNK_BYTES = old
+        fast = read(text, **kw)
+    except GCodeError as e:
+        with pytest.raises(GCodeError) as info:
+            exact(text, **kw)
+        assert str(info.value) == str(e)
+        return
+    assert_same(fast, exact(text, **kw))
 
 
 # --- stats ------------------------------------------------------------------------------------
@@ -536,8 +530,9 @@ def test_program_stats_values_and_json():
 
 # --- the shipped samples ------------------------------------------------------------------------
 
-SAMPLES = Path(gcode.__file__).parent / "samples"
-MACHINE = tomllib.loads((Path(gcode.__file__).parent / "data" / "orthoglide5.toml").read_text())
+PACKAGE = Path(orthoglide_cam.__file__).parent
+SAMPLES = PACKAGE / "samples"
+MACHINE = tomllib.loads((PACKAGE / "data" / "orthoglide5.toml").read_text())
 MARGIN_M = 0.020
 
 
@@ -551,7 +546,7 @@ def _poses_along(p: Program, per_arc: int = 90) -> np.ndarray:
     sweep = arc_sweep_rad(p)
     s = p.starts
     for i in np.flatnonzero(~np.isnan(sweep)):
-        a, b, nrm = gi.PLANE_AXES[int(p.plane[i])]
+        a, b, nrm = PLANE_AXES[int(p.plane[i])]
         c = p.centre[i]
         t = np.linspace(0, 1, per_arc)
         a0 = math.atan2(s[i, b] - c[b], s[i, a] - c[a])
@@ -596,7 +591,7 @@ def test_sample_paper_circle():
     assert arc_sweep_rad(p)[1] == pytest.approx(2 * math.pi)
     np.testing.assert_allclose(p.starts[1, 3:], [20 * DEG, 0])
     np.testing.assert_allclose(p.end[1, 3:], [0, 20 * DEG])
-    np.testing.assert_allclose(p.end[2], gcode.HOME_POSE)
+    np.testing.assert_allclose(p.end[2], HOME_POSE)
 
 
 def test_sample_finishing_5axis():
@@ -643,8 +638,6 @@ _alphabet = hs.sampled_from(list("GXYZABFIJKRPNMCgxyz0123456789.-+ \t()%;/#") + 
 def test_lex_chunk_agrees_with_lex_line(lines):
     """Every line lex_chunk takes (not slow) must lex exactly the same with lex_line, and every
     line lex_line refuses must be slow."""
-    from orthoglide_cam.gcode_lex import NCOL, lex_chunk, lex_line
-
     ct = lex_chunk(("\n".join(lines) + "\n").encode())
     assert ct.nlines == len(lines)
     for i, ln in enumerate(lines):
@@ -657,7 +650,7 @@ def test_lex_chunk_agrees_with_lex_line(lines):
             continue
         assert kind == "words"
         cells: list = []
-        assert gcode._table_words(words, i, cells), ln
+        assert table_words(words, i, cells), ln
         want = np.full(NCOL, np.nan)
         for col, _, value in cells:
             want[col] = value

@@ -8,9 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import orthoglide_cam.gcode as gcode
 from orthoglide_cam.errors import GCodeError
-from orthoglide_cam.gcode import program_stats, read_program
+from orthoglide_cam.gcode import MoveKind, arc_sweep_rad, program_stats, read_program
 
 CORPUS = Path(__file__).resolve().parents[3] / "shared" / "corpus"
 FILES = sorted(CORPUS.glob("*.ngc")) if CORPUS.is_dir() else []
@@ -59,15 +58,14 @@ def test_corpus_file_reads_or_names_its_line(path):
 
 @pytest.mark.parametrize("path", FILES, ids=[f.name for f in FILES])
 def test_corpus_fast_path_matches_exact_interpreter(path):
-    kw = dict(name=None, start_pose=gcode.HOME_POSE, origin_m=(0, 0, 0), tool_table_m=None)
     try:
-        fast = gcode._read(path, exact_only=False, **kw)
+        fast = read_program(path)
     except GCodeError as e:
         with pytest.raises(GCodeError) as info:
-            gcode._read(path, exact_only=True, **kw)
+            read_program(path, fast=False)
         assert str(info.value) == str(e)
         return
-    slow = gcode._read(path, exact_only=True, **kw)
+    slow = read_program(path, fast=False)
     for k in ("kind", "line", "end", "feed_m_s", "centre", "plane", "turns", "tolerance_m"):
         np.testing.assert_array_equal(getattr(fast, k), getattr(slow, k), err_msg=k)
 
@@ -95,7 +93,7 @@ def test_boat_c_words_are_an_error_naming_the_line():
 def test_arcspiral_inch_r_arcs():
     p = read_program(_need("arcspiral.ngc"))
     assert p.units == "inch"
-    assert int((p.kind == gcode.MoveKind.ARC_CW).sum()) == 999
+    assert int((p.kind == MoveKind.ARC_CW).sum()) == 999
     assert np.isnan(p.tolerance_m).all() and not p.exact_stop.any()  # plain G64
     r = np.hypot(*(p.starts[:, :2] - p.centre[:, :2]).T)[p.kind == 2]
     # the R words (1.997999, 1.996, ... 0.002 inch) give the centres' distances, in metres
@@ -107,12 +105,12 @@ def test_tort_all_planes_helical():
     arcs = (p.kind == 2) | (p.kind == 3)
     assert set(p.plane[arcs].tolist()) == {17, 18, 19}
     assert int(arcs.sum()) == 138
-    assert (p.kind == gcode.MoveKind.DWELL).sum() == 1  # its M0
+    assert (p.kind == MoveKind.DWELL).sum() == 1  # its M0
 
 
 def test_3dtest_full_circles():
     p = read_program(_need("3dtest.ngc"))
-    arcs = np.flatnonzero(p.kind == gcode.MoveKind.ARC_CW)
+    arcs = np.flatnonzero(p.kind == MoveKind.ARC_CW)
     assert len(arcs) == 3 and set(p.plane[arcs].tolist()) == {17, 18, 19}
     np.testing.assert_array_equal(p.end[arcs], p.starts[arcs])  # no end point: full circles
-    np.testing.assert_allclose(gcode.arc_sweep_rad(p)[arcs], 2 * np.pi)
+    np.testing.assert_allclose(arc_sweep_rad(p)[arcs], 2 * np.pi)

@@ -24,6 +24,8 @@ from .state import RowSink
 #: enough to amortize numpy's per-call cost (~300 us a chunk), small enough that the chunk's
 #: temporary arrays (~30 bytes per byte of text) stay in cache and are reused by the allocator.
 CHUNK_BYTES = 1 << 18
+#: A file with CRs and no LF in this many first bytes (after a byte order mark) has CR line ends.
+CR_PROBE_BYTES = 65536
 
 
 def read_program(
@@ -114,10 +116,6 @@ def _file_chunks(path: Path, chunk_bytes: int) -> Iterator[bytes]:
                 continue
             yield b"".join(carry) + block[:cut + 1]
             carry = [block[cut + 1:]]
-
-
-#: A file with CRs and no LF in this many first bytes (after a byte order mark) has CR line ends.
-CR_PROBE_BYTES = 65536
 
 
 def _cr_only(head: bytes) -> bool:

@@ -5,11 +5,8 @@
 function, :func:`orthoglide_cam.cli.convert_program`), each into its own folder under OUTDIR
 (:func:`output_folders`), on a local process pool or a Dask cluster, and writes
 ``batch_summary.csv`` and ``batch_summary.json``. A program that fails never stops the others:
-its failure is a :class:`Status` in the :class:`BatchResult`, never an exception.
-:data:`batch_command` is the click command (``docs/batch.md``).
-
-The command line sits on top of this module; ``cli`` imports it at module level, so this module
-imports ``cli`` (and click's option sets defined there) only inside functions.
+its failure is a :class:`Status` in the :class:`BatchResult`, never an exception. It prints
+nothing: the command line (``orthoglide_cam.cli``) shows the result (``docs/batch.md``).
 
 >>> from pathlib import Path
 >>> folders = output_folders([Path("lib/a/x.ngc"), Path("lib/b/x.ngc"), Path("lib/b/x.nc")], Path("out"))
@@ -21,30 +18,28 @@ imports ``cli`` (and click's option sets defined there) only inside functions.
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import glob
 import io
 import json
 import multiprocessing
 import os
-import sys
-import threading
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
 from enum import Enum
 from pathlib import Path
 
-import click
-
+from .api import convert_files
 from .errors import ExitCode, InputError, OrthoglideError
-from .machine import JOINT_NAMES, Machine
+from .io import atomic_write_text
+from .machine import Machine
+from .run import Settings, Summary
 
 __all__ = [
     "PROGRAM_SUFFIXES", "SUMMARY_CSV", "SUMMARY_JSON", "SUMMARY_COLUMNS", "Status", "ProgramResult",
     "BatchResult", "BatchError", "collect_programs", "output_folders", "run_batch", "exit_code_of",
-    "format_table", "default_jobs", "batch_command",
+    "default_jobs", "DASK_CONNECT_TIMEOUT_S",
 ]
 
 #: File name endings searched for in folders (compared without regard to case).
@@ -57,10 +52,6 @@ SUMMARY_COLUMNS = ("program", "status", "cycle_time_s", "peak_ratio", "peak_of",
                    "message", "outdir")
 #: Characters that make an input a glob pattern rather than a file or folder name.
 _GLOB_CHARS = frozenset("*?[")
-#: Exit code after Ctrl-C (128 + SIGINT, as shells report it).
-EXIT_INTERRUPTED = 130
-#: Width of the program column of the terminal table, at most (longer names are cut on the left).
-_TABLE_PROGRAM_WIDTH = 48
 
 
 class Status(str, Enum):
@@ -225,7 +216,7 @@ class _Job:
     outdir: str  #: the program's output folder (relative to ``cwd``)
     rel_outdir: str  #: the same, relative to the batch's OUTDIR, for the summary
     machine: Machine
-    settings: object
+    settings: Settings
     origin_m: tuple[float, float, float]
     fmt: str
     plots: str
@@ -243,80 +234,23 @@ class _Job:
         return os.path.join(self.cwd, self.program), os.path.join(self.cwd, self.outdir)
 
 
-class _Discard(io.TextIOBase):
-    """A text stream that drops what it is given."""
-
-    def write(self, s: str) -> int:
-        return len(s)
-
-
-_silence_lock = threading.Lock()
-_silence_depth = 0
-_silence_saved: tuple = ()
-
-
-@contextlib.contextmanager
-def _silenced():
-    """Drop stdout and stderr while converting: the summary tells the first problem of each.
-
-    ``convert_program`` prints an infeasible program's violations even when quiet. Counted, so
-    that threads of one process (a Dask worker) that overlap restore the real streams last.
-    """
-    global _silence_depth, _silence_saved
-    with _silence_lock:
-        if _silence_depth == 0:
-            _silence_saved = (sys.stdout, sys.stderr)
-            sys.stdout = sys.stderr = _Discard()
-        _silence_depth += 1
-    try:
-        yield
-    finally:
-        with _silence_lock:
-            _silence_depth -= 1
-            if _silence_depth == 0:
-                sys.stdout, sys.stderr = _silence_saved
-
-
 def _one_line(text: str) -> str:
     return " ".join(str(text).split())
 
 
-def _first_violation(summary: dict) -> tuple[int | None, str]:
-    v = summary.get("violations") or []
-    if not v:
-        return None, f"{summary.get('violating_samples', 0)} violating sample(s)"
-    rec = v[0]
-    if rec["quantity"] == "reach":
-        return int(rec["line"]), "out of reach of the legs"
-    unit = f" {rec['unit']}" if rec.get("unit") else ""
-    when = "programmed pose" if rec.get("time_s") is None else f"t = {rec['time_s']:.4f} s"
-    return int(rec["line"]), (f"{rec['quantity']} {rec['value']:.6g}{unit} beyond its limit "
-                              f"{rec['limit']:.6g}{unit} ({when})")
-
-
-def _peak(summary: dict) -> tuple[float | None, str]:
-    best, of = None, ""
-    for joint in JOINT_NAMES:
-        rec = summary.get("peak_ratio", {}).get(joint)
-        if not rec:
-            continue
-        for q in ("speed", "acceleration"):
-            if best is None or rec[q] > best:
-                best, of = float(rec[q]), f"{joint} {q}"
-    return best, of
-
-
-def _from_summary(job: _Job, code: int, summary: dict) -> ProgramResult:
-    peak, of = _peak(summary)
-    line, message = (None, "") if code == ExitCode.OK else _first_violation(summary)
-    fa = summary.get("feed_adherence")
+def _from_summary(job: _Job, summary: Summary) -> ProgramResult:
+    peak, of = summary.peak
+    first = summary.violations[0] if summary.violations else None
+    if summary.feasible:
+        line, message = None, ""
+    elif first is None:
+        line, message = None, f"{summary.violating_samples} violating sample(s)"
+    else:
+        line, message = first.line, first.text()
     return ProgramResult(
-        program=job.program, status=Status.OK if code == ExitCode.OK else Status.INFEASIBLE,
-        outdir=job.rel_outdir,
-        cycle_time_s=None if summary["cycle_time_s"] is None else float(summary["cycle_time_s"]),
-        peak_ratio=peak, peak_of=of,
-        feed_adherence=None if fa is None else float(fa), line=line, message=message,
-        warnings=tuple(str(w) for w in summary.get("warnings", [])),
+        program=job.program, status=Status.OK if summary.feasible else Status.INFEASIBLE, outdir=job.rel_outdir,
+        cycle_time_s=summary.cycle_time_s, peak_ratio=peak, peak_of=of, feed_adherence=summary.feed_adherence,
+        line=line, message=message, warnings=tuple(summary.warnings),
     )
 
 
@@ -325,16 +259,13 @@ def _convert_one(job: _Job) -> ProgramResult:
 
     Module level, so that process pools and Dask can send it by reference.
     """
-    from .cli import convert_program
-
     fail = dict(program=job.program, outdir=job.rel_outdir)
     if _stop_event is not None and _stop_event.is_set():
         return ProgramResult(status=Status.ERROR, message="interrupted", **fail)
     program, outdir = job.paths()
     try:
-        with _silenced():
-            code, summary = convert_program(program, Path(outdir), job.machine, job.settings,
-                                            job.origin_m, job.fmt, job.plots, True)
+        written = convert_files(program, outdir, job.machine, job.settings, origin_m=job.origin_m, format=job.fmt,
+                                plots=job.plots)
     except InputError as e:
         return ProgramResult(status=Status.UNREADABLE, line=e.line, message=_one_line(e), **fail)
     except OSError as e:
@@ -346,7 +277,7 @@ def _convert_one(job: _Job) -> ProgramResult:
                              message=_one_line(f"{name}: {e.strerror or e}"), **fail)
     except Exception as e:  # noqa: BLE001 - a batch reports every failure and goes on
         return ProgramResult(status=Status.ERROR, message=_one_line(f"{type(e).__name__}: {e}"), **fail)
-    return _from_summary(job, code, summary)
+    return _from_summary(job, written.summary)
 
 
 # --- the batch ------------------------------------------------------------------------------
@@ -442,34 +373,22 @@ def _run_dask(jobs: list[_Job], address: str, done: Callable[[int, ProgramResult
         client.close()
 
 
-def _progress_bar(total: int, enabled: bool):
-    """The package's progress bar counting programs on stderr (a terminal only), if it has one."""
-    if not enabled:
-        return None
-    try:
-        from .progress import Progress
-    except ImportError:  # pragma: no cover - the bar is a nicety
-        return None
-    return Progress(total, "batch", enabled=None, unit="programs")
-
-
-def run_batch(programs: Sequence[str | os.PathLike], outdir: str | os.PathLike, machine: Machine, settings,
+def run_batch(programs: Sequence[str | os.PathLike], outdir: str | os.PathLike, machine: Machine, settings: Settings,
               origin: tuple[float, float, float] = (0.0, 0.0, 0.0), fmt: str = "csv", plots: str = "none",
-              jobs: int | None = None, dask_address: str | None = None, progress: bool = True) -> BatchResult:
+              jobs: int | None = None, dask_address: str | None = None,
+              progress: Callable[[ProgramResult], None] | None = None) -> BatchResult:
     """Convert every program as ``convert`` does into its own folder under OUTDIR; summarize.
 
     programs: paths (:func:`collect_programs` makes them); outputs go where
     :func:`output_folders` says. machine, settings, origin [m], fmt and plots are those of
     ``convert``. jobs: worker processes (default :func:`default_jobs`; 1 converts in this
     process); dask_address: a Dask scheduler (``tcp://host:8786``) to run on instead, where
-    ``jobs`` is ignored. progress: a bar counting programs on stderr when it is a terminal.
+    ``jobs`` is ignored. progress: called with each program's result as it ends.
 
     Every program ends with a :class:`Status`; none raises. Writes OUTDIR/batch_summary.csv and
     OUTDIR/batch_summary.json (atomically) and returns the :class:`BatchResult`. Raises
     :class:`BatchError` only if the Dask cluster cannot be used at all.
     """
-    from .output import atomic_write_text
-
     outdir = Path(outdir)
     progs = [Path(p) for p in programs]
     folders = output_folders(progs, outdir)
@@ -481,24 +400,19 @@ def run_batch(programs: Sequence[str | os.PathLike], outdir: str | os.PathLike, 
         for p in progs
     ]
     results: list[ProgramResult | None] = [None] * len(job_list)
-    bar = _progress_bar(len(job_list), progress)
 
     def done(i: int, res: ProgramResult) -> None:
         results[i] = res
-        if bar is not None:
-            bar.update(1)
+        if progress is not None:
+            progress(res)
 
     workers = min(jobs or default_jobs(), max(1, len(job_list)))
-    try:
-        if remote:
-            _run_dask(job_list, dask_address, done)
-        elif workers == 1:
-            _run_inline(job_list, done)
-        else:
-            _run_pool(job_list, workers, done)
-    finally:
-        if bar is not None:
-            bar.close()
+    if remote:
+        _run_dask(job_list, dask_address, done)
+    elif workers == 1:
+        _run_inline(job_list, done)
+    else:
+        _run_pool(job_list, workers, done)
     rows = tuple(r if r is not None else _failed_run(j, RuntimeError("never ran"))
                  for r, j in zip(results, job_list))
     counts = {s.value: sum(r.status is s for r in rows) for s in Status}
@@ -519,123 +433,13 @@ def _summary_csv(rows: Sequence[ProgramResult]) -> str:
     return buf.getvalue()
 
 
-def _summary_json(result: BatchResult, settings, fmt: str, plots: str) -> str:
+def _summary_json(result: BatchResult, settings: Settings, fmt: str, plots: str) -> str:
     doc = {
         "exit_code": int(result.exit_code),
         "counts": result.counts,
         "format": fmt,
         "plots": plots,
-        "settings": asdict(settings) if hasattr(settings, "__dataclass_fields__") else None,
+        "settings": asdict(settings),
         "programs": [dict(r.row(), warnings=list(r.warnings)) for r in result.programs],
     }
     return json.dumps(doc, indent=2, allow_nan=False) + "\n"
-
-
-# --- the terminal table ---------------------------------------------------------------------
-
-
-def _pct(v: float | None) -> str:
-    return "-" if v is None else f"{v * 100:.1f}"
-
-
-def format_table(result: BatchResult) -> str:
-    """The summary as a terminal table, one program a line, then the counts and the exit code."""
-    width = min(_TABLE_PROGRAM_WIDTH, max([len("program")] + [len(r.program) for r in result.programs]))
-
-    def name(s: str) -> str:
-        return s if len(s) <= width else "..." + s[-(width - 3):]
-
-    head = f"{'program':<{width}}  {'status':<10}  {'cycle [s]':>9}  {'peak [%]':>8}  {'feed [%]':>8}  first problem"
-    lines = [head]
-    for r in result.programs:
-        ct = "-" if r.cycle_time_s is None else f"{r.cycle_time_s:.3f}"
-        where = f"line {r.line}: " if r.line is not None and r.status is Status.INFEASIBLE else ""
-        lines.append(f"{name(r.program):<{width}}  {r.status.value:<10}  {ct:>9}  {_pct(r.peak_ratio):>8}  "
-                     f"{_pct(r.feed_adherence):>8}  {where}{r.message}".rstrip())
-    c = result.counts
-    lines.append(f"{len(result.programs)} program(s): " + ", ".join(f"{c.get(s.value, 0)} {s.value}" for s in Status)
-                 + f"; exit code {int(result.exit_code)}; summary in {result.summary_csv} and "
-                 f"{result.summary_json.name}")
-    return "\n".join(lines)
-
-
-# --- the command ----------------------------------------------------------------------------
-
-
-class _BatchCommand(click.Command):
-    """A click command that adds ``cli.planning_options`` the first time its parameters are used.
-
-    ``cli`` imports this module at module level, so the options defined there cannot be applied
-    when this module is imported; they are fetched on first use instead.
-    """
-
-    _planning_added = False
-
-    @property
-    def params(self) -> list:
-        if not self._planning_added:
-            self._planning_added = True
-            from .cli import planning_options
-
-            holder = planning_options(lambda: None)
-            self._params.extend(reversed(holder.__click_params__))
-        return self._params
-
-    @params.setter
-    def params(self, value: list) -> None:
-        self._params = value
-
-
-@click.command("batch", cls=_BatchCommand, short_help="Convert many programs in parallel; one summary table.")
-@click.argument("inputs", nargs=-1, required=True, metavar="PROGRAMS...")
-@click.option("-o", "--outdir", type=click.Path(file_okay=False), required=True,
-              help="Folder for every program's outputs and batch_summary.csv/.json.")
-@click.option("--format", "fmt", type=click.Choice(["csv", "npz", "mat"]), default="csv", show_default=True,
-              help="Table format, as for convert.")
-@click.option("--plots", type=click.Choice(["png", "pdf", "none"]), default="none", show_default=True,
-              help="Plots of each feasible program, as for convert (none by default: they take longer "
-                   "than the conversion).")
-@click.option("-j", "--jobs", type=click.IntRange(min=1), default=None, metavar="N",
-              help="Worker processes; default: the number of cores. 1 converts in this process.")
-@click.option("--dask", "dask_address", default=None, metavar="ADDRESS",
-              help="Run the conversions on a Dask distributed cluster (tcp://host:8786) instead of "
-                   "local processes; needs pip install 'orthoglide-cam[dask]' and OUTDIR and the "
-                   "programs on a filesystem the workers share.")
-def batch_command(inputs, outdir, fmt, plots, jobs, dask_address, planner, rate_hz, speed_scale, tolerance_mm,
-                  origin, no_approach, quiet, machine_file):
-    """Convert every program of PROGRAMS (files, folders, globs) as convert does; one summary.
-
-    Folders are searched recursively for .ngc, .nc, .tap and .gcode files. Each program writes
-    its own STEM.<format> and STEM.summary.json under OUTDIR, mirroring the programs' folders
-    below the one they share (docs/batch.md). A failing program never stops the others. At the
-    end a table is printed and written as OUTDIR/batch_summary.csv and batch_summary.json:
-    status (ok, infeasible, unreadable, error), cycle time, peak ratio, feed adherence and the
-    first error or violation with its line.
-
-    \b
-    Example:
-      orthoglide-cam batch library/ extra/*.ngc -o results -j 4 --speed-scale 0.5
-    Exit codes: 0 every program converted; 1 some program cannot run within the machine's
-    limits; 2 some program could not be read or converted, or bad input or usage (2 wins over 1).
-    """
-    from .cli import _machine, _parse_origin, _settings
-
-    m = _machine(machine_file)
-    settings = _settings(planner, rate_hz, speed_scale, tolerance_mm, no_approach)
-    origin_m = _parse_origin(origin)
-    programs = collect_programs(inputs)
-    try:
-        result = run_batch(programs, Path(outdir), m, settings, origin_m, fmt, plots, jobs, dask_address,
-                           progress=not quiet)
-    except KeyboardInterrupt:
-        # Not click's "Aborted!" with exit code 1, which means "infeasible" here.
-        click.echo("orthoglide-cam: interrupted; the batch summary was not written", err=True)
-        sys.exit(EXIT_INTERRUPTED)
-    if quiet:
-        for r in result.programs:
-            if r.status is not Status.OK:
-                where = f":{r.line}" if r.line is not None and r.status is Status.INFEASIBLE else ""
-                click.echo(f"{r.program}{where}: {r.status.value}: {r.message}", err=True)
-    else:
-        click.echo(format_table(result))
-    sys.exit(int(result.exit_code))

@@ -6,8 +6,8 @@ streams it) is a :class:`Table`: a float64 array (n, 32) in column order, where 
 carried as a float, read by column name.
 
 >>> t = Table(np.zeros((3, N_COLUMNS)))
->>> len(t), t["rho1_ddot_m_s2"].shape, t["line"].dtype.name, t.columns[:2]
-(3, (3,), 'int64', ('t_s', 'line'))
+>>> len(t), t["rho1_ddot_m_s2"].shape, t["line"].dtype.name, t.columns[:2], t.q_dot.shape
+(3, (3,), 'int64', ('t_s', 'line'), (3, 5))
 >>> Table.concat([t, t[:1]]).data.shape
 (4, 32)
 """
@@ -83,6 +83,32 @@ class Table:
 
     def __len__(self) -> int:
         return self.data.shape[0]
+
+    # Groups of five columns, (n, 5) views: the tip pose (x, y, z, alpha, beta), its rates, the
+    # joints (theta1, theta2, rho1, rho2, rho3) and theirs.
+    @property
+    def pose(self) -> np.ndarray:
+        return self.data[:, POSE:POSE + 5]
+
+    @property
+    def pose_dot(self) -> np.ndarray:
+        return self.data[:, POSE_DOT:POSE_DOT + 5]
+
+    @property
+    def pose_ddot(self) -> np.ndarray:
+        return self.data[:, POSE_DDOT:POSE_DDOT + 5]
+
+    @property
+    def q(self) -> np.ndarray:
+        return self.data[:, JOINTS:JOINTS + 5]
+
+    @property
+    def q_dot(self) -> np.ndarray:
+        return self.data[:, JOINTS_DOT:JOINTS_DOT + 5]
+
+    @property
+    def q_ddot(self) -> np.ndarray:
+        return self.data[:, JOINTS_DDOT:JOINTS_DDOT + 5]
 
     def __getitem__(self, key):
         if isinstance(key, str):

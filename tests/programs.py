@@ -1,21 +1,24 @@
-"""Test helpers: small programs, and running the pipeline into an in-memory table."""
+"""Test helpers: small programs, and converting G-code text into an in-memory table."""
 
 from __future__ import annotations
 
 import numpy as np
-from orthoglide_cam.gcode import read_program
+from orthoglide_cam import Settings, Table, convert, read_program
 from orthoglide_cam.machine import default_machine
-from orthoglide_cam.pipeline import Settings, run
+from orthoglide_cam.run import Pipeline
 
 
-def convert_text(text: str, *, name: str = "test.ngc", machine=None, **settings):
-    """Read G-code text and run the pipeline; returns (result, table (n, 32))."""
+def convert_text(text: str, *, name: str = "test.ngc", machine=None, tuning=None, **settings):
+    """Read G-code text and convert it; returns (result, table). ``tuning``: the Pipeline's
+    ``window_rows`` / ``engine`` (which must not change the result)."""
     m = machine or default_machine()
     prog = read_program(text, name=name, start_pose=m.home_pose)
-    rows: list[np.ndarray] = []
-    result = run(prog, m, Settings(**settings), sink=rows.append)
-    table = np.concatenate(rows) if rows else np.zeros((0, 32))
-    return result, table
+    if not tuning:
+        result = convert(prog, m, Settings(**settings))
+        return result, result.table
+    chunks: list[Table] = []
+    result = Pipeline(prog, m, Settings(**settings), sink=chunks.append, **tuning).run()
+    return result, Table.concat(chunks)
 
 
 PAPER_LINEAR = """G21 G90 G94 G61

@@ -18,11 +18,12 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from orthoglide_cam import batch, cli
-from orthoglide_cam.batch import SUMMARY_COLUMNS, Status, batch_command, collect_programs, output_folders, run_batch
+from orthoglide_cam import batch
+from orthoglide_cam.batch import SUMMARY_COLUMNS, Status, collect_programs, output_folders, run_batch
+from orthoglide_cam.cli import cli
 from orthoglide_cam.errors import ExitCode, InputError
 from orthoglide_cam.machine import default_machine
-from orthoglide_cam.pipeline import Settings
+from orthoglide_cam.run import Settings
 
 #: A few blended G01 moves inside the workspace (tip z around -100 mm, |x|, |y| <= 100 mm).
 GOOD = """G21 G90 G64
@@ -68,15 +69,6 @@ def library(tmp_path) -> Path:
 
 def _files(root: Path) -> dict[str, bytes]:
     return {p.relative_to(root).as_posix(): p.read_bytes() for p in sorted(root.rglob("*")) if p.is_file()}
-
-
-def _group():
-    """The CLI group with the batch command, as the lead registers it in cli.py."""
-    g = cli._Group(name="orthoglide-cam", context_settings={"help_option_names": ["-h", "--help"]})
-    for name, cmd in cli.cli.commands.items():
-        g.add_command(cmd, name)
-    g.add_command(batch_command)
-    return g
 
 
 # --- collecting programs and placing outputs ------------------------------------------------
@@ -167,14 +159,14 @@ def test_infeasible_gives_1_and_an_unexpected_error_never_stops_the_others(tmp_p
     assert run_batch([good, tilt], tmp_path / "o1", m, s, jobs=1).exit_code == ExitCode.INFEASIBLE
     assert run_batch([good], tmp_path / "o0", m, s, jobs=1).exit_code == ExitCode.OK
 
-    real = cli.convert_program
+    real = batch.convert_files
 
-    def flaky(program_path, *args):
+    def flaky(program_path, *args, **kw):
         if program_path.endswith("tilt.ngc"):
             raise ZeroDivisionError("boom\nsecond line")
-        return real(program_path, *args)
+        return real(program_path, *args, **kw)
 
-    monkeypatch.setattr(cli, "convert_program", flaky)
+    monkeypatch.setattr(batch, "convert_files", flaky)
     res = run_batch([tilt, good], tmp_path / "o2", m, s, jobs=1)
     assert [r.status for r in res.programs] == [Status.ERROR, Status.OK]
     assert res.programs[0].message == "ZeroDivisionError: boom second line"
@@ -194,10 +186,10 @@ def test_outputs_identical_to_convert_and_between_job_counts(library, tmp_path):
 
     runner = CliRunner()
     conv = tmp_path / "convert"
-    for prog in (library / "b" / "part.ngc", library / "b" / "tilt.nc"):
-        r = runner.invoke(cli.cli, ["convert", str(prog), "-o", str(conv), "--plots", "none", "-q",
-                                    "--planner", "paper", "--speed-scale", "0.5"])
-        assert r.exit_code in (0, 1), r.output
+    for prog, code in ((library / "b" / "part.ngc", 0), (library / "b" / "tilt.nc", 1)):
+        r = runner.invoke(cli, ["convert", str(prog), "-o", str(conv), "--plots", "none", "-q",
+                                "--planner", "paper", "--speed-scale", "0.5"])
+        assert r.exit_code == code, r.output
     batch_b = _files(tmp_path / "j2" / "b")
     assert set(_files(conv)) == {"part.csv", "part.summary.json", "tilt.summary.json"}
     for name, data in _files(conv).items():
@@ -210,7 +202,7 @@ def test_outputs_identical_to_convert_and_between_job_counts(library, tmp_path):
 def test_cli_table_quiet_help_and_bad_usage(library, tmp_path):
     runner = CliRunner()
     out = tmp_path / "out"
-    r = runner.invoke(_group(), ["batch", str(library), "-o", str(out), "-j", "2"])
+    r = runner.invoke(cli, ["batch", str(library), "-o", str(out), "-j", "2"])
     assert r.exit_code == 2, r.output
     lines = r.stdout.splitlines()
     assert lines[0].split()[:2] == ["program", "status"] and len(lines) == 7
@@ -218,24 +210,22 @@ def test_cli_table_quiet_help_and_bad_usage(library, tmp_path):
     assert lines[-1].startswith("5 program(s): 3 ok, 1 infeasible, 1 unreadable, 0 error; exit code 2")
     assert (out / "batch_summary.csv").exists() and (out / "batch_summary.json").exists()
 
-    r = runner.invoke(_group(), ["batch", str(library / "b"), "-o", str(out), "-q"])
+    r = runner.invoke(cli, ["batch", str(library / "b"), "-o", str(out), "-q"])
     assert r.exit_code == 1 and r.stdout == ""
     assert r.stderr.startswith(f"{library / 'b' / 'tilt.nc'}:3: infeasible: ")
 
-    r = runner.invoke(_group(), ["batch", "--help"])
+    r = runner.invoke(cli, ["batch", "--help"])
     assert r.exit_code == 0 and "Example:" in r.output and "Exit codes:" in r.output
     assert "--speed-scale" in r.output and "--jobs" in r.output and "--dask" in r.output
-    r = runner.invoke(_group(), ["batch", str(tmp_path / "nope"), "-o", str(out)])
+    r = runner.invoke(cli, ["batch", str(tmp_path / "nope"), "-o", str(out)])
     assert r.exit_code == 2 and r.stderr == f"orthoglide-cam: {tmp_path / 'nope'}: no such file or folder\n"
-    r = runner.invoke(_group(), ["batch", str(library)])
+    r = runner.invoke(cli, ["batch", str(library)])
     assert r.exit_code == 2 and "Missing option '-o'" in r.stderr
 
 
 def test_cli_end_to_end_subprocess(tmp_path):
     prog = _write(tmp_path / "p" / "one.ngc", GOOD.format(dx=50, dy=60))
-    shim = ("import sys; from orthoglide_cam import cli; from orthoglide_cam.batch import batch_command; "
-            "cli.cli.commands.get('batch') or cli.cli.add_command(batch_command); cli.main(sys.argv[1:])")
-    r = subprocess.run([sys.executable, "-c", shim, "batch", str(prog.parent), "-o", str(tmp_path / "out")],
+    r = subprocess.run([sys.executable, "-m", "orthoglide_cam", "batch", str(prog.parent), "-o", str(tmp_path / "out")],
                        check=False, capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     assert r.stderr == "" and " ok " in r.stdout.splitlines()[1]
@@ -247,7 +237,7 @@ def test_cli_end_to_end_subprocess(tmp_path):
 
 def test_dask_missing_is_a_one_line_error(library, tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
-    r = CliRunner().invoke(_group(), ["batch", str(library), "-o", str(tmp_path / "o"), "--dask", "tcp://127.0.0.1:1"])
+    r = CliRunner().invoke(cli, ["batch", str(library), "-o", str(tmp_path / "o"), "--dask", "tcp://127.0.0.1:1"])
     assert r.exit_code == 2
     assert r.stderr == "orthoglide-cam: --dask needs Dask distributed: pip install 'orthoglide-cam[dask]'\n"
 
@@ -264,4 +254,3 @@ def test_dask_local_cluster_matches_local_pool(library, tmp_path):
         remote = run_batch(progs, tmp_path / "dask", m, s, dask_address=cluster.scheduler_address)
     assert remote.programs == local.programs
     assert _files(tmp_path / "dask") == _files(tmp_path / "local")
-    assert sys.stdout is not None and not isinstance(sys.stderr, batch._Discard)

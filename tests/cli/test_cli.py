@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import subprocess
@@ -14,8 +15,11 @@ import pytest
 from click.testing import CliRunner
 
 from orthoglide_cam.cli import cli
-from orthoglide_cam.machine import load_machine
-from orthoglide_cam.output import read_table
+from orthoglide_cam import check, sample
+from orthoglide_cam.cli import render
+from orthoglide_cam.machine import default_machine, load_machine
+from orthoglide_cam.run import Violation
+from orthoglide_cam.io import read_table
 from programs import PAPER_LINEAR, zigzag
 
 SAMPLES = Path(str(resources.files("orthoglide_cam").joinpath("samples")))
@@ -69,8 +73,6 @@ def test_machine_prints_toml_that_reads_back(tmp_path):
     r = invoke("machine")
     assert r.exit_code == 0
     f = write(tmp_path, "m.toml", r.output)
-    from orthoglide_cam.machine import default_machine
-
     assert load_machine(f) == default_machine()
 
 
@@ -90,7 +92,7 @@ def test_convert_writes_table_summary_and_plots(tmp_path):
     assert names == ["lin.csv", "lin.joints.png", "lin.limits.png", "lin.path.png", "lin.summary.json", "lin.tip.png"]
     cols = read_table(out / "lin.csv")
     s = json.loads((out / "lin.summary.json").read_text())
-    assert cols["t_s"].size == s["samples"] and s["feasible"] and s["planner"] == "optimal"
+    assert len(cols) == s["samples"] and s["feasible"] and s["planner"] == "optimal"
     for key in ("cycle_time_s", "samples", "rate_hz", "planner", "path_length_m", "blends", "slowed_corners",
                 "peak_ratio", "violations", "warnings", "machine", "feed_adherence"):
         assert key in s
@@ -103,8 +105,7 @@ def test_convert_other_formats_carry_the_same_table(tmp_path, fmt):
     r2 = invoke("convert", prog, "-o", tmp_path / "b", "--plots", "none", "--format", fmt)
     assert r1.exit_code == r2.exit_code == 0
     a, b = read_table(tmp_path / "a" / "z.csv"), read_table(tmp_path / "b" / f"z.{fmt}")
-    for k in a:
-        np.testing.assert_array_equal(a[k], b[k])
+    np.testing.assert_array_equal(a.data, b.data)
 
 
 def test_convert_is_deterministic(tmp_path):
@@ -206,10 +207,9 @@ def test_excursion_between_valid_poses_is_found_in_the_samples_and_drawn(tmp_pat
 
 
 def test_a_violation_on_no_program_line_says_where_it_is(capsys):
-    from orthoglide_cam.cli import _print_violations
-
-    rec = dict(line=0, quantity="rho1 speed", value=1.3, limit=1.2, unit="m/s", time_s=0.25)
-    _print_violations(dict(violations=[rec], violating_samples=1), "p.ngc")
+    rec = Violation(line=0, quantity="rho1 speed", value=1.3, limit=1.2, unit="m/s", time_s=0.25)
+    summary = dataclasses.replace(check(sample("paper_linear.ngc")).summary, violations=(rec,), violating_samples=1)
+    render.print_violations(summary, "p.ngc")
     err = capsys.readouterr().err
     assert err.startswith("p.ngc:0: rho1 speed 1.3 m/s beyond its limit 1.2 m/s (start pose or the move to or from "
                           "home, t = 0.2500 s)")

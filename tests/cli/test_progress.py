@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import io
 
-from orthoglide_cam.progress import MAX_REDRAWS_PER_S, SHOW_AFTER_S, Progress
+from orthoglide_cam.cli.progress import MAX_REDRAWS_PER_S, SHOW_AFTER_S, Progress
 
 
 class FakeTTY(io.StringIO):

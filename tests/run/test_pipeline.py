@@ -10,13 +10,10 @@ import numpy as np
 import pytest
 
 from programs import PAPER_LINEAR, convert_text, zigzag
-from orthoglide_cam.pipeline import COLUMNS
+from orthoglide_cam.planning import PlanningError
+from orthoglide_cam.table import COLUMNS
 
 DT = 1.0 / 1500.0
-POS = slice(2, 7)
-VEL = slice(7, 12)
-ACC = slice(12, 17)
-Q, QD, QDD = slice(17, 22), slice(22, 27), slice(27, 32)
 
 
 @pytest.fixture(scope="module", params=["optimal", "paper"])
@@ -30,32 +27,32 @@ def test_columns_are_the_contract():
 
 def test_samples_equally_spaced_first_and_last_at_rest(zig):
     _, res, T = zig
-    t = T[:, 0]
+    t = T["t_s"]
     assert t[0] == 0.0
     np.testing.assert_allclose(np.diff(t), DT, rtol=0, atol=1e-12)
-    assert res.summary["samples"] == T.shape[0]
-    assert res.summary["cycle_time_s"] == pytest.approx(t[-1], abs=1e-12)
-    for row in (T[0], T[-1]):
-        assert np.all(row[VEL] == 0) and np.all(row[QD] == 0)
-    np.testing.assert_allclose(T[0, POS], [0, 0, -0.072, 0, 0], atol=1e-15)  # home
-    np.testing.assert_allclose(T[-1, POS], [0, 0, -0.072, 0, 0], atol=1e-12)  # back home
+    assert res.summary.samples == len(T)
+    assert res.summary.cycle_time_s == pytest.approx(t[-1], abs=1e-12)
+    for i in (0, -1):
+        assert np.all(T.pose_dot[i] == 0) and np.all(T.q_dot[i] == 0)
+    np.testing.assert_allclose(T.pose[0], [0, 0, -0.072, 0, 0], atol=1e-15)  # home
+    np.testing.assert_allclose(T.pose[-1], [0, 0, -0.072, 0, 0], atol=1e-12)  # back home
 
 
 def test_joints_are_the_inverse_model_of_the_pose(zig, machine):
     _, _, T = zig
-    q = machine.kinematics().inverse(T[:, POS])
-    np.testing.assert_allclose(T[:, Q], q, rtol=0, atol=1e-9)
+    q = machine.kinematics().inverse(T.pose)
+    np.testing.assert_allclose(T.q, q, rtol=0, atol=1e-9)
 
 
 def test_joint_rates_are_the_jacobian_of_the_tip_rates(zig, machine):
     _, _, T = zig
     kin = machine.kinematics()
-    J = kin.jacobian_inverse(T[:, POS])
-    Jd = kin.jacobian_inverse_dot(T[:, POS], T[:, VEL])
-    tw = T[:, VEL][:, [3, 4, 0, 1, 2]]
-    twd = T[:, ACC][:, [3, 4, 0, 1, 2]]
-    np.testing.assert_allclose(T[:, QD], np.einsum("nij,nj->ni", J, tw), rtol=0, atol=1e-10)
-    np.testing.assert_allclose(T[:, QDD], np.einsum("nij,nj->ni", J, twd) + np.einsum("nij,nj->ni", Jd, tw),
+    J = kin.jacobian_inverse(T.pose)
+    Jd = kin.jacobian_inverse_dot(T.pose, T.pose_dot)
+    tw = T.pose_dot[:, [3, 4, 0, 1, 2]]
+    twd = T.pose_ddot[:, [3, 4, 0, 1, 2]]
+    np.testing.assert_allclose(T.q_dot, np.einsum("nij,nj->ni", J, tw), rtol=0, atol=1e-10)
+    np.testing.assert_allclose(T.q_ddot, np.einsum("nij,nj->ni", J, twd) + np.einsum("nij,nj->ni", Jd, tw),
                                rtol=0, atol=1e-8)
 
 
@@ -88,34 +85,34 @@ def _check_rates(pos, vel, acc):
 
 def test_tip_rates_agree_with_finite_differences(zig):
     _, _, T = zig
-    _check_rates(T[:, POS], T[:, VEL], T[:, ACC])
+    _check_rates(T.pose, T.pose_dot, T.pose_ddot)
 
 
 def test_joint_rates_agree_with_finite_differences(zig):
     _, _, T = zig
-    _check_rates(T[:, Q], T[:, QD], T[:, QDD])
+    _check_rates(T.q, T.q_dot, T.q_ddot)
 
 
 def test_no_limit_exceeded_at_any_sample(zig, machine):
     _, res, T = zig
-    assert res.feasible and res.summary["violations"] == []
-    assert np.all(np.abs(T[:, QD]) <= machine.joint_speed_max * (1 + 1e-9))
-    assert np.all(np.abs(T[:, QDD]) <= machine.joint_accel_max * (1 + 1e-9))
-    tip_speed = np.linalg.norm(T[:, 7:10], axis=1)
+    assert res.feasible and res.summary.violations == ()
+    assert np.all(np.abs(T.q_dot) <= machine.joint_speed_max * (1 + 1e-9))
+    assert np.all(np.abs(T.q_ddot) <= machine.joint_accel_max * (1 + 1e-9))
+    tip_speed = np.linalg.norm(T.pose_dot[:, :3], axis=1)
     assert tip_speed.max() <= machine.speed_max_m_s * (1 + 1e-9)
-    assert np.linalg.norm(T[:, 12:15], axis=1).max() <= machine.accel_max_m_s2 * (1 + 1e-9)
+    assert np.linalg.norm(T.pose_ddot[:, :3], axis=1).max() <= machine.accel_max_m_s2 * (1 + 1e-9)
 
 
 def test_cutting_feed_never_exceeded(zig):
     _, res, T = zig
-    cutting = T[:, 1] > 3  # after the G00 (line 2) and the F line
-    tip_speed = np.linalg.norm(T[cutting, 7:10], axis=1)
+    cutting = T["line"] > 3  # after the G00 (line 2) and the F line
+    tip_speed = np.linalg.norm(T.pose_dot[cutting, :3], axis=1)
     assert tip_speed.max() <= 0.05 * (1 + 1e-9)  # F3000 mm/min
 
 
 def test_lines_are_the_blocks_being_run(zig):
     _, _, T = zig
-    lines = T[:, 1]
+    lines = T["line"]
     assert lines[0] == 0 and lines[-1] == 0  # approach and return
     assert set(np.unique(lines)) <= {0, 2} | set(range(4, 64))
     assert np.all(np.diff(lines[lines > 0]) >= 0)  # blocks run in order
@@ -123,8 +120,8 @@ def test_lines_are_the_blocks_being_run(zig):
 
 def test_optimal_never_slower_than_paper():
     for text in (PAPER_LINEAR, zigzag(60), zigzag(30, seed=5, tilt_deg=25)):
-        t_opt = convert_text(text, planner="optimal")[0].summary["cycle_time_s"]
-        t_pap = convert_text(text, planner="paper")[0].summary["cycle_time_s"]
+        t_opt = convert_text(text, planner="optimal")[0].summary.cycle_time_s
+        t_pap = convert_text(text, planner="paper")[0].summary.cycle_time_s
         assert t_opt <= t_pap
 
 
@@ -132,15 +129,15 @@ def test_paper_linear_golden():
     """The paper's Table 1 under exact stop: figures explained in docs/planning.md."""
     res, T = convert_text(PAPER_LINEAR, planner="paper")
     s = res.summary
-    assert s["feasible"]
+    assert s.feasible
     # P1 -> P2 is the approach (rapid), P2 -> P3 and P3 -> P4 run at F = 1.2 m/s, quintic.
     # Fastest tip speed on P2 -> P3 (the longest move): 15/8 D / tf with tf from the limits.
-    seg = T[:, 1] == 3
-    v = np.linalg.norm(T[seg, 7:10], axis=1)
+    seg = T["line"] == 3
+    v = np.linalg.norm(T.pose_dot[seg, :3], axis=1)
     D = math.dist((140, 130, 60), (-240, -230, -180)) / 1e3
     tf_cart = max(15 * D / (8 * 1.2), math.sqrt(10 * D / (math.sqrt(3) * 11.76798)))
     assert v.max() <= 15 / 8 * D / tf_cart + 1e-9
-    assert s["cycle_time_s"] == pytest.approx(golden_paper_linear(), rel=1e-6)
+    assert s.cycle_time_s == pytest.approx(golden_paper_linear(), rel=1e-6)
 
 
 def golden_paper_linear():
@@ -152,42 +149,42 @@ def test_leaving_the_workspace_is_infeasible_naming_the_line():
     text = "G21 G90 G61\nG01 X0 Y0 Z-100 F3000\nG01 X300 Y0 Z-100\nG01 X0 Y0 Z-100\nM30\n"
     res, _ = convert_text(text)
     assert not res.feasible
-    v = res.summary["violations"]
-    assert v and v[0]["line"] == 3 and v[0]["quantity"] in ("wrist centre x", "rho1 range")
+    v = res.summary.violations
+    assert v and v[0].line == 3 and v[0].quantity in ("wrist centre x", "rho1 range")
 
 
 def test_tool_orientation_beyond_45_deg_is_infeasible_naming_the_line():
     text = "G21 G90 G61\nG01 X0 Y0 Z-100 F3000\nG01 A60\nG01 A0\nM30\n"
     res, _ = convert_text(text)
     assert not res.feasible
-    qs = {(r["line"], r["quantity"]) for r in res.summary["violations"]}
+    qs = {(r.line, r.quantity) for r in res.summary.violations}
     assert (3, "alpha") in qs and all(line in (3, 4) for line, _ in qs)
 
 
 def test_speed_scale_slows_everything(machine):
     fast = convert_text(PAPER_LINEAR)[0].summary
     slow = convert_text(PAPER_LINEAR, speed_scale=0.1)[0].summary
-    assert slow["cycle_time_s"] > 5 * fast["cycle_time_s"]
-    for j in slow["peak_ratio"].values():
-        assert j["speed"] <= 0.1 * (1 + 1e-6)
+    assert slow.cycle_time_s > 5 * fast.cycle_time_s
+    for j in slow.peak_ratio.values():
+        assert j.speed <= 0.1 * (1 + 1e-6)
 
 
 def test_rate_option_changes_the_sampling():
     res, T = convert_text(PAPER_LINEAR, rate_hz=1000.0)
-    np.testing.assert_allclose(np.diff(T[:, 0]), 1e-3, atol=1e-12)
-    assert res.summary["rate_hz"] == 1000.0
+    np.testing.assert_allclose(np.diff(T["t_s"]), 1e-3, atol=1e-12)
+    assert res.summary.rate_hz == 1000.0
 
 
 def test_no_approach_starts_at_the_first_pose():
     res, T = convert_text(PAPER_LINEAR, approach=False)
-    np.testing.assert_allclose(T[0, POS], [0.14, 0.13, 0.06, math.radians(20), 0], atol=1e-12)
-    assert 0 not in set(T[:, 1])
+    np.testing.assert_allclose(T.pose[0], [0.14, 0.13, 0.06, math.radians(20), 0], atol=1e-12)
+    assert 0 not in set(T["line"])
 
 
 def test_deterministic():
     a = convert_text(zigzag(30))[1]
     b = convert_text(zigzag(30))[1]
-    assert np.array_equal(a, b)
+    assert np.array_equal(a.data, b.data)
 
 
 SAMPLES = sorted(Path(str(resources.files("orthoglide_cam").joinpath("samples"))).glob("*.ngc"))
@@ -198,20 +195,20 @@ SAMPLES = sorted(Path(str(resources.files("orthoglide_cam").joinpath("samples"))
 def test_every_sample_program_within_every_limit(sample, planner, machine):
     """Checked on the table itself, independently of the planner's own checks."""
     res, T = convert_text(sample.read_text(), name=sample.name, planner=planner)
-    assert res.feasible, res.summary["violations"][:3]
-    assert np.all(np.abs(T[:, QD]) <= machine.joint_speed_max * (1 + 1e-9))
-    assert np.all(np.abs(T[:, QDD]) <= machine.joint_accel_max * (1 + 1e-9))
-    assert np.all((T[:, Q] >= machine.joint_min - 1e-12) & (T[:, Q] <= machine.joint_max + 1e-12))
-    c = machine.kinematics().wrist_centre(T[:, POS])
+    assert res.feasible, res.summary.violations[:3]
+    assert np.all(np.abs(T.q_dot) <= machine.joint_speed_max * (1 + 1e-9))
+    assert np.all(np.abs(T.q_ddot) <= machine.joint_accel_max * (1 + 1e-9))
+    assert np.all((T.q >= machine.joint_min - 1e-12) & (T.q <= machine.joint_max + 1e-12))
+    c = machine.kinematics().wrist_centre(T.pose)
     assert np.all((c >= np.array(machine.wrist_centre_min_m)) & (c <= np.array(machine.wrist_centre_max_m)))
-    np.testing.assert_allclose(T[:, Q], machine.kinematics().inverse(T[:, POS]), atol=1e-9, rtol=0)
-    assert np.isfinite(T).all()
+    np.testing.assert_allclose(T.q, machine.kinematics().inverse(T.pose), atol=1e-9, rtol=0)
+    assert np.isfinite(T.data).all()
 
 
 def test_optimal_beats_paper_on_the_finishing_sample_by_a_fifth():
     text = (SAMPLES[0].parent / "finishing_5axis.ngc").read_text()
-    t_opt = convert_text(text, planner="optimal")[0].summary["cycle_time_s"]
-    t_pap = convert_text(text, planner="paper")[0].summary["cycle_time_s"]
+    t_opt = convert_text(text, planner="optimal")[0].summary.cycle_time_s
+    t_pap = convert_text(text, planner="paper")[0].summary.cycle_time_s
     assert t_opt <= 0.8 * t_pap
 
 
@@ -221,8 +218,8 @@ def test_paper_circle_golden():
     text = (SAMPLES[0].parent / "paper_circle.ngc").read_text()
     for planner in ("paper", "optimal"):
         res, T = convert_text(text, planner=planner)
-        on_circle = np.isin(T[:, 1], np.unique(T[:, 1])[1:-1]) & (np.abs(np.hypot(T[:, 2] - 0.01, T[:, 3] - 0.01) - 0.03) < 1e-9)
-        v = np.linalg.norm(T[on_circle, 7:10], axis=1)
+        on_circle = np.isin(T["line"], np.unique(T["line"])[1:-1]) & (np.abs(np.hypot(T["x_m"] - 0.01, T["y_m"] - 0.01) - 0.03) < 1e-9)
+        v = np.linalg.norm(T.pose_dot[on_circle, :3], axis=1)
         assert v.max() <= math.sqrt(11.76798 * 0.03) * (1 + 1e-6)
         assert v.max() >= 0.95 * math.sqrt(11.76798 * 0.03)
         assert res.feasible
@@ -232,14 +229,14 @@ def test_absurd_poses_are_infeasible_without_planning():
     """A pose a billion kilometres away is reported, not planned (no grid of that length)."""
     res, T = convert_text("G21 G90\nG00 X-20 Y-20 Z-120\nG01 X1000000000000 F3000\nM30\n")
     s = res.summary
-    assert not res.feasible and T.shape[0] == 0 and s["samples"] == 0 and s["cycle_time_s"] is None
-    assert {(v["line"], v["quantity"]) for v in s["violations"]} >= {(3, "wrist centre x")}
-    assert all(v["time_s"] is None for v in s["violations"])
+    assert not res.feasible and len(T) == 0 and s.samples == 0 and s.cycle_time_s is None
+    assert {(v.line, v.quantity) for v in s.violations} >= {(3, "wrist centre x")}
+    assert all(v.time_s is None for v in s.violations)
 
 
-def test_a_stretch_too_long_to_plan_is_a_one_line_error(monkeypatch):
-    from orthoglide_cam import planning
-
-    monkeypatch.setattr(planning, "MAX_GRID_INTERVALS", 1000)  # the real bound is 20 million
-    with pytest.raises(planning.PlanningError, match="test.ngc:3: .* grid intervals"):
-        convert_text("G21 G90 G17\nG00 X-20 Y-20 Z-120\nG02 X-20 Y-20 I5 J0 P200 F3000\nM30\n")
+def test_a_stretch_too_long_to_plan_is_a_one_line_error():
+    # 200 turns of a 5 mm circle: 6.3 m of path, 3,142 grid intervals at 2 mm; the real bound is
+    # 20 million, lowered here to 1,000
+    with pytest.raises(PlanningError, match="test.ngc:3: .* grid intervals"):
+        convert_text("G21 G90 G17\nG00 X-20 Y-20 Z-120\nG02 X-20 Y-20 I5 J0 P200 F3000\nM30\n",
+                     tuning=dict(max_grid_intervals=1000))

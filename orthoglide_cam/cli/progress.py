@@ -13,11 +13,12 @@ rate and the time left. No dependencies.
 
 from __future__ import annotations
 
+import contextlib
 import sys
 import time
-from typing import Callable, TextIO
+from typing import Callable, Iterator, TextIO
 
-__all__ = ["Progress", "SHOW_AFTER_S", "MAX_REDRAWS_PER_S"]
+__all__ = ["Progress", "share_bar", "SHOW_AFTER_S", "MAX_REDRAWS_PER_S"]
 
 #: Work that ends sooner than this shows no bar at all [s].
 SHOW_AFTER_S = 1.5
@@ -141,3 +142,17 @@ class Progress:
                 self._stream.flush()
             except (ValueError, OSError):
                 pass
+
+
+@contextlib.contextmanager
+def share_bar(label: str, enabled: bool = True) -> Iterator[Callable[[float], None] | None]:
+    """A bar for work reported as the share done (0 to 1), as the core's ``progress`` callbacks
+    give it; yields the callback (None when not ``enabled``) and closes the bar at the end."""
+    if not enabled:
+        yield None
+        return
+    bar = Progress(1000, label)
+    try:
+        yield lambda share: bar.update_to(int(share * 1000))
+    finally:
+        bar.close()

@@ -1,0 +1,71 @@
+"""The batch command: many programs converted as convert does, one summary table."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import click
+
+from ..batch import collect_programs, run_batch
+from . import render
+from .options import FORMAT_CHOICE, PLOTS_CHOICE, machine_of, parse_origin, planning_options, settings_of
+from .progress import Progress
+
+#: Exit code after Ctrl-C (128 + SIGINT, as shells report it).
+EXIT_INTERRUPTED = 130
+
+
+@click.command("batch", short_help="Convert many programs in parallel; one summary table.")
+@click.argument("inputs", nargs=-1, required=True, metavar="PROGRAMS...")
+@click.option("-o", "--outdir", type=click.Path(file_okay=False), required=True,
+              help="Folder for every program's outputs and batch_summary.csv/.json.")
+@click.option("--format", "fmt", type=FORMAT_CHOICE, default="csv", show_default=True,
+              help="Table format, as for convert.")
+@click.option("--plots", type=PLOTS_CHOICE, default="none", show_default=True,
+              help="Plots of each feasible program, as for convert (none by default: they take longer "
+                   "than the conversion).")
+@click.option("-j", "--jobs", type=click.IntRange(min=1), default=None, metavar="N",
+              help="Worker processes; default: the number of cores. 1 converts in this process.")
+@click.option("--dask", "dask_address", default=None, metavar="ADDRESS",
+              help="Run the conversions on a Dask distributed cluster (tcp://host:8786) instead of "
+                   "local processes; needs pip install 'orthoglide-cam[dask]' and OUTDIR and the "
+                   "programs on a filesystem the workers share.")
+@planning_options
+def batch_command(inputs, outdir, fmt, plots, jobs, dask_address, planner, rate_hz, speed_scale, tolerance_mm,
+                  origin, no_approach, quiet, machine_file):
+    """Convert every program of PROGRAMS (files, folders, globs) as convert does; one summary.
+
+    Folders are searched recursively for .ngc, .nc, .tap and .gcode files. Each program writes
+    its own STEM.<format> and STEM.summary.json under OUTDIR, mirroring the programs' folders
+    below the one they share (docs/batch.md). A failing program never stops the others. At the
+    end a table is printed and written as OUTDIR/batch_summary.csv and batch_summary.json:
+    status (ok, infeasible, unreadable, error), cycle time, peak ratio, feed adherence and the
+    first error or violation with its line.
+
+    \b
+    Example:
+      orthoglide-cam batch library/ extra/*.ngc -o results -j 4 --speed-scale 0.5
+    Exit codes: 0 every program converted; 1 some program cannot run within the machine's
+    limits; 2 some program could not be read or converted, or bad input or usage (2 wins over 1).
+    """
+    m = machine_of(machine_file)
+    settings = settings_of(planner, rate_hz, speed_scale, tolerance_mm, no_approach)
+    origin_m = parse_origin(origin)
+    programs = collect_programs(inputs)
+    bar = None if quiet else Progress(len(programs), "batch", enabled=None, unit="programs")
+    try:
+        result = run_batch(programs, Path(outdir), m, settings, origin_m, fmt, plots, jobs, dask_address,
+                           progress=None if bar is None else (lambda _res: bar.update(1)))
+    except KeyboardInterrupt:
+        # Not click's "Aborted!" with exit code 1, which means "infeasible" here.
+        click.echo("orthoglide-cam: interrupted; the batch summary was not written", err=True)
+        sys.exit(EXIT_INTERRUPTED)
+    finally:
+        if bar is not None:
+            bar.close()
+    if quiet:
+        render.print_batch_problems(result)
+    else:
+        click.echo(render.format_batch_table(result))
+    sys.exit(int(result.exit_code))

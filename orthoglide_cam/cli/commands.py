@@ -1,0 +1,214 @@
+"""The commands: convert, check, demo, plot, ik, fk, machine. Each gathers its options, calls the
+core (``orthoglide_cam.api``), prints through ``render`` and exits with the documented code."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+import click
+import numpy as np
+
+from .. import api
+from ..errors import ExitCode
+from ..gcode import program_stats
+from ..io import summary_to_json
+from ..machine import machine_to_toml
+from ..plots import plot_table
+from ..pose import NO_ASSEMBLY, inspect_joints, inspect_pose
+from ..run import Settings
+from . import render
+from .options import (FORMAT_CHOICE, PLOTS_CHOICE, machine_of, machine_option, parse_origin, planner_option,
+                      planning_options, quiet_option, settings_of)
+from .progress import share_bar
+
+DEG = 180.0 / math.pi
+
+
+def _exit(feasible: bool):
+    sys.exit(0 if feasible else int(ExitCode.INFEASIBLE))
+
+
+# --- ik / fk / machine ------------------------------------------------------------------------
+
+
+def _five_values(*names: str):
+    """A command of five numbers (negative ones are values, not options), --json and --machine."""
+
+    def decorate(f):
+        f = click.option("--json", "as_json", is_flag=True, help="Print JSON.")(machine_option(f))
+        for name in reversed(names):
+            f = click.argument(name, type=float)(f)
+        return click.command(context_settings={"ignore_unknown_options": True})(f)
+
+    return decorate
+
+
+def _show_pose(report, as_json: bool) -> None:
+    click.echo(json.dumps(report.to_dict(), indent=2)) if as_json else render.print_pose(report)
+    _exit(report.within_limits)
+
+
+@_five_values("x", "y", "z", "a", "b")
+def ik(x, y, z, a, b, as_json, machine_file):
+    """Joints of a tool pose: tip X Y Z in mm, orientation A B in deg.
+
+    \b
+    Example:
+      orthoglide-cam ik 140 130 60 20 0
+      -> rho = (898.6075, 858.3614, 884.0849) mm, theta = (20, 0) deg
+    Exit code 1 when the pose is out of the workspace or a joint out of range.
+    """
+    _show_pose(inspect_pose(machine_of(machine_file), [x / 1e3, y / 1e3, z / 1e3, a / DEG, b / DEG]), as_json)
+
+
+@_five_values("theta1", "theta2", "rho1", "rho2", "rho3")
+def fk(theta1, theta2, rho1, rho2, rho3, as_json, machine_file):
+    """Tool pose of joints: THETA1 THETA2 in deg, RHO1 RHO2 RHO3 in mm.
+
+    \b
+    Example:
+      orthoglide-cam fk 20 0 898.6075 858.3614 884.0849
+      -> tip = (140, 130, 60) mm, alpha = 20 deg, beta = 0 deg
+    Exit code 1 when the legs cannot close or the pose is out of limits.
+    """
+    report = inspect_joints(machine_of(machine_file), [theta1 / DEG, theta2 / DEG, rho1 / 1e3, rho2 / 1e3, rho3 / 1e3])
+    if report is None:
+        click.echo(json.dumps({"reachable": False, "problems": [NO_ASSEMBLY], "within_limits": False}) if as_json
+                   else f"OUT OF LIMITS: {NO_ASSEMBLY}")
+        _exit(False)
+    _show_pose(report, as_json)
+
+
+@click.command("machine")
+@machine_option
+def machine_cmd(machine_file):
+    """Print the active machine description as TOML (save it, edit it, pass it with --machine)."""
+    click.echo(machine_to_toml(machine_of(machine_file)), nl=False)
+
+
+# --- convert / check / demo / plot ----------------------------------------------------------
+
+
+def convert_and_report(program: str, outdir: str, machine, settings: Settings, origin_m, fmt: str, plots: str,
+                       quiet: bool) -> None:
+    """convert and demo: write the outputs, print what was found and written, exit."""
+    with share_bar(Path(program).stem, not quiet) as progress:
+        written = api.convert_files(program, outdir, machine, settings, origin_m=origin_m, format=fmt, plots=plots,
+                                    progress=progress)
+    s = written.summary
+    if not written.feasible:
+        render.print_violations(s, program)
+        if not quiet:
+            render.print_result(s, verbose_peaks=False)
+        _exit(False)
+    if not quiet:
+        render.print_result(s)
+        render.print_written([written.table, *written.figures, written.summary_file])
+    _exit(True)
+
+
+@click.command()
+@click.argument("program", type=click.Path(dir_okay=False))
+@click.option("-o", "--outdir", type=click.Path(file_okay=False), default=".", show_default=True,
+              help="Folder for STEM.<format>, STEM.summary.json and the plots.")
+@click.option("--format", "fmt", type=FORMAT_CHOICE, default="csv", show_default=True,
+              help="Table format (all carry the same 32 SI columns; docs/formats.md).")
+@click.option("--plots", type=PLOTS_CHOICE, default="png", show_default=True,
+              help="png: one image per figure; pdf: one report; none: no plots.")
+@planning_options
+def convert(program, outdir, fmt, plots, planner, rate_hz, speed_scale, tolerance_mm, origin, no_approach, quiet,
+            machine_file):
+    """Convert a G-code PROGRAM into the controller's joint table.
+
+    Writes OUTDIR/STEM.csv (or .npz/.mat): one row per controller sample, 32 columns in SI units
+    (time, G-code line, tip pose and its rates, joints and their rates; docs/formats.md), and
+    OUTDIR/STEM.summary.json. Every sample is checked against the joint ranges, speeds and
+    accelerations, the workspace and the orientation range.
+
+    \b
+    Example:
+      orthoglide-cam convert part.ngc -o out --planner optimal --plots pdf
+    Exit codes: 0 table written; 1 the program cannot run within the machine's limits (the summary
+    and the plots are written with the violations, no table); 2 bad input or usage.
+    """
+    convert_and_report(program, outdir, machine_of(machine_file),
+                       settings_of(planner, rate_hz, speed_scale, tolerance_mm, no_approach), parse_origin(origin), fmt,
+                       plots, quiet)
+
+
+@click.command()
+@click.argument("program", type=click.Path(dir_okay=False))
+@click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
+@planning_options
+def check(program, as_json, planner, rate_hz, speed_scale, tolerance_mm, origin, no_approach, quiet, machine_file):
+    """Read, plan and check PROGRAM without writing anything.
+
+    Prints what the program contains (moves, path length, bounding box, feeds), the verdict,
+    the cycle time and the peak share of each joint's speed and acceleration limits.
+
+    \b
+    Example:
+      orthoglide-cam check part.ngc --planner paper
+    Exit codes: 0 feasible; 1 not within the machine's limits (violations are printed with their
+    G-code lines); 2 bad input or usage.
+    """
+    m = machine_of(machine_file)
+    settings = settings_of(planner, rate_hz, speed_scale, tolerance_mm, no_approach)
+    prog = api.read(program, m, origin_m=parse_origin(origin))
+    stats = program_stats(prog)
+    with share_bar(Path(program).stem, not (quiet or as_json)) as progress:
+        result = api.check(prog, m, settings, progress=progress)
+    s = result.summary
+    if as_json:
+        click.echo(summary_to_json({"program": stats, "summary": s.to_dict()}), nl=False)
+    elif not quiet:
+        render.print_stats(program, stats)
+        render.print_result(s)
+    if not result.feasible:
+        render.print_violations(s, program)
+    _exit(result.feasible)
+
+
+@click.command()
+@click.option("-o", "--outdir", type=click.Path(file_okay=False), default="orthoglide-demo", show_default=True,
+              help="Folder for the outputs.")
+@planner_option()
+@click.option("--plots", type=PLOTS_CHOICE, default="png", show_default=True)
+@quiet_option()
+def demo(outdir, planner, plots, quiet):
+    """Convert the paper's linear test trajectory (P1 -> P2 -> P3 -> P4) on the built-in machine.
+
+    \b
+    Example:
+      orthoglide-cam demo -o out && head -3 out/paper_linear.csv
+    """
+    convert_and_report(str(api.sample("paper_linear.ngc")), outdir, machine_of(None), Settings(planner=planner),
+                       (0.0, 0.0, 0.0), "csv", plots, quiet)
+
+
+@click.command()
+@click.argument("table", type=click.Path(dir_okay=False))
+@click.option("-o", "--outdir", type=click.Path(file_okay=False), default=None,
+              help="Folder for the figures; default: the table's folder.")
+@click.option("--plots", "fmt", type=click.Choice(["png", "pdf"]), default="png", show_default=True,
+              help="png: one image per figure; pdf: one report with a summary page.")
+@quiet_option()
+def plot(table, outdir, fmt, quiet):
+    """Draw the figures of an existing TABLE (csv, npz or mat).
+
+    Uses STEM.summary.json next to a csv (or the summary inside an npz/mat) for the limits, the
+    peaks' G-code lines and the corners; without one, the built-in machine's limits.
+
+    \b
+    Example:
+      orthoglide-cam plot out/part.csv --plots pdf
+    """
+    for p in plot_table(table, outdir, fmt):
+        if not quiet:
+            click.echo(f"wrote {p}")
+
+
+COMMANDS = (convert, check, demo, ik, fk, machine_cmd, plot)

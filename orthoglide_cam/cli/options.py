@@ -1,0 +1,81 @@
+"""Options shared by the commands, and their conversion into the core's types (SI units)."""
+
+from __future__ import annotations
+
+import math
+
+import click
+
+from ..machine import Machine, load_machine
+from ..run import PLANNERS, Settings
+
+__all__ = ["machine_option", "planning_options", "parse_origin", "settings_of", "machine_of", "FORMAT_CHOICE",
+           "PLOTS_CHOICE"]
+
+FORMAT_CHOICE = click.Choice(["csv", "npz", "mat"])
+PLOTS_CHOICE = click.Choice(["png", "pdf", "none"])
+
+machine_option = click.option(
+    "--machine", "machine_file", type=click.Path(dir_okay=False), default=None, metavar="FILE",
+    help="Machine description (TOML) laid over the built-in Orthoglide 5-axis; see `orthoglide-cam machine`.",
+)
+
+
+def machine_of(path: str | None) -> Machine:
+    """The machine of ``--machine`` (the built-in one without it)."""
+    return load_machine(path)
+
+
+def parse_origin(value: str | None) -> tuple[float, float, float]:
+    """``--origin X,Y,Z`` in mm -> (3,) [m]; (0, 0, 0) without it."""
+    if value is None:
+        return (0.0, 0.0, 0.0)
+    try:
+        vals = [float(p) for p in value.split(",")]
+    except ValueError:
+        raise click.BadParameter(f"expected X,Y,Z in mm, got {value!r}") from None
+    if len(vals) != 3 or not all(math.isfinite(v) for v in vals):
+        raise click.BadParameter(f"expected X,Y,Z in mm, got {value!r}")
+    return tuple(v / 1e3 for v in vals)
+
+
+def settings_of(planner: str, rate_hz: float | None, speed_scale: float, tolerance_mm: float,
+                no_approach: bool) -> Settings:
+    """The Settings of the planning options (the tolerance from mm)."""
+    return Settings(planner=planner, rate_hz=rate_hz, speed_scale=speed_scale, tolerance_m=tolerance_mm / 1e3,
+                    approach=not no_approach)
+
+
+def planner_option():
+    return click.option("--planner", type=click.Choice(list(PLANNERS)), default="optimal", show_default=True,
+                        help="optimal: fastest time law within every joint limit; paper: the paper's planner "
+                             "(feed held, then time scaling).")
+
+
+def quiet_option():
+    return click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")
+
+
+def planning_options(f):
+    """The options of a conversion: planner, rate, speed scale, tolerance, origin, approach,
+    quiet, machine (in that order in ``--help``)."""
+    opts = [
+        planner_option(),
+        click.option("--rate", "rate_hz", type=click.FloatRange(min=1.0), default=None, metavar="HZ",
+                     help="Controller sample rate [Hz]; default: the machine's (1500)."),
+        click.option("--speed-scale", type=click.FloatRange(min=0.0, min_open=True, max=1.0), default=1.0,
+                     show_default=True, metavar="K",
+                     help="Scale every speed limit and feed by K (the prototype ran at K = 0.1)."),
+        click.option("--tolerance", "tolerance_mm", type=click.FloatRange(min=0.0, min_open=True), default=0.05,
+                     show_default=True, metavar="MM",
+                     help="Path tolerance of corner blends [mm] where G64 gives no P."),
+        click.option("--origin", default=None, metavar="X,Y,Z",
+                     help="Program zero in the machine frame [mm]; default 0,0,0."),
+        click.option("--no-approach", is_flag=True,
+                     help="Leave out the moves from the home pose to the program's first pose and back."),
+        quiet_option(),
+        machine_option,
+    ]
+    for o in reversed(opts):
+        f = o(f)
+    return f

@@ -1,0 +1,132 @@
+"""What the commands print: verdicts, violations, program contents, poses, the batch table.
+
+The only module of the package that writes to the terminal (through click.echo).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import click
+
+from ..batch import BatchResult, Status
+from ..pose import PoseReport
+from ..run import Summary
+
+__all__ = ["print_result", "print_violations", "print_stats", "print_pose", "print_written", "format_batch_table",
+           "print_batch_problems"]
+
+DEG = 180.0 / math.pi
+#: Width of the program column of the batch table, at most (longer names are cut on the left).
+BATCH_PROGRAM_WIDTH = 48
+#: Violations printed in full; the rest are counted.
+VIOLATIONS_SHOWN = 5
+
+
+def print_result(s: Summary, *, verbose_peaks: bool = True) -> None:
+    """The verdict, cycle time, path and feed, each joint's peak shares, the warnings."""
+    verdict = "FEASIBLE" if s.feasible else "INFEASIBLE"
+    if s.cycle_time_s is None:
+        click.echo(f"{s.program}: {verdict}, not planned (a programmed pose is out of range)")
+        return
+    click.echo(f"{s.program}: {verdict}, cycle time {s.cycle_time_s:.3f} s, {s.samples} samples at "
+               f"{s.rate_hz:g} Hz, planner {s.planner}")
+    fa = s.feed_adherence
+    fa_txt = "n/a" if fa is None else f"{fa * 100:.1f} % of the cutting length at the programmed feed"
+    click.echo(f"  path {s.path_length_m * 1e3:.1f} mm, {s.blends} blends ({s.slowed_corners} slowed), {fa_txt}")
+    if verbose_peaks:
+        click.echo("  peak share of limit    speed   acceleration")
+        for j, v in s.peak_ratio.items():
+            click.echo(f"    {j:<8}            {v.speed * 100:6.1f} %  {v.acceleration * 100:6.1f} %"
+                       f"   (lines {v.speed_line}, {v.acceleration_line})")
+    for w in s.warnings:
+        click.echo(f"  warning: {w}")
+
+
+def print_violations(s: Summary, program: str, limit: int = VIOLATIONS_SHOWN) -> None:
+    """The first violations as ``PROGRAM:LINE: text`` on stderr, then how many in all."""
+    for v in s.violations[:limit]:
+        click.echo(f"{program}:{v.line}: {v.text()}", err=True)
+    if len(s.violations) > limit or s.violating_samples:
+        click.echo(f"{program}: {s.violating_samples} violating sample(s) in all; see the summary", err=True)
+
+
+def print_written(paths) -> None:
+    for p in paths:
+        click.echo(f"  wrote {p}")
+
+
+def _mm(v_m: float) -> str:
+    """A length in mm for people: three decimals, or six figures when absurdly large."""
+    v = v_m * 1e3
+    return f"{v:.3f}" if abs(v) < 1e9 else f"{v:.6g}"
+
+
+def print_stats(name: str, st: dict) -> None:
+    """What the program contains (``program_stats``), in mm, deg and mm/min."""
+    moves = st.get("moves", {})
+    kinds = ", ".join(f"{v} {k}" for k, v in moves.items() if k != "total" and v)
+    click.echo(f"{name}: {moves.get('total', 0)} moves ({kinds or 'none'}), units {st.get('units', 'mm')}")
+    click.echo(f"  path length {_mm(st['path_length_m'])} mm (feed {_mm(st['feed_length_m'])} mm, "
+               f"rapid {_mm(st['rapid_length_m'])} mm)")
+    lo, hi = st["tip_min_m"], st["tip_max_m"]
+    click.echo("  tip box      x [{}, {}]  y [{}, {}]  z [{}, {}] mm".format(*(_mm(v) for v in (
+        lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]))))
+    olo, ohi = st["orientation_min_rad"], st["orientation_max_rad"]
+    click.echo("  orientation  A [{:.3f}, {:.3f}]  B [{:.3f}, {:.3f}] deg".format(
+        olo[0] * DEG, ohi[0] * DEG, olo[1] * DEG, ohi[1] * DEG))
+    feeds = ", ".join(f"{f * 6e4:g}" for f in st.get("feeds_m_s", []))
+    click.echo(f"  feeds        {feeds or 'none'} mm/min")
+    ang = st.get("angular_feeds_rad_s", [])
+    if ang:
+        click.echo("  rotary feeds " + ", ".join(f"{f * DEG * 60:g}" for f in ang) + " deg/min")
+    if st.get("dwell_s"):
+        click.echo(f"  dwell        {st['dwell_s']:g} s")
+
+
+def print_pose(r: PoseReport) -> None:
+    """Joints, tip, wrist centre and every range the pose breaks."""
+    if r.reachable:
+        click.echo(f"theta   = ({r.theta_deg[0]:.4f}, {r.theta_deg[1]:.4f}) deg")
+        click.echo("rho     = ({:.4f}, {:.4f}, {:.4f}) mm".format(*r.rho_mm))
+    click.echo("tip     = ({:.4f}, {:.4f}, {:.4f}) mm, alpha = {:.4f} deg, beta = {:.4f} deg".format(
+        *r.tip_mm, r.alpha_deg, r.beta_deg))
+    click.echo("wrist centre = ({:.4f}, {:.4f}, {:.4f}) mm".format(*r.wrist_centre_mm))
+    for p in r.problems:
+        click.echo(f"OUT OF LIMITS: {p}")
+    if not r.problems:
+        click.echo("within the workspace and every joint range")
+
+
+def _pct(v: float | None) -> str:
+    return "-" if v is None else f"{v * 100:.1f}"
+
+
+def format_batch_table(result: BatchResult) -> str:
+    """The batch summary as a terminal table, one program a line, then the counts and the exit code."""
+    width = min(BATCH_PROGRAM_WIDTH, max([len("program")] + [len(r.program) for r in result.programs]))
+
+    def name(s: str) -> str:
+        return s if len(s) <= width else "..." + s[-(width - 3):]
+
+    head = f"{'program':<{width}}  {'status':<10}  {'cycle [s]':>9}  {'peak [%]':>8}  {'feed [%]':>8}  first problem"
+    lines = [head]
+    for r in result.programs:
+        ct = "-" if r.cycle_time_s is None else f"{r.cycle_time_s:.3f}"
+        where = f"line {r.line}: " if r.line is not None and r.status is Status.INFEASIBLE else ""
+        lines.append(f"{name(r.program):<{width}}  {r.status.value:<10}  {ct:>9}  {_pct(r.peak_ratio):>8}  "
+                     f"{_pct(r.feed_adherence):>8}  {where}{r.message}".rstrip())
+    c = result.counts
+    lines.append(f"{len(result.programs)} program(s): " + ", ".join(f"{c.get(s.value, 0)} {s.value}" for s in Status)
+                 + f"; exit code {int(result.exit_code)}; summary in {result.summary_csv} and "
+                 f"{os.path.basename(result.summary_json)}")
+    return "\n".join(lines)
+
+
+def print_batch_problems(result: BatchResult) -> None:
+    """Quiet batch: one line on stderr for each program that is not ok."""
+    for r in result.programs:
+        if r.status is not Status.OK:
+            where = f":{r.line}" if r.line is not None and r.status is Status.INFEASIBLE else ""
+            click.echo(f"{r.program}{where}: {r.status.value}: {r.message}", err=True)

@@ -1,0 +1,253 @@
+"""Every sample against every limit, block by block: violations, peaks, lengths, slowed stretches.
+
+:class:`SampleChecks` takes the samples of a run as they are made (:class:`Samples`, one block
+at a time) and keeps, in bounded memory, what the summary reports: the worst sample of each
+(line, limit) pair over a limit, each joint's peak share of its limits and its line, the path
+and cutting lengths, the share of the cut at the programmed feed, and the stretches slowed below
+the feed with the limit that binds there (:func:`limit_shares`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from ..limits import JOINT_RATIOS, Limits, Ratio
+from ..machine import JOINT_NAMES
+from .summary import PeakRatio, SlowedStretch, Violation
+
+__all__ = ["SampleChecks", "Samples", "JointState", "limit_shares", "MAX_VIOLATIONS", "LIMIT_SLACK"]
+
+#: At most this many violation records are kept (the count of all is kept too).
+MAX_VIOLATIONS = 200
+#: A cutting sample runs "at the programmed feed" at or above this share of it.
+FEED_ADHERENCE_SHARE = 0.99
+#: Relative slack on speed and acceleration limits when checking samples (round-off).
+LIMIT_SLACK = 1e-9
+#: Absolute slack on positions [m, rad] (round-off).
+POSITION_SLACK = 1e-12
+#: The slowed-stretch name of the Cartesian acceleration binding inside a corner blend.
+CORNER_LIMIT = f"corner ({Ratio.TIP_ACCEL.value} in a blend)"
+DEG = 180.0 / math.pi
+
+
+@dataclass
+class JointState:
+    """The joints at samples: ``q`` (n, 5), the wrist centre (n, 3) [m], whether the legs reach
+    each pose (n,), the legs' singularity margin (n,); rates ``qdot``, ``qddot`` (n, 5), zero
+    where the legs do not reach."""
+
+    q: np.ndarray
+    wrist_centre: np.ndarray
+    reachable: np.ndarray
+    leg_margin: np.ndarray
+    qdot: np.ndarray
+    qddot: np.ndarray
+
+
+@dataclass
+class Samples:
+    """One block of controller samples: time ``t`` (n,) [s] (NaN: a programmed pose, before any
+    planning), G-code ``lines`` (n,), tip pose ``X``, its rates ``V``, ``A`` (n, 5), the joints,
+    the programmed ``feed`` [m/s] (inf: none), whether each sample ``cutting``, and whether it is
+    ``in_blend`` (a corner blend)."""
+
+    t: np.ndarray
+    lines: np.ndarray
+    X: np.ndarray
+    V: np.ndarray
+    A: np.ndarray
+    joints: JointState
+    feed: np.ndarray
+    cutting: np.ndarray
+    in_blend: np.ndarray
+
+
+def limit_shares(V: np.ndarray, A: np.ndarray, qdot: np.ndarray, qddot: np.ndarray, lim: Limits) -> dict[str, np.ndarray]:
+    """Each limit's share at samples (n,), by name: every joint's speed and acceleration
+    (:data:`~orthoglide_cam.limits.JOINT_RATIOS`), the tip's acceleration, the angular speed and
+    acceleration (:class:`~orthoglide_cam.limits.Ratio`)."""
+    rv = np.abs(qdot) / lim.joint_speed
+    ra = np.abs(qddot) / lim.joint_accel
+    out = dict(zip(JOINT_RATIOS, [*rv.T, *ra.T]))
+    out[Ratio.TIP_ACCEL.value] = np.linalg.norm(A[:, :3], axis=1) / lim.tip_accel
+    out[Ratio.ANGULAR_SPEED.value] = np.abs(V[:, 3:]).max(axis=1) / lim.ang_speed
+    out[Ratio.ANGULAR_ACCEL.value] = np.abs(A[:, 3:]).max(axis=1) / lim.ang_accel
+    return out
+
+
+def _time(t: float) -> float | None:
+    return None if math.isnan(t) else float(t)
+
+
+class SampleChecks:
+    """Checks of a run's samples, accumulated block by block.
+
+    ``hard``: the machine's own limits (speed scale 1), which no sample may exceed; ``planned``:
+    the limits of the run (speeds scaled), against which slowed stretches are explained.
+    """
+
+    def __init__(self, hard: Limits, planned: Limits, rate_hz: float):
+        self.hard, self.planned = hard, planned
+        self.dt = 1.0 / rate_hz
+        self.peak_v = np.zeros(5)
+        self.peak_a = np.zeros(5)
+        self.peak_v_line = np.zeros(5, dtype=np.int64)
+        self.peak_a_line = np.zeros(5, dtype=np.int64)
+        self._violations: dict[tuple[int, str], dict] = {}
+        self.n_violating = 0
+        self.path_length = 0.0
+        self.cut_length = 0.0
+        self.cut_at_feed = 0.0
+        self.slowed: list[SlowedStretch] = []
+        self.slowed_count = 0
+        self._open: dict | None = None
+
+    # -- violations ---------------------------------------------------------------------------
+
+    def _flag(self, mask, quantity, value, limit, unit, lines, t):
+        """Record samples over a limit: per (line, quantity), the worst one and its time."""
+        if not mask.any():
+            return
+        self.n_violating += int(mask.sum())
+        idx = np.flatnonzero(mask)
+        excess = np.abs(np.asarray(value, float)[idx] - limit)
+        ln = np.asarray(lines)[idx]
+        order = np.lexsort((-excess, ln))  # by line, worst first
+        first = np.concatenate([[True], ln[order][1:] != ln[order][:-1]])
+        for i in idx[order[first]]:
+            key = (int(lines[i]), quantity)
+            v = float(value[i])
+            rec = self._violations.get(key)
+            if rec is None:
+                if len(self._violations) >= MAX_VIOLATIONS:
+                    continue
+                self._violations[key] = dict(line=int(lines[i]), quantity=quantity, value=v, limit=float(limit),
+                                             unit=unit, time_s=_time(t[i]))
+            elif abs(v - limit) > abs(rec["value"] - limit):
+                rec["value"], rec["time_s"] = v, _time(t[i])
+
+    def _flag_range(self, ok, quantity, value, lo, hi, scale, unit, lines, t):
+        """Samples (where ``ok``) of ``value`` outside [lo, hi], reported in ``unit`` (value x scale)."""
+        self._flag(ok & (value < lo - POSITION_SLACK), quantity, value * scale, lo * scale, unit, lines, t)
+        self._flag(ok & (value > hi + POSITION_SLACK), quantity, value * scale, hi * scale, unit, lines, t)
+
+    def violations(self) -> tuple[Violation, ...]:
+        """The violations kept, in time (programmed poses first), then line and quantity order."""
+        recs = sorted(self._violations.values(),
+                      key=lambda r: (r["time_s"] if r["time_s"] is not None else -1.0, r["line"], r["quantity"]))
+        return tuple(Violation(**r) for r in recs)
+
+    # -- checks -------------------------------------------------------------------------------
+
+    def check_positions(self, t, lines, X, joints: JointState) -> None:
+        """Where the machine is: reach, joint ranges, workspace, orientation, singularity margin.
+        ``t`` may be NaN (a programmed pose, before any planning)."""
+        lim = self.hard
+        ok = joints.reachable
+        if not ok.all():
+            self._flag(~ok, "reach", np.zeros(ok.size), 0.0, "", lines, t)
+        all_ok = np.ones(ok.size, bool)
+        with np.errstate(invalid="ignore"):
+            for j, name in enumerate(JOINT_NAMES):
+                scale, unit = (DEG, "deg") if j < 2 else (1e3, "mm")
+                self._flag_range(ok, f"{name} range", joints.q[:, j], lim.joint_min[j], lim.joint_max[j], scale, unit,
+                                 lines, t)
+            for i, ax in enumerate("xyz"):
+                self._flag_range(all_ok, f"wrist centre {ax}", joints.wrist_centre[:, i], lim.wrist_centre_min_m[i],
+                                 lim.wrist_centre_max_m[i], 1e3, "mm", lines, t)
+            for i, (name, rng) in enumerate((("alpha", lim.alpha_range_rad), ("beta", lim.beta_range_rad))):
+                self._flag_range(all_ok, name, X[:, 3 + i], rng[0], rng[1], DEG, "deg", lines, t)
+            self._flag(ok & (joints.leg_margin < lim.singularity_margin_min), "singularity margin", joints.leg_margin,
+                       lim.singularity_margin_min, "", lines, t)
+
+    def add(self, s: Samples, shares: Callable[[np.ndarray], dict[str, np.ndarray]]) -> None:
+        """Check one block of samples; ``shares(sel)`` gives :func:`limit_shares` of samples sel
+        (only the slowed samples' are ever needed)."""
+        self.check_positions(s.t, s.lines, s.X, s.joints)
+        ok = s.joints.reachable
+        qd, qdd = s.joints.qdot, s.joints.qddot
+        lim = self.hard
+        with np.errstate(invalid="ignore"):
+            rv = np.abs(qd) / lim.joint_speed
+            ra = np.abs(qdd) / lim.joint_accel
+            for j, name in enumerate(JOINT_NAMES):
+                unit_v, unit_a = ("rad/s", "rad/s^2") if j < 2 else ("m/s", "m/s^2")
+                self._flag(ok & (rv[:, j] > 1 + LIMIT_SLACK), f"{name} speed", np.abs(qd[:, j]), lim.joint_speed[j],
+                           unit_v, s.lines, s.t)
+                self._flag(ok & (ra[:, j] > 1 + LIMIT_SLACK), f"{name} acceleration", np.abs(qdd[:, j]),
+                           lim.joint_accel[j], unit_a, s.lines, s.t)
+        self._peaks(np.where(ok[:, None], rv, 0.0), np.where(ok[:, None], ra, 0.0), s.lines)
+        speed = np.linalg.norm(s.V[:, :3], axis=1)
+        self.path_length += float(speed.sum() * self.dt)
+        target = s.feed * self.planned.speed_scale
+        cut = s.cutting & np.isfinite(target)
+        at_feed = speed >= FEED_ADHERENCE_SHARE * target
+        w = speed * self.dt
+        self.cut_length += float(w[cut].sum())
+        self.cut_at_feed += float(w[cut & at_feed].sum())
+        self._slowed(s, cut & ~at_feed, shares)
+
+    def _peaks(self, rv, ra, lines) -> None:
+        iv, ia = rv.argmax(axis=0), ra.argmax(axis=0)
+        for j in range(5):
+            if rv[iv[j], j] > self.peak_v[j]:
+                self.peak_v[j], self.peak_v_line[j] = rv[iv[j], j], lines[iv[j]]
+            if ra[ia[j], j] > self.peak_a[j]:
+                self.peak_a[j], self.peak_a_line[j] = ra[ia[j], j], lines[ia[j]]
+
+    def peak_ratios(self) -> dict[str, PeakRatio]:
+        return {name: PeakRatio(speed=float(self.peak_v[j]), acceleration=float(self.peak_a[j]),
+                                speed_line=int(self.peak_v_line[j]), acceleration_line=int(self.peak_a_line[j]))
+                for j, name in enumerate(JOINT_NAMES)}
+
+    # -- slowed stretches ---------------------------------------------------------------------
+
+    def _slowed(self, s: Samples, slow: np.ndarray, shares) -> None:
+        """Group cutting samples below the feed into stretches, naming the limit that binds."""
+        if not slow.any() and self._open is None:
+            return
+        sel = np.flatnonzero(slow)
+        rat = shares(sel)
+        names = list(rat)
+        R = np.zeros((slow.size, len(names)))
+        R[sel] = np.column_stack([rat[k] for k in names])
+        edges = np.diff(np.concatenate([[0], slow.astype(np.int8), [0]]))
+        starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+        if self._open is not None and (starts.size == 0 or starts[0] != 0):
+            self._close()
+        lines, t = s.lines, s.t
+        for a, b in zip(starts, ends):
+            seg = R[a:b]
+            j, col = np.unravel_index(np.argmax(seg), seg.shape)
+            peak = float(seg[j, col])
+            name = names[col]
+            if name == Ratio.TIP_ACCEL.value and s.in_blend[a + j]:
+                name = CORNER_LIMIT
+            rec = self._open if (a == 0 and self._open is not None) else None
+            if rec is None:
+                rec = dict(first_line=int(lines[a]), last_line=int(lines[b - 1]), start_s=float(t[a]),
+                           end_s=float(t[b - 1]), limit=name, ratio=peak)
+            else:
+                rec["last_line"] = int(lines[b - 1])
+                rec["end_s"] = float(t[b - 1])
+                if peak > rec["ratio"]:
+                    rec["limit"], rec["ratio"] = name, peak
+            rec["first_line"] = min(rec["first_line"], int(lines[a:b].min()))
+            rec["last_line"] = max(rec["last_line"], int(lines[a:b].max()))
+            self._open = rec
+            if b < slow.size:
+                self._close()
+
+    def _close(self) -> None:
+        if self._open is not None:
+            self.slowed_count += 1
+            if len(self.slowed) < MAX_VIOLATIONS:
+                self.slowed.append(SlowedStretch(**self._open))
+            self._open = None
+
+    def finish(self) -> None:
+        self._close()

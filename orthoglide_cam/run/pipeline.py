@@ -1,0 +1,367 @@
+"""The main job, end to end: program -> stretches -> time laws -> samples -> checks -> table.
+
+A :class:`Pipeline` plans the stretches of a read program one after the other (each starts at
+rest where the previous one ended), samples each at the controller's instants, projects the
+samples through the inverse models, checks every sample, and hands the table to a sink in chunks
+(:class:`~orthoglide_cam.table.Table`), so memory stays bounded however long the program runs.
+:meth:`Pipeline.run` returns a :class:`Result` with the typed :class:`~.summary.Summary`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from ..gcode import MoveKind, Program
+from ..kinematics import Kinematics, UnreachableError
+from ..limits import Limits
+from ..machine import Machine, machine_to_dict
+from ..path import PathBuilder, PrimKind, Stretch
+from ..planning.grid import MAX_GRID_INTERVALS
+from ..planning import (PlannedStretch, PlanningError, RunPlanner, WholeRunPlanner, groupable, joins_group,
+                        plan_rests, plan_within_reach, sample_index, sample_stretch)
+from ..table import JOINTS, JOINTS_DDOT, JOINTS_DOT, N_COLUMNS, POSE, POSE_DDOT, POSE_DOT, Table
+from .checks import JointState, SampleChecks, Samples, limit_shares
+from .settings import Settings
+from .summary import Corner, Summary
+
+__all__ = ["Pipeline", "Result", "run", "build_stretches", "WINDOW_ROWS", "CHUNK_SAMPLES"]
+
+#: The program is built and planned this many rows at a time (a blended run longer than that is
+#: planned window by window: see ``planning.RunPlanner``), which bounds memory on long programs.
+WINDOW_ROWS = 2048
+#: Samples per chunk handed to the sink.
+CHUNK_SAMPLES = 65536
+#: At most this many corners' positions are kept for the figures.
+MAX_CORNERS = 5000
+
+#: A sink takes the table chunk by chunk.
+Sink = Callable[[Table], None]
+
+
+@dataclass
+class Result:
+    """What a run found: the typed summary and, when it was kept, the table."""
+
+    summary: Summary
+    table: Table | None = None
+
+    @property
+    def feasible(self) -> bool:
+        """Whether every sample is within every limit of the machine."""
+        return self.summary.feasible
+
+
+def build_stretches(program: Program, machine: Machine, settings: Settings = Settings(),
+                    window_rows: int | None = None):
+    """The program's stretches (path geometry with blends), as the pipeline plans them: a list,
+    each run whole; with ``window_rows``, an iterator over pieces (see ``PathBuilder``)."""
+    builder = PathBuilder(accel_m_s2=machine.accel_max_m_s2, tolerance_m=settings.tolerance_m,
+                          speed_scale=settings.speed_scale, default_tool_length_m=machine.tool_length_m,
+                          accel_prismatic_m_s2=machine.prismatic_accel_max_m_s2,
+                          accel_wrist_rad_s2=machine.wrist_accel_max_rad_s2)
+    if window_rows is None:
+        return builder.stretches(program, home_pose=machine.home_pose, approach=settings.approach)
+    return builder.iter_stretches(program, home_pose=machine.home_pose, approach=settings.approach,
+                                  window_rows=window_rows)
+
+
+class _Chunks:
+    """Rows gathered into chunks of about CHUNK_SAMPLES for the sink."""
+
+    def __init__(self, sink: Sink | None):
+        self.sink = sink
+        self.parts: list[np.ndarray] = []
+        self.rows = 0
+
+    def add(self, rows: np.ndarray) -> None:
+        self.parts.append(rows)
+        self.rows += rows.shape[0]
+        if self.rows >= CHUNK_SAMPLES:
+            self.flush()
+
+    def flush(self) -> None:
+        if self.parts and self.sink is not None:
+            self.sink(Table(np.concatenate(self.parts)))
+        self.parts.clear()
+        self.rows = 0
+
+
+class _Corners:
+    """Blends and slowed corners of the stretches, and the first MAX_CORNERS corners' places."""
+
+    def __init__(self):
+        self.blends = 0
+        self.slowed = 0
+        self.kept: list[Corner] = []
+
+    def count(self, stretch: Stretch) -> None:
+        path = stretch.path
+        if path is None:
+            return
+        isb = path.kind == PrimKind.BLEND
+        self.blends += int(isb.sum())
+        self.slowed += int((isb & path.slowed).sum())
+        room = MAX_CORNERS - len(self.kept)
+        if isb.any() and room > 0:
+            sel = np.flatnonzero(isb)[:room]
+            mid = path.evaluate(0.5 * (path.u0[sel] + path.u0[sel + 1]), sel)[0]
+            self.kept += [Corner(line=int(ln), x_m=float(p[0]), y_m=float(p[1]), z_m=float(p[2]), slowed=bool(sl))
+                          for p, ln, sl in zip(mid, path.line[sel], path.slowed[sel])]
+
+
+class Pipeline:
+    """One run of a read program on a machine: plan, sample, check, and stream the table.
+
+    ``sink`` receives the table in chunks (:class:`~orthoglide_cam.table.Table`); None checks
+    only. ``progress`` receives the share of the program done, 0 to 1, never decreasing.
+    ``window_rows`` and ``engine`` ("auto", "compiled", "numpy": the planner's kernels) tune the
+    work, never its result; ``max_grid_intervals`` bounds a stretch's planning grid (memory). A program found infeasible still streams to the sink: the caller
+    discards the output (the writers do that safely).
+    """
+
+    def __init__(self, program: Program, machine: Machine, settings: Settings = Settings(), *,
+                 sink: Sink | None = None, progress: Callable[[float], None] | None = None,
+                 window_rows: int = WINDOW_ROWS, engine: str = "auto",
+                 max_grid_intervals: int = MAX_GRID_INTERVALS):
+        self.program, self.machine, self.settings = program, machine, settings
+        self.rate = float(settings.rate_hz or machine.rate_hz)
+        self.lim = Limits.from_machine(machine, settings.speed_scale)
+        self.checks = SampleChecks(Limits.from_machine(machine), self.lim, self.rate)
+        self.chunks = _Chunks(sink)
+        self.emitting = sink is not None
+        self.progress = progress
+        self.window_rows = window_rows
+        self.plan_args = dict(lim=self.lim, rate_hz=self.rate, leg_length_m=machine.leg_length_m, engine=engine,
+                              max_grid_intervals=max_grid_intervals)
+        self.t0 = 0.0  #: where the next stretch starts [s]
+        self.stretch_count = 0
+        self.gammas: list[float] = []  #: the paper planner's time scaling factors above 1
+        self.corners = _Corners()
+        self.last_pose = np.asarray(machine.home_pose, float)
+        self.last_line = 0
+        self.last_kin = machine.kinematics()
+        self.group: list[Stretch] = []  #: rest-to-rest stretches waiting to be planned together
+        self.run_planner: RunPlanner | WholeRunPlanner | None = None
+        self.done_share = 0.0
+        self.last_row_line = int(program.line[-1]) if len(program) else 1
+
+    # -- the run ------------------------------------------------------------------------------
+
+    def run(self) -> Result:
+        warnings: list[str] = []
+        if self._poses_out_of_range():
+            # A programmed pose beyond the machine: infeasible before any planning. (Planning towards
+            # it would be planning towards a singularity, or a pose a million kilometres away.)
+            warnings.append("programmed poses out of the machine's range: nothing was planned")
+            return Result(self._summary(0, warnings))
+        try:
+            for stretch in build_stretches(self.program, self.machine, self.settings, window_rows=self.window_rows):
+                self._take(stretch)
+            self._plan_group()
+        except PlanningError as e:
+            e.file = self.program.source
+            raise
+        k_end = self._rest_at_end()
+        self.chunks.flush()
+        self.checks.finish()
+        if self.progress:
+            self.progress(1.0)
+        if self.settings.planner == "paper" and self.gammas:
+            warnings.append(f"{len(self.gammas)} stretch(es) slowed by the joint limits (time scaling up to "
+                            f"x{max(self.gammas):.3f})")
+        return Result(self._summary(k_end + 1, warnings))
+
+    def _take(self, stretch: Stretch) -> None:
+        """Plan a stretch: with the group waiting, window by window, or alone."""
+        if self.run_planner is None and self.settings.planner == "optimal" and groupable(stretch):
+            if not joins_group(self.group, stretch):
+                self._plan_group()
+            self.group.append(stretch)
+            return
+        self._plan_group()
+        if stretch.more or self.run_planner is not None:  # a piece of a long run: window by window
+            new_run = self.run_planner is None
+            if new_run:
+                kind = RunPlanner if self.settings.planner == "optimal" else WholeRunPlanner
+                self.run_planner = kind(tool_length_m=stretch.tool_length_m, t0=self.t0, **self.plan_args)
+            segments = self.run_planner.push(stretch)
+            if not stretch.more:
+                self.run_planner = None
+            self._done(stretch, segments, new_run)
+        else:
+            self._done(stretch, [self._plan_alone(stretch)])
+
+    def _plan_alone(self, stretch: Stretch) -> PlannedStretch:
+        return plan_within_reach(stretch, planner=self.settings.planner, t0=self.t0, **self.plan_args)
+
+    def _plan_group(self) -> None:
+        if not self.group:
+            return
+        try:
+            planned = plan_rests(self.group, t0=self.t0, **self.plan_args)
+        except UnreachableError:  # one of them leaves the legs' reach: each alone, as usual
+            planned = None
+        if planned is None:
+            for stretch in self.group:
+                self._done(stretch, [self._plan_alone(stretch)])
+        else:
+            for stretch, ps in zip(self.group, planned):
+                self._done(stretch, [ps])
+        self.group.clear()
+
+    def _done(self, stretch: Stretch, segments: list[PlannedStretch], new_stretch: bool = True) -> None:
+        """Emit a stretch's planned segments, in order, and keep the books."""
+        kin = Kinematics(self.machine.leg_length_m, stretch.tool_length_m)
+        self.stretch_count += int(new_stretch)
+        self.corners.count(stretch)
+        for ps in segments:
+            if ps.gamma > 1.0:
+                self.gammas.append(ps.gamma)
+            self._emit_planned(ps, kin)
+            self.t0 += ps.duration
+        path = stretch.path
+        self.last_pose = path.evaluate(np.array([path.u_end]))[0][0] if path is not None else stretch.pose
+        self.last_line = stretch.last_line
+        self.last_kin = kin
+        if self.progress:  # by program line, never backwards (the return to home has line 0)
+            share = min(max(self.last_line, 0) / max(self.last_row_line, 1), 1.0)
+            self.done_share = max(self.done_share, share)
+            self.progress(self.done_share)
+
+    def _rest_at_end(self) -> int:
+        """Rest at the end until the next whole sample, so the last sample is at rest; returns
+        the index of the last sample."""
+        k_end = sample_index(self.t0, self.rate)
+        k_first = k_end if self.t0 > 0 else 0
+        t = np.arange(k_first, k_end + 1) / self.rate
+        n = t.size
+        if n:
+            X = np.broadcast_to(self.last_pose, (n, 5)).copy()
+            zero = np.zeros((n, 5))
+            self._emit(t, np.full(n, self.last_line, dtype=np.int64), X, zero, zero, self._solve(self.last_kin, X, zero, zero),
+                       np.full(n, np.inf), np.zeros(n, bool), np.zeros(n, bool))
+        return k_end
+
+    # -- samples ------------------------------------------------------------------------------
+
+    def _emit_planned(self, ps: PlannedStretch, kin: Kinematics) -> None:
+        """The samples of a planned segment: those its check kept, or sampled anew in chunks."""
+        path = ps.stretch.path
+        if ps.samples is not None:  # the planner's check already computed these samples
+            for t_local, X, V, A, lines, idx, jm in ps.samples:
+                margin = (jm.q[:, 2:] - jm.wrist_centre).min(axis=1) / kin.leg_length_m
+                joints = JointState(jm.q, jm.wrist_centre, np.ones(t_local.size, bool), margin, jm.qdot, jm.qddot)
+                self._emit(t_local + self.t0, lines, X, V, A, joints, path.feed_tip_m_s[idx], path.cutting[idx],
+                           path.kind[idx] == PrimKind.BLEND)
+            ps.samples = None
+            return
+        k0 = sample_index(self.t0, self.rate)
+        k1 = sample_index(self.t0 + ps.duration, self.rate)
+        for a in range(k0, k1, CHUNK_SAMPLES):
+            t = np.arange(a, min(a + CHUNK_SAMPLES, k1)) / self.rate
+            X, V, A, lines, idx = sample_stretch(ps, t - self.t0)
+            if path is not None:
+                feed, cutting, in_blend = path.feed_tip_m_s[idx], path.cutting[idx], path.kind[idx] == PrimKind.BLEND
+            else:
+                feed, cutting, in_blend = np.full(t.size, np.inf), np.zeros(t.size, bool), np.zeros(t.size, bool)
+            self._emit(t, lines, X, V, A, self._solve(kin, X, V, A), feed, cutting, in_blend)
+
+    @staticmethod
+    def _solve(kin: Kinematics, X, V, A) -> JointState:
+        """The joints at samples through the inverse models (rates zero where out of reach)."""
+        sol = kin.solve_inverse(X)
+        ok = sol.reachable
+        qd = np.zeros((X.shape[0], 5))
+        qdd = np.zeros((X.shape[0], 5))
+        if ok.any():
+            jm = kin.joint_motion(X[ok], V[ok], A[ok])
+            qd[ok], qdd[ok] = jm.qdot, jm.qddot
+        return JointState(sol.q, sol.wrist_centre, ok, sol.leg_margin, qd, qdd)
+
+    def _emit(self, t, lines, X, V, A, joints: JointState, feed, cutting, in_blend) -> None:
+        """Check a block of samples and, when there is a sink, hand its rows on."""
+        s = Samples(t, lines, X, V, A, joints, feed, cutting, in_blend)
+
+        def shares(sel):  # only the slowed samples' shares are ever needed: computed on demand
+            return limit_shares(V[sel], A[sel], joints.qdot[sel], joints.qddot[sel], self.lim)
+
+        self.checks.add(s, shares)
+        if not self.emitting:
+            return
+        rows = np.empty((t.size, N_COLUMNS))
+        rows[:, 0] = t
+        rows[:, 1] = lines
+        rows[:, POSE:POSE + 5] = X
+        rows[:, POSE_DOT:POSE_DOT + 5] = V
+        rows[:, POSE_DDOT:POSE_DDOT + 5] = A
+        rows[:, JOINTS:JOINTS + 5] = joints.q
+        rows[:, JOINTS_DOT:JOINTS_DOT + 5] = joints.qdot
+        rows[:, JOINTS_DDOT:JOINTS_DDOT + 5] = joints.qddot
+        self.chunks.add(rows)
+
+    # -- programmed poses -----------------------------------------------------------------------
+
+    def _poses_out_of_range(self) -> bool:
+        """Check every programmed pose (each move's end, and the start) as a sample; True if any
+        is out of range. The records carry the move's line and no time. Block by block."""
+        program, machine = self.program, self.machine
+        before = self.checks.n_violating
+        n = len(program)
+        for a in [-1, *range(0, n, CHUNK_SAMPLES)]:
+            if a < 0:  # the start pose
+                X, lines, tool = np.asarray(program.start, float)[None, :], np.zeros(1, np.int64), np.array([np.nan])
+            else:
+                rows = a + np.flatnonzero(np.asarray(program.kind[a:a + CHUNK_SAMPLES]) != MoveKind.DWELL)
+                X, lines, tool = program.end[rows], program.line[rows].astype(np.int64), program.tool_length_m[rows]
+            tool = np.where(np.isnan(tool), machine.tool_length_m, tool)
+            for length in np.unique(tool):
+                sel = tool == length
+                with np.errstate(all="ignore"):
+                    sol = Kinematics(machine.leg_length_m, float(length)).solve_inverse(X[sel])
+                zero = np.zeros((int(sel.sum()), 5))
+                joints = JointState(sol.q, sol.wrist_centre, sol.reachable, sol.leg_margin, zero, zero)
+                self.checks.check_positions(np.full(int(sel.sum()), np.nan), lines[sel], X[sel], joints)
+        return self.checks.n_violating > before
+
+    # -- the summary ----------------------------------------------------------------------------
+
+    def _summary(self, n_samples: int, warnings: list[str]) -> Summary:
+        """The summary of the run (``n_samples`` 0: nothing was planned)."""
+        c, s = self.checks, self.settings
+        return Summary(
+            program=self.program.source,
+            planner=s.planner,
+            feasible=c.n_violating == 0,
+            cycle_time_s=(n_samples - 1) / self.rate if n_samples else None,
+            samples=n_samples,
+            rate_hz=self.rate,
+            speed_scale=s.speed_scale,
+            tolerance_m=s.tolerance_m,
+            path_length_m=c.path_length,
+            cutting_length_m=c.cut_length,
+            blends=self.corners.blends,
+            slowed_corners=self.corners.slowed,
+            feed_adherence=(c.cut_at_feed / c.cut_length) if c.cut_length > 0 else None,
+            peak_ratio=c.peak_ratios(),
+            slowed_stretches=tuple(c.slowed),
+            slowed_stretch_count=c.slowed_count,
+            stretches=self.stretch_count,
+            time_scaled_stretches=len(self.gammas),
+            violations=c.violations(),
+            violating_samples=c.n_violating,
+            warnings=tuple(warnings),
+            corners=tuple(self.corners.kept),
+            machine=machine_to_dict(self.machine),
+            settings=s,
+        )
+
+
+def run(program: Program, machine: Machine, settings: Settings = Settings(), *, sink: Sink | None = None,
+        progress: Callable[[float], None] | None = None, **tuning) -> Result:
+    """Plan, sample, check and (with ``sink``) stream the table of a read program: a
+    :class:`Pipeline` run once (``tuning``: its ``window_rows``, ``engine``, ``max_grid_intervals``)."""
+    return Pipeline(program, machine, settings, sink=sink, progress=progress, **tuning).run()

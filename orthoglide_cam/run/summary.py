@@ -1,0 +1,142 @@
+"""What a run found, typed: the summary, its violations, peaks, slowed stretches and corners.
+
+:class:`Summary` is what :func:`orthoglide_cam.convert` and ``check`` return and what
+``STEM.summary.json`` holds (:meth:`Summary.to_dict` is that file's layout, key for key:
+``docs/formats.md``). :meth:`Violation.text` is the one way a violation is written for people.
+
+>>> v = Violation(line=12, quantity="rho1 speed", value=1.25, limit=1.2, unit="m/s", time_s=0.5)
+>>> v.text()
+'rho1 speed 1.25 m/s beyond its limit 1.2 m/s (t = 0.5000 s)'
+>>> Violation(line=0, quantity="reach", value=0.0, limit=0.0, unit="", time_s=None).text()
+'out of reach of the legs (start pose or the move to or from home, programmed pose)'
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+from ..machine import JOINT_NAMES
+from .settings import Settings
+
+__all__ = ["Summary", "Violation", "PeakRatio", "SlowedStretch", "Corner"]
+
+
+@dataclass(frozen=True)
+class Violation:
+    """The worst sample over one limit on one G-code line (line 0: the approach or the return).
+
+    ``value`` and ``limit`` in ``unit`` (mm, deg, m/s, rad/s, m/s^2, rad/s^2 or none);
+    ``time_s`` None for a programmed pose checked before any planning.
+    """
+
+    line: int
+    quantity: str
+    value: float
+    limit: float
+    unit: str
+    time_s: float | None
+
+    def when(self) -> str:
+        """When it happens, for people: the time, or "programmed pose"; line 0 says what it is."""
+        when = "programmed pose" if self.time_s is None else f"t = {self.time_s:.4f} s"
+        if self.line == 0:  # no line of the program: the start pose, the approach or the return
+            when = f"start pose or the move to or from home, {when}"
+        return when
+
+    def text(self) -> str:
+        """One line for people: what is beyond which limit, and when."""
+        unit = f" {self.unit}" if self.unit else ""
+        if self.quantity == "reach":
+            what = "out of reach of the legs"
+        else:
+            what = f"{self.quantity} {self.value:.6g}{unit} beyond its limit {self.limit:.6g}{unit}"
+        return f"{what} ({self.when()})"
+
+
+@dataclass(frozen=True)
+class PeakRatio:
+    """One joint's peak |speed| and |acceleration| as shares of its limits, and their lines."""
+
+    speed: float
+    acceleration: float
+    speed_line: int
+    acceleration_line: int
+
+
+@dataclass(frozen=True)
+class SlowedStretch:
+    """Cutting samples in a row below the programmed feed, and the limit that binds most there."""
+
+    first_line: int
+    last_line: int
+    start_s: float
+    end_s: float
+    limit: str
+    ratio: float
+
+
+@dataclass(frozen=True)
+class Corner:
+    """A corner blend: its line, the middle of the blend [m], whether its size slowed it."""
+
+    line: int
+    x_m: float
+    y_m: float
+    z_m: float
+    slowed: bool
+
+
+@dataclass(frozen=True)
+class Summary:
+    """The summary of a run. Lengths in m, times in s; shares of limits as fractions (1 = the limit).
+
+    ``cycle_time_s`` is None (and ``samples`` 0) when nothing was planned: a programmed pose is
+    out of the machine's range. ``feed_adherence`` is the share of the cutting length run at the
+    programmed feed (None without cutting moves). ``machine`` is the machine in the TOML layout
+    of ``orthoglide-cam machine``. At most 200 violations and slowed stretches are kept;
+    ``violating_samples`` and ``slowed_stretch_count`` count them all.
+    """
+
+    program: str
+    planner: str
+    feasible: bool
+    cycle_time_s: float | None
+    samples: int
+    rate_hz: float
+    speed_scale: float
+    tolerance_m: float
+    path_length_m: float
+    cutting_length_m: float
+    blends: int
+    slowed_corners: int
+    feed_adherence: float | None
+    peak_ratio: dict[str, PeakRatio]
+    slowed_stretches: tuple[SlowedStretch, ...]
+    slowed_stretch_count: int
+    stretches: int
+    time_scaled_stretches: int
+    violations: tuple[Violation, ...]
+    violating_samples: int
+    warnings: tuple[str, ...]
+    corners: tuple[Corner, ...]
+    machine: dict[str, Any] = field(repr=False)
+    settings: Settings = field(default_factory=Settings)
+
+    @property
+    def peak(self) -> tuple[float | None, str]:
+        """The largest peak share of any joint's speed or acceleration limit, and what it is of
+        ("rho3 acceleration"); (None, "") when there is none."""
+        best, of = None, ""
+        for joint in JOINT_NAMES:
+            rec = self.peak_ratio.get(joint)
+            if rec is None:
+                continue
+            for what in ("speed", "acceleration"):
+                if best is None or getattr(rec, what) > best:
+                    best, of = float(getattr(rec, what)), f"{joint} {what}"
+        return best, of
+
+    def to_dict(self) -> dict[str, Any]:
+        """The summary as plain JSON data, in the layout of ``STEM.summary.json``."""
+        return asdict(self)

@@ -1,0 +1,136 @@
+"""Long programs in windows, end to end: the path built a window of rows at a time, long runs
+planned window by window (``PathBuilder.iter_stretches``, ``planning.RunPlanner``), the table the
+same as the one planned whole. (The geometry alone: tests/path/test_builder.py; the windows'
+joins: tests/planning/test_windows.py.)"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from orthoglide_cam.gcode import read_program
+from orthoglide_cam.machine import default_machine
+from orthoglide_cam.planning import RunPlanner, _kernel
+from orthoglide_cam.run import Settings, run
+from programs import convert_text, zigzag
+
+def _independent_check(T, machine):
+    assert np.isfinite(T.data).all()
+    dt = np.diff(T["t_s"])
+    np.testing.assert_allclose(dt, 1.0 / machine.rate_hz, rtol=0, atol=1e-9)
+    assert np.all(np.abs(T.q_dot) <= machine.joint_speed_max * (1 + 1e-9))
+    assert np.all(np.abs(T.q_ddot) <= machine.joint_accel_max * (1 + 1e-9))
+    # no jump in speed anywhere (a window joined at the wrong speed would show here): the joint
+    # speeds change by no more than the largest acceleration allows over a sample, with room for
+    # the acceleration's change between samples
+    assert np.all(np.abs(np.diff(T.q_dot, axis=0)) <= 1.5 * machine.joint_accel_max * dt[:, None] + 1e-12)
+
+
+def test_windowed_plan_holds_every_limit_and_matches_the_whole(machine):
+    text = zigzag(600, step_mm=1.0, feed_mm_min=6000.0, tilt_deg=10.0)
+    whole_res, whole_T = convert_text(text)
+    res, T = convert_text(text, tuning=dict(window_rows=37))
+    assert res.feasible and whole_res.feasible
+    _independent_check(T, machine)
+    s, w = res.summary, whole_res.summary
+    assert s.stretches == w.stretches and s.blends == w.blends
+    assert s.cycle_time_s == pytest.approx(w.cycle_time_s, rel=2e-3)
+    assert s.feed_adherence == pytest.approx(w.feed_adherence, abs=2e-3)
+
+
+def test_a_stopping_distance_longer_than_the_window(monkeypatch, machine):
+    """Tiny steps at a high feed on a gentle curve: a piece is much shorter than the stopping
+    distance, so the window grows to MAX_WINDOW_PIECES and commits its first half anyway
+    (slower than planned whole, still safe)."""
+    th = np.linspace(0.0, 0.5, 2000)
+    pts = np.column_stack([-100 + 100 * np.sin(th), -60 + 40 * (1 - np.cos(th))])
+    text = ("G21 G90 G64 P0.01\nG00 X%.4f Y%.4f Z-150\nG01 F30000\n" % tuple(pts[0])
+            + "".join("X%.4f Y%.4f\n" % tuple(p) for p in pts[1:]) + "M30\n")
+    planners = []
+    init = RunPlanner.__init__
+
+    def spy(self, *args, **kw):
+        init(self, *args, **kw)
+        planners.append(self)
+
+    monkeypatch.setattr(RunPlanner, "__init__", spy)
+    res, T = convert_text(text, tuning=dict(window_rows=10))
+    assert sum(p.forced for p in planners) >= 10
+    assert res.feasible, res.summary.violations[:3]
+    _independent_check(T, machine)
+    assert np.linalg.norm(T.pose_dot[:, :3], axis=1).max() > 1.0  # it does run fast: 1.2 m/s
+
+
+def test_windowed_plan_is_the_same_with_the_reference_engine(machine):
+    if _kernel.kernel is None:
+        pytest.skip("numba not installed: only the reference engine")
+    text = zigzag(120, step_mm=1.0, feed_mm_min=6000.0)
+    a = convert_text(text, tuning=dict(window_rows=25))[1]
+    b = convert_text(text, tuning=dict(window_rows=25, engine="numpy"))[1]
+    assert len(a) == len(b)
+    np.testing.assert_allclose(a.data, b.data, rtol=0, atol=1e-9)
+
+
+def test_the_paper_planner_plans_long_runs_whole(machine):
+    """Its time scaling slows a whole run by its worst sample: the pieces are joined first, and
+    the table is the one of the run built whole (to round-off: the joined pieces' u differs from
+    the whole run's in the last bits, which the accelerations, differences of x over short
+    intervals, magnify)."""
+    text = zigzag(200, step_mm=1.0, feed_mm_min=6000.0)
+    whole_res, whole_T = convert_text(text, planner="paper")
+    res, T = convert_text(text, planner="paper", tuning=dict(window_rows=30))
+    assert res.summary.time_scaled_stretches == whole_res.summary.time_scaled_stretches >= 1
+    assert len(T) == len(whole_T)
+    for col in ("t_s", "line"):
+        np.testing.assert_allclose(T[col], whole_T[col], rtol=0, atol=1e-9)
+    for group in ("pose", "q"):
+        np.testing.assert_allclose(getattr(T, group), getattr(whole_T, group), rtol=0, atol=1e-9)
+    for group in ("pose_dot", "pose_ddot", "q_dot", "q_ddot"):
+        np.testing.assert_allclose(getattr(T, group), getattr(whole_T, group), rtol=1e-4, atol=1e-6)
+
+
+def test_a_repair_just_after_a_join_slows_the_segment_before_it(machine):
+    """Tiny windows put joins everywhere; a sample over a limit just after one needs the speed at
+    the join lowered: the held segment before it is planned again to end slower (found by review:
+    this used to be an error)."""
+    text = zigzag(200, step_mm=1.0, feed_mm_min=3000.0)
+    whole = convert_text(text)[0]
+    res, T = convert_text(text, tuning=dict(window_rows=5))
+    assert res.feasible and whole.feasible
+    _independent_check(T, machine)
+    assert res.summary.cycle_time_s == pytest.approx(whole.summary.cycle_time_s, rel=5e-3)
+
+
+def test_a_run_leaving_the_legs_reach_between_nodes_is_infeasible_in_windows_too():
+    """An arc that leaves the legs' reach by a few nanometres between grid nodes: reported as
+    infeasible, windowed or not (found by review: windowed, the error escaped)."""
+    text = ("G21 G90 G94 G64 P0.02\nG00 X0 Y-6 Z-120 A0 B0\nG01 F3000\nG01 X0 Y-4 Z-120\nG01 X0 Y-2 Z-120\n"
+            "G01 X0 Y0 Z-120\nG19 G03 Y3.6422250 Z-120.0182113 J0 K-364.2285687\nG17 G01 X0 Y5 Z-121\n"
+            "G01 X0 Y8 Z-120\nG01 X0 Y10 Z-119\nM30\n")
+    whole = convert_text(text)[0]
+    res = convert_text(text, tuning=dict(window_rows=2))[0]
+    assert not whole.feasible and not res.feasible
+    assert {v.quantity for v in res.summary.violations} == {v.quantity for v in whole.summary.violations}
+
+
+def test_progress_never_goes_backwards():
+    """By program line; the return to home (line 0) comes last and must not send it back to 0."""
+    seen = []
+    m = default_machine()
+    prog = read_program(zigzag(20), name="p.ngc", start_pose=m.home_pose)
+    run(prog, m, Settings(planner="paper"), progress=seen.append)
+    assert len(seen) >= 3 and seen[-1] == 1.0 and all(b >= a for a, b in zip(seen, seen[1:]))
+
+
+@pytest.mark.parametrize("window", [1, 2, 3])
+def test_the_last_segment_repaired_just_after_a_join(machine, window):
+    """Shrunk from a random program of the stress tests: the last segment breaks a joint's
+    acceleration 4.8 ms after a join (windows of 1 and 3 rows used to raise)."""
+    text = ("G01 F12201\nG01 X-5.734 Y-16.822 A-14.065 B-23.998\nG01 X-5.745 Y-16.922 Z-168.369\nF1158\n"
+            "G01 X-5.787 Y-16.824 Z-168.380 A-15.259 B-21.507\nG01 X-5.630 Y-16.911 Z-168.406 A-13.734 B-20.515\n"
+            "G01 X-4.426 Y-32.358 Z-168.678 A-13.436 B-20.597\nM30\n")
+    whole = convert_text(text)[0]
+    res, T = convert_text(text, tuning=dict(window_rows=window))
+    assert res.feasible and whole.feasible
+    _independent_check(T, machine)
+    assert res.summary.cycle_time_s == pytest.approx(whole.summary.cycle_time_s, rel=5e-3)

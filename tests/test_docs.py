@@ -1,0 +1,24 @@
+"""The examples of the docs run: every python block of docs/api.md, in a fresh folder."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+DOCS = Path(__file__).resolve().parent.parent / "docs"
+
+
+def _blocks(page: str) -> list[str]:
+    return re.findall(r"```python\n(.*?)```", (DOCS / page).read_text(encoding="utf-8"), flags=re.S)
+
+
+def test_the_api_page_has_examples():
+    assert len(_blocks("api.md")) >= 4
+
+
+@pytest.mark.parametrize("index", range(len(_blocks("api.md"))))
+def test_api_example_runs(index, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    exec(compile(_blocks("api.md")[index], f"docs/api.md block {index + 1}", "exec"), {})

@@ -18,7 +18,6 @@ The wrist centre is ``c = p + l d(alpha, beta)`` with ``d = [sin b, -sin a cos b
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np

@@ -9,7 +9,6 @@ samples through the inverse models, checks every sample, and hands the table to 
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Callable
 

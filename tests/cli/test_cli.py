@@ -193,8 +193,15 @@ def test_negative_coordinates_are_values_not_options():
     r = invoke("ik", -240, -230, -180, 0, 20)
     assert r.exit_code == 0, r.output
     assert "rho     = (517.6772, 507.4813, 597.3053) mm" in r.output
-    r = invoke("fk", 0, -20, 776.4571, 776.4571, 776.4571)
-    assert r.exit_code in (0, 1) and "tip" in r.output
+    # every slider at the leg length puts the wrist centre at the origin; the tool (72 mm) tilted
+    # by beta = -20 deg puts the tip at 72 (sin 20, 0, -cos 20) mm
+    r = invoke("fk", 0, -20, 776.4571, 776.4571, 776.4571, "--json")
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.output)
+    np.testing.assert_allclose(d["wrist_centre_mm"], [0, 0, 0], atol=1e-3)
+    np.testing.assert_allclose(d["tip_mm"], [72 * math.sin(math.radians(20)), 0, -72 * math.cos(math.radians(20))],
+                               atol=1e-3)
+    assert d["beta_deg"] == pytest.approx(-20)
 
 
 def test_excursion_between_valid_poses_is_found_in_the_samples_and_drawn(tmp_path):

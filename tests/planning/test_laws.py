@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from orthoglide_cam.planning import GridLaw, PlannedStretch, QuinticLaw, sample_index
+from orthoglide_cam.planning import GridLaw, QuinticLaw, sample_index
 from orthoglide_cam.planning.laws import sample_times
 
 
@@ -34,11 +34,6 @@ def test_grid_law_sampling_is_consistent():
     np.testing.assert_allclose(u2, uu, atol=1e-12)
     np.testing.assert_allclose(ud2, ud / 2, atol=1e-12)
     np.testing.assert_allclose(udd2, udd / 4, atol=1e-12)
-
-
-def test_planned_stretch_type():
-    ps = PlannedStretch(stretch=None, law=QuinticLaw(1.0, 1.0), duration=1.0)
-    assert ps.gamma == 1.0 and ps.repairs == 0
 
 
 def test_samples_fall_on_the_controller_clock():

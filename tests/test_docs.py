@@ -1,4 +1,4 @@
-"""The examples of the docs run: every python block of docs/api.md, in a fresh folder."""
+"""The examples of the docs run: every python block of docs/api.md and docs/plots.md, in a fresh folder."""
 
 from __future__ import annotations
 
@@ -18,7 +18,10 @@ def test_the_api_page_has_examples():
     assert len(_blocks("api.md")) >= 4
 
 
-@pytest.mark.parametrize("index", range(len(_blocks("api.md"))))
-def test_api_example_runs(index, tmp_path, monkeypatch, capsys):
+PAGES = ("api.md", "plots.md")
+
+
+@pytest.mark.parametrize("page, index", [(p, i) for p in PAGES for i in range(len(_blocks(p)))])
+def test_example_runs(page, index, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
-    exec(compile(_blocks("api.md")[index], f"docs/api.md block {index + 1}", "exec"), {})
+    exec(compile(_blocks(page)[index], f"docs/{page} block {index + 1}", "exec"), {})

@@ -42,7 +42,7 @@ from pathlib import Path  # noqa: E402
 
 from orthoglide_cam.batch import Status, collect_programs, default_jobs, run_batch  # noqa: E402
 from orthoglide_cam.machine import default_machine  # noqa: E402
-from orthoglide_cam.pipeline import Settings  # noqa: E402
+from orthoglide_cam.run import Settings  # noqa: E402
 
 #: Programs per sub-folder of the generated library.
 PER_FOLDER = 10
@@ -109,7 +109,7 @@ def main(argv=None) -> int:
         tmp = Path(tmp)
         progs = make_library(tmp / "lib", args.programs, args.moves)
         # Warm up this process (imports, first-call caches), as a long-lived caller would be.
-        run_batch(progs[:1], tmp / "warm", m, settings, jobs=1, progress=False)
+        run_batch(progs[:1], tmp / "warm", m, settings, jobs=1, progress=None)
         best: dict[int, float] = {}
         cpu: dict[int, float] = {}
         ref, failed, res = None, False, None
@@ -119,7 +119,7 @@ def main(argv=None) -> int:
                 out = tmp / f"out_j{j}"
                 shutil.rmtree(out, ignore_errors=True)
                 c0, t0 = cpu_s(), time.perf_counter()
-                res = run_batch(progs, out, m, settings, jobs=j, progress=False)
+                res = run_batch(progs, out, m, settings, jobs=j, progress=None)
                 wall = time.perf_counter() - t0
                 if wall < best.get(j, math.inf):
                     best[j], cpu[j] = wall, cpu_s() - c0

@@ -16,7 +16,6 @@ convert with its figures (png), as `convert` writes them by default.
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import re
 import subprocess
@@ -28,6 +27,45 @@ from pathlib import Path
 import numpy as np
 
 TIME = "/usr/bin/time"
+
+#: The "whole run" column: what `convert PROGRAM -o OUT --plots none -q` does (api.convert_files:
+#: read, stream the csv table, write the summary; the table of an infeasible program discarded;
+#: exit 1 if infeasible, the error's exit code if unreadable), through the Python API with the
+#: pipeline's windows longer than any program, so the run is planned whole. It imports the CLI
+#: too, as the windowed column's process does, so that only the planning differs.
+WHOLE_RUN = """
+import sys
+from pathlib import Path
+import orthoglide_cam.cli
+from orthoglide_cam.api import read
+from orthoglide_cam.errors import ExitCode, OrthoglideError
+from orthoglide_cam.io import atomic_write_text, open_table_writer, summary_to_json
+from orthoglide_cam.machine import default_machine
+from orthoglide_cam.run import Pipeline, Settings
+
+class Discard(Exception):
+    pass
+
+program, out = Path(sys.argv[1]), Path(sys.argv[2])
+m = default_machine()
+try:
+    prog = read(program, m)
+except OrthoglideError as e:
+    print(e, file=sys.stderr)
+    sys.exit(int(e.exit_code))
+out.mkdir(parents=True, exist_ok=True)
+try:
+    with open_table_writer(out / f"{program.stem}.csv", "csv") as w:
+        result = Pipeline(prog, m, Settings(), sink=w.write, window_rows=10**12).run()
+        if not result.feasible:
+            raise Discard
+        w.summary = result.summary.to_dict()
+except Discard:
+    pass
+del prog
+atomic_write_text(out / f"{program.stem}.summary.json", summary_to_json(result.summary.to_dict()))
+sys.exit(0 if result.feasible else int(ExitCode.INFEASIBLE))
+"""
 
 
 def make_program(path: Path, n: int, step_mm: float, feed_mm_min: float) -> None:
@@ -73,9 +111,8 @@ def main(argv=None) -> int:
         return 1
     exe = [sys.executable, "-m", "orthoglide_cam"]
     base, _, _ = peak_rss_mb([sys.executable, "-c", "import orthoglide_cam.cli, orthoglide_cam.planning as p, "
-                              "orthoglide_cam._topp_kernel as k; import numpy as np"])
-    whole = [sys.executable, "-c", "import sys, orthoglide_cam.pipeline as p, orthoglide_cam.cli as c; "
-             "p.WINDOW_ROWS = 10**12; sys.argv[0] = 'orthoglide-cam'; sys.exit(c.main())"]
+                              "orthoglide_cam.planning._kernel as k; import numpy as np"])
+    whole = [sys.executable, "-c", WHOLE_RUN]
     print(f"{'program':34s} {'lines':>9s} {'samples':>10s} {'peak RSS MB':>12s} {'wall s':>8s} "
           f"{'baseline MB':>12s} {'whole run MB':>13s} {'wall s':>8s} {'with figures MB':>16s}")
     with tempfile.TemporaryDirectory() as d:
@@ -101,7 +138,7 @@ def main(argv=None) -> int:
                 f.unlink()
             w_rss, w_wall = "-", "-"
             if n <= args.whole_max:
-                r2, t2, rc2 = peak_rss_mb([*whole, "convert", str(prog), "-o", str(out), "--plots", "none", "-q"])
+                r2, t2, rc2 = peak_rss_mb([*whole, str(prog), str(out)])
                 w_rss, w_wall = f"{r2:.0f}", f"{t2:.1f}"
                 if rc2 != rc:
                     status += f"  (whole: exit {rc2})"

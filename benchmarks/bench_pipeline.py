@@ -14,7 +14,6 @@ is read + path + plan + output without a table: the issue's comparison is with p
 from __future__ import annotations
 
 import argparse
-import io
 import re
 import sys
 import tempfile
@@ -23,12 +22,13 @@ from importlib import resources
 from pathlib import Path
 
 from orthoglide_cam.gcode import read_program
-from orthoglide_cam.machine import default_machine
-from orthoglide_cam.output import open_table_writer
-from orthoglide_cam.pipeline import Settings, build_stretches, run
+from orthoglide_cam.io import open_table_writer
 from orthoglide_cam.kinematics import Kinematics
-from orthoglide_cam.planning import (PLAN_MARGIN, Limits, build_problem, make_grid, plan_stretch, refine_problem,
-                                     topp)
+from orthoglide_cam.machine import default_machine
+from orthoglide_cam.planning import Limits, plan_stretch, topp
+from orthoglide_cam.planning.grid import build_problem, make_grid, refine_problem
+from orthoglide_cam.planning.planner import PLAN_MARGIN
+from orthoglide_cam.run import Settings, build_stretches, run
 
 
 def pygcode_parse(path: Path) -> float:
@@ -85,7 +85,7 @@ def stages(path: Path, planner: str) -> dict[str, float]:
             with open_table_writer(Path(d) / f"t.{fmt}", fmt) as w:
                 run(prog, m, Settings(planner=planner), sink=w.write)
             out[f"convert to {fmt} (read excluded)"] = time.perf_counter() - t
-    out["samples"] = res.summary["samples"]
+    out["samples"] = res.summary.samples
     out["moves"] = len(prog)
     return out
 

@@ -27,11 +27,13 @@ import numpy as np
 from orthoglide_cam.errors import GCodeError
 from orthoglide_cam.gcode import read_program
 from orthoglide_cam.kinematics import Kinematics
+from orthoglide_cam.limits import Ratio
 from orthoglide_cam.machine import default_machine
 from orthoglide_cam.path import StretchKind
-from orthoglide_cam.pipeline import Settings, batchable, build_stretches, joins_batch, run
-from orthoglide_cam.planning import (PLAN_MARGIN, Limits, _optimal_problem, build_problem, check_samples, join_paths,
-                                     make_grid, plan_stretch, refine_problem, topp)
+from orthoglide_cam.planning import Limits, check_samples, groupable, join_paths, joins_group, plan_stretch, topp
+from orthoglide_cam.planning.grid import build_problem, make_grid, refine_problem
+from orthoglide_cam.planning.planner import PLAN_MARGIN, optimal_problem
+from orthoglide_cam.run import Settings, build_stretches, run
 
 CORPUS = Path(__file__).resolve().parents[1].parent / "shared" / "corpus"
 RATE = 1500.0
@@ -62,21 +64,21 @@ def law_only(program, m, lim=None, repeat: int = 3) -> float:
     best = math.inf
     for _ in range(repeat):
         t = time.perf_counter()
-        batch: list = []
+        group: list = []
         groups = []
         for st in build_stretches(program, m):
-            if batchable(st):
-                if not joins_batch(batch, st):
-                    groups.append(batch)
-                    batch = []
-                batch.append(st)
+            if groupable(st):
+                if not joins_group(group, st):
+                    groups.append(group)
+                    group = []
+                group.append(st)
             elif st.path is not None:  # (pieces of long runs come only from iter_stretches)
                 groups.append([st])
-        groups.append(batch)
+        groups.append(group)
         for g in (g for g in groups if g):
             joined, first = join_paths(g)
             kin = Kinematics(m.leg_length_m, g[0].tool_length_m)
-            _optimal_problem(joined, kin, lim, rests=joined.u0[first][1:-1])
+            optimal_problem(joined, kin, lim, rests=joined.u0[first][1:-1])
         best = min(best, time.perf_counter() - t)
     return best
 
@@ -118,8 +120,7 @@ def versus_toppra(path_file: Path) -> None:
     path.feed_tip_m_s = np.full_like(path.feed_tip_m_s, np.inf)
     path.feed_ang_rad_s = np.full_like(path.feed_ang_rad_s, np.inf)
     inf = math.inf
-    lim = Limits(joint_speed=m.joint_speed_max, joint_accel=m.joint_accel_max, tip_speed=inf, tip_accel=inf,
-                 ang_speed=inf, ang_accel=inf)
+    lim = replace(Limits.from_machine(m), tip_speed=inf, tip_accel=inf, ang_speed=inf, ang_accel=inf)
     kin = Kinematics(m.leg_length_m, run_st.tool_length_m)
     t = time.perf_counter()
     ps = plan_stretch(run_st, planner="optimal", lim=lim, rate_hz=RATE, t0=0.0, leg_length_m=m.leg_length_m)
@@ -154,8 +155,8 @@ def versus_toppra(path_file: Path) -> None:
     over_a = (np.abs(qdd) / m.joint_accel_max).max()
     print(f"\nvs toppra on {path_file.name}'s main run ({len(path)} primitives, {u.size} grid points), joint limits only:")
     print(f"{'planner':<22}{'cycle s':>10}{'plan ms':>10}{'peak |qdot|/lim':>17}{'peak |qddot|/lim':>18}")
-    print(f"{'orthoglide-cam':<22}{ps.duration:>10.4f}{ours_s * 1e3:>10.1f}{chk.peak['joint_speed']:>17.4f}"
-          f"{chk.peak['joint_accel']:>18.4f}")
+    print(f"{'orthoglide-cam':<22}{ps.duration:>10.4f}{ours_s * 1e3:>10.1f}{chk.peak[Ratio.JOINT_SPEED]:>17.4f}"
+          f"{chk.peak[Ratio.JOINT_ACCEL]:>18.4f}")
     print(f"{'toppra ' + ta.__dict__.get('__version__', ''):<22}{traj.duration:>10.4f}{theirs_s * 1e3:>10.1f}"
           f"{over_v:>17.4f}{over_a:>18.4f}")
     print(f"ours / toppra cycle time: {ps.duration / traj.duration:.4f}")

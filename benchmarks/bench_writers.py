@@ -26,10 +26,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from orthoglide_cam.output import COLUMNS, format_csv_rows, open_table_writer, read_table  # noqa: E402
+from orthoglide_cam.io import format_csv_rows, open_table_writer, read_table  # noqa: E402
+from orthoglide_cam.table import COLUMNS  # noqa: E402
 
 FLOORS = {"csv": 150_000, "npz": 1_000_000, "mat": 1_000_000}
-CHUNK = 65536  # rows per write, as orthoglide_cam.pipeline.CHUNK_SAMPLES
+CHUNK = 65536  # rows per write, as orthoglide_cam.run.CHUNK_SAMPLES
 RATE_HZ = 1500.0
 
 

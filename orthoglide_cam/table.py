@@ -53,6 +53,11 @@ def column_index(name: str) -> int:
         raise KeyError(f"no column {name!r} in the table (columns: {', '.join(COLUMNS)})") from None
 
 
+def _five(start: int, doc: str) -> property:
+    """Five columns from ``start`` as an (n, 5) view."""
+    return property(lambda self: self.data[:, start:start + 5], doc=f"(n, 5) view: {doc}")
+
+
 class Table:
     """Rows of the joint table: ``data`` (n, 32) float64 in :data:`COLUMNS` order.
 
@@ -86,29 +91,12 @@ class Table:
 
     # Groups of five columns, (n, 5) views: the tip pose (x, y, z, alpha, beta), its rates, the
     # joints (theta1, theta2, rho1, rho2, rho3) and theirs.
-    @property
-    def pose(self) -> np.ndarray:
-        return self.data[:, POSE:POSE + 5]
-
-    @property
-    def pose_dot(self) -> np.ndarray:
-        return self.data[:, POSE_DOT:POSE_DOT + 5]
-
-    @property
-    def pose_ddot(self) -> np.ndarray:
-        return self.data[:, POSE_DDOT:POSE_DDOT + 5]
-
-    @property
-    def q(self) -> np.ndarray:
-        return self.data[:, JOINTS:JOINTS + 5]
-
-    @property
-    def q_dot(self) -> np.ndarray:
-        return self.data[:, JOINTS_DOT:JOINTS_DOT + 5]
-
-    @property
-    def q_ddot(self) -> np.ndarray:
-        return self.data[:, JOINTS_DDOT:JOINTS_DDOT + 5]
+    pose = _five(POSE, "tip pose x, y, z [m], alpha, beta [rad]")
+    pose_dot = _five(POSE_DOT, "its rates [m/s, rad/s]")
+    pose_ddot = _five(POSE_DDOT, "its accelerations [m/s^2, rad/s^2]")
+    q = _five(JOINTS, "joints theta1, theta2 [rad], rho1..rho3 [m]")
+    q_dot = _five(JOINTS_DOT, "their rates [rad/s, m/s]")
+    q_ddot = _five(JOINTS_DDOT, "their accelerations [rad/s^2, m/s^2]")
 
     def __getitem__(self, key):
         if isinstance(key, str):

@@ -250,6 +250,12 @@ def test_joint_motion_defaults_to_rest_and_is_linear_in_the_acceleration():
     m = DEFAULT.joint_motion(poses, None, acc)
     J = DEFAULT.jacobian_inverse(poses)
     np.testing.assert_allclose(m.qddot, np.einsum("nij,nj->ni", J, to_paper_twist(acc)), rtol=1e-12, atol=1e-12)
+    # with v != 0, qddot = Jinv tdot + Jinv_dot t is affine in the acceleration, with slope Jinv
+    one, two = DEFAULT.joint_motion(poses, v, acc), DEFAULT.joint_motion(poses, v, 2 * acc)
+    np.testing.assert_array_equal(one.qdot, two.qdot)
+    np.testing.assert_allclose(two.qddot - one.qddot, np.einsum("nij,nj->ni", J, to_paper_twist(acc)), rtol=1e-9,
+                               atol=1e-9)
+    assert np.abs(one.qddot - m.qddot).max() > 1e-6  # the velocity term is there
 
 
 # --- along smooth trajectories: accelerations and Jinv_dot against finite differences ----------

@@ -241,8 +241,10 @@ FLOOR_S = 0.002  # times below this are mostly overhead and noise
 SLACK = 4.0  # allowed excess over a linear growth
 
 
+@pytest.mark.slow
 def test_reading_time_is_linear():
-    """Reading time grows at most linearly with the input (x SLACK), for a line of 1k, 10k, 100k
+    """A stress test of the slow tier (it measures wall-clock time, which the fast suite never does).
+    Reading time grows at most linearly with the input (x SLACK), for a line of 1k, 10k, 100k
     and 1M characters and for 1k, 10k and 100k lines. Measured in a subprocess with a timeout,
     and a shape stops at its first step beyond linear, so that a quadratic regression fails
     instead of hanging the suite."""

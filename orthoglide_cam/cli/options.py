@@ -9,7 +9,7 @@ import click
 from ..machine import Machine, load_machine
 from ..run import PLANNERS, Settings
 
-__all__ = ["machine_option", "planning_options", "parse_origin", "settings_of", "machine_of", "FORMAT_CHOICE",
+__all__ = ["machine_option", "max_rows_option", "planning_options", "parse_origin", "settings_of", "machine_of", "FORMAT_CHOICE",
            "PLOTS_CHOICE"]
 
 FORMAT_CHOICE = click.Choice(["csv", "npz", "mat"])
@@ -18,6 +18,16 @@ PLOTS_CHOICE = click.Choice(["png", "pdf", "none"])
 machine_option = click.option(
     "--machine", "machine_file", type=click.Path(dir_okay=False), default=None, metavar="FILE",
     help="Machine description (TOML) laid over the built-in Orthoglide 5-axis; see `orthoglide-cam machine`.",
+)
+
+
+#: The largest table a conversion writes by default [rows]: 50 million rows is 9.3 hours at 1.5 kHz
+#: and about 30 GB of csv.
+MAX_ROWS_DEFAULT = 50_000_000
+
+max_rows_option = click.option(
+    "--max-rows", type=click.IntRange(min=1), default=MAX_ROWS_DEFAULT, show_default=True, metavar="N",
+    help="Refuse (exit 2) a program whose table would have more than N rows, before writing it.",
 )
 
 

@@ -22,6 +22,18 @@ DEG = 180.0 / math.pi
 BATCH_PROGRAM_WIDTH = 48
 #: Violations printed in full; the rest are counted.
 VIOLATIONS_SHOWN = 5
+#: What line 0 is: no line of the program, but the moves from home to the program and back.
+APPROACH = "approach/return"
+
+
+def line_name(line: int) -> str:
+    """A G-code line for people: "line 12", or "approach/return" for line 0."""
+    return APPROACH if line == 0 else f"line {line}"
+
+
+def _where(program: str, line: int) -> str:
+    """``PROGRAM:LINE`` as editors jump to it; ``PROGRAM (approach/return)`` for line 0."""
+    return f"{program} ({APPROACH})" if line == 0 else f"{program}:{line}"
 
 
 def print_result(s: Summary, *, verbose_peaks: bool = True) -> None:
@@ -34,12 +46,16 @@ def print_result(s: Summary, *, verbose_peaks: bool = True) -> None:
                f"{s.rate_hz:g} Hz, planner {s.planner}")
     fa = s.feed_adherence
     fa_txt = "n/a" if fa is None else f"{fa * 100:.1f} % of the cutting length at the programmed feed"
-    click.echo(f"  path {s.path_length_m * 1e3:.1f} mm, {s.blends} blends ({s.slowed_corners} slowed), {fa_txt}")
+    click.echo(f"  planned path {s.path_length_m * 1e3:.1f} mm (with the blends and the approach), {s.blends} "
+               f"blends ({s.slowed_corners} slowed), {fa_txt}")
     if verbose_peaks:
         click.echo("  peak share of limit    speed   acceleration")
         for j, v in s.peak_ratio.items():
+            if v.speed == 0 and v.acceleration == 0:
+                click.echo(f"    {j:<8}            does not move")
+                continue
             click.echo(f"    {j:<8}            {v.speed * 100:6.1f} %  {v.acceleration * 100:6.1f} %"
-                       f"   (lines {v.speed_line}, {v.acceleration_line})")
+                       f"   ({line_name(v.speed_line)}; {line_name(v.acceleration_line)})")
     for w in s.warnings:
         click.echo(f"  warning: {w}")
 
@@ -47,7 +63,7 @@ def print_result(s: Summary, *, verbose_peaks: bool = True) -> None:
 def print_violations(s: Summary, program: str, limit: int = VIOLATIONS_SHOWN) -> None:
     """The first violations as ``PROGRAM:LINE: text`` on stderr, then how many in all."""
     for v in s.violations[:limit]:
-        click.echo(f"{program}:{v.line}: {v.text()}", err=True)
+        click.echo(f"{_where(program, v.line)}: {v.text()}", err=True)
     if len(s.violations) > limit or s.violating_samples:
         click.echo(f"{program}: {s.violating_samples} violating sample(s) in all; see the summary", err=True)
 
@@ -68,7 +84,7 @@ def print_stats(name: str, st: dict) -> None:
     moves = st.get("moves", {})
     kinds = ", ".join(f"{v} {k}" for k, v in moves.items() if k != "total" and v)
     click.echo(f"{name}: {moves.get('total', 0)} moves ({kinds or 'none'}), units {st.get('units', 'mm')}")
-    click.echo(f"  path length {_mm(st['path_length_m'])} mm (feed {_mm(st['feed_length_m'])} mm, "
+    click.echo(f"  programmed path {_mm(st['path_length_m'])} mm (feed {_mm(st['feed_length_m'])} mm, "
                f"rapid {_mm(st['rapid_length_m'])} mm)")
     lo, hi = st["tip_min_m"], st["tip_max_m"]
     click.echo("  tip box      x [{}, {}]  y [{}, {}]  z [{}, {}] mm".format(*(_mm(v) for v in (
@@ -114,7 +130,7 @@ def format_batch_table(result: BatchResult) -> str:
     lines = [head]
     for r in result.programs:
         ct = "-" if r.cycle_time_s is None else f"{r.cycle_time_s:.3f}"
-        where = f"line {r.line}: " if r.line is not None and r.status is Status.INFEASIBLE else ""
+        where = f"{line_name(r.line)}: " if r.line is not None and r.status is Status.INFEASIBLE else ""
         lines.append(f"{name(r.program):<{width}}  {r.status.value:<10}  {ct:>9}  {_pct(r.peak_ratio):>8}  "
                      f"{_pct(r.feed_adherence):>8}  {where}{r.message}".rstrip())
     c = result.counts
@@ -128,5 +144,5 @@ def print_batch_problems(result: BatchResult) -> None:
     """Quiet batch: one line on stderr for each program that is not ok."""
     for r in result.programs:
         if r.status is not Status.OK:
-            where = f":{r.line}" if r.line is not None and r.status is Status.INFEASIBLE else ""
-            click.echo(f"{r.program}{where}: {r.status.value}: {r.message}", err=True)
+            where = _where(r.program, r.line) if r.line is not None and r.status is Status.INFEASIBLE else r.program
+            click.echo(f"{where}: {r.status.value}: {r.message}", err=True)

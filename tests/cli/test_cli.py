@@ -218,5 +218,16 @@ def test_a_violation_on_no_program_line_says_where_it_is(capsys):
     summary = dataclasses.replace(check(sample("paper_linear.ngc")).summary, violations=(rec,), violating_samples=1)
     render.print_violations(summary, "p.ngc")
     err = capsys.readouterr().err
-    assert err.startswith("p.ngc:0: rho1 speed 1.3 m/s beyond its limit 1.2 m/s (start pose or the move to or from "
+    assert err.startswith("p.ngc (approach/return): rho1 speed 1.3 m/s beyond its limit 1.2 m/s (start pose or the move to or from "
                           "home, t = 0.2500 s)")
+
+
+def test_peaks_name_their_lines_and_a_joint_that_does_not_move(capsys):
+    s = check(sample("paper_linear.ngc")).summary
+    peaks = dict(s.peak_ratio, theta1=dataclasses.replace(s.peak_ratio["theta1"], speed=0.0, acceleration=0.0),
+                 rho1=dataclasses.replace(s.peak_ratio["rho1"], speed_line=0, acceleration_line=3))
+    render.print_result(dataclasses.replace(s, peak_ratio=peaks))
+    out = capsys.readouterr().out.splitlines()
+    assert next(x for x in out if "theta1" in x).split() == ["theta1", "does", "not", "move"]
+    assert next(x for x in out if "rho1" in x).endswith("(approach/return; line 3)")
+    assert any(x.startswith("  planned path ") and "with the blends and the approach" in x for x in out)

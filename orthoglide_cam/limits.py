@@ -30,6 +30,7 @@ class Ratio(str, Enum):
     """Shares of a limit that are not one joint's (one joint's: :func:`joint_ratio`)."""
 
     FEED = "feed"  #: tip speed / min(programmed feed x speed scale, tip speed limit)
+    TIP_SPEED = "cartesian speed"  #: tip speed / the tip speed limit
     TIP_ACCEL = "cartesian acceleration"  #: |tip acceleration| / its limit
     ANGULAR_FEED = "angular feed"  #: |orientation rate| / programmed angular feed (rotary-only moves)
     ANGULAR_SPEED = "angular speed"  #: largest |alpha dot|, |beta dot| / the angular speed limit

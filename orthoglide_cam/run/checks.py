@@ -4,22 +4,23 @@
 at a time) and keeps, in bounded memory, what the summary reports: the worst sample of each
 (line, limit) pair over a limit, each joint's peak share of its limits and its line, the path
 and cutting lengths, the share of the cut at the programmed feed, and the stretches slowed below
-the feed with the limit that binds there (:func:`limit_shares`).
+the feed with the limit that binds there, and how long each limit binds the motion
+(:mod:`.binding`).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
-from ..limits import JOINT_RATIOS, Limits, Ratio
+from ..limits import Limits
 from ..machine import JOINT_NAMES
+from .binding import I_CORNER, I_RAMP, I_REST, I_TIP_ACCEL, NAMES, SHARES, BindingTally, binding_index, share_matrix
 from .summary import PeakRatio, SlowedStretch, Violation
 
-__all__ = ["SampleChecks", "Samples", "JointState", "limit_shares", "MAX_VIOLATIONS", "LIMIT_SLACK"]
+__all__ = ["SampleChecks", "Samples", "JointState", "MAX_VIOLATIONS", "LIMIT_SLACK"]
 
 #: At most this many violation records are kept (the count of all is kept too).
 MAX_VIOLATIONS = 200
@@ -29,8 +30,6 @@ FEED_ADHERENCE_SHARE = 0.99
 LIMIT_SLACK = 1e-9
 #: Absolute slack on positions [m, rad] (round-off).
 POSITION_SLACK = 1e-12
-#: The slowed-stretch name of the Cartesian acceleration binding inside a corner blend.
-CORNER_LIMIT = f"corner ({Ratio.TIP_ACCEL.value} in a blend)"
 DEG = 180.0 / math.pi
 
 
@@ -66,19 +65,6 @@ class Samples:
     in_blend: np.ndarray
 
 
-def limit_shares(V: np.ndarray, A: np.ndarray, qdot: np.ndarray, qddot: np.ndarray, lim: Limits) -> dict[str, np.ndarray]:
-    """Each limit's share at samples (n,), by name: every joint's speed and acceleration
-    (:data:`~orthoglide_cam.limits.JOINT_RATIOS`), the tip's acceleration, the angular speed and
-    acceleration (:class:`~orthoglide_cam.limits.Ratio`)."""
-    rv = np.abs(qdot) / lim.joint_speed
-    ra = np.abs(qddot) / lim.joint_accel
-    out = dict(zip(JOINT_RATIOS, [*rv.T, *ra.T]))
-    out[Ratio.TIP_ACCEL.value] = np.linalg.norm(A[:, :3], axis=1) / lim.tip_accel
-    out[Ratio.ANGULAR_SPEED.value] = np.abs(V[:, 3:]).max(axis=1) / lim.ang_speed
-    out[Ratio.ANGULAR_ACCEL.value] = np.abs(A[:, 3:]).max(axis=1) / lim.ang_accel
-    return out
-
-
 def _time(t: float) -> float | None:
     return None if math.isnan(t) else float(t)
 
@@ -105,6 +91,8 @@ class SampleChecks:
         self.slowed: list[SlowedStretch] = []
         self.slowed_count = 0
         self._open: dict | None = None
+        self.binding = BindingTally()  #: what binds every moving sample
+        self.binding_cut = BindingTally()  #: and every cutting sample
 
     # -- violations ---------------------------------------------------------------------------
 
@@ -164,9 +152,8 @@ class SampleChecks:
             self._flag(ok & (joints.leg_margin < lim.singularity_margin_min), "singularity margin", joints.leg_margin,
                        lim.singularity_margin_min, "", lines, t)
 
-    def add(self, s: Samples, shares: Callable[[np.ndarray], dict[str, np.ndarray]]) -> None:
-        """Check one block of samples; ``shares(sel)`` gives :func:`limit_shares` of samples sel
-        (only the slowed samples' are ever needed)."""
+    def add(self, s: Samples) -> None:
+        """Check one block of samples."""
         self.check_positions(s.t, s.lines, s.X, s.joints)
         ok = s.joints.reachable
         qd, qdd = s.joints.qdot, s.joints.qddot
@@ -189,7 +176,12 @@ class SampleChecks:
         w = speed * self.dt
         self.cut_length += float(w[cut].sum())
         self.cut_at_feed += float(w[cut & at_feed].sum())
-        self._slowed(s, cut & ~at_feed, shares)
+        R = share_matrix(s.V, s.A, qd, qdd, s.feed, self.planned)
+        moving = np.any(s.V != 0, axis=1)
+        idx = binding_index(R, moving, s.in_blend)
+        self.binding.add(idx, s.lines)
+        self.binding_cut.add(idx[cut], s.lines[cut])
+        self._slowed(s, cut & ~at_feed, idx, R)
 
     def _peaks(self, rv, ra, lines) -> None:
         iv, ia = rv.argmax(axis=0), ra.argmax(axis=0)
@@ -206,36 +198,25 @@ class SampleChecks:
 
     # -- slowed stretches ---------------------------------------------------------------------
 
-    def _slowed(self, s: Samples, slow: np.ndarray, shares) -> None:
-        """Group cutting samples below the feed into stretches, naming the limit that binds."""
+    def _slowed(self, s: Samples, slow: np.ndarray, idx: np.ndarray, R: np.ndarray) -> None:
+        """Group cutting samples below the feed into stretches; each is named after the limit that
+        binds most of its samples (:mod:`.binding`)."""
         if not slow.any() and self._open is None:
             return
-        sel = np.flatnonzero(slow)
-        rat = shares(sel)
-        names = list(rat)
-        R = np.zeros((slow.size, len(names)))
-        R[sel] = np.column_stack([rat[k] for k in names])
         edges = np.diff(np.concatenate([[0], slow.astype(np.int8), [0]]))
         starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
         if self._open is not None and (starts.size == 0 or starts[0] != 0):
             self._close()
         lines, t = s.lines, s.t
         for a, b in zip(starts, ends):
-            seg = R[a:b]
-            j, col = np.unravel_index(np.argmax(seg), seg.shape)
-            peak = float(seg[j, col])
-            name = names[col]
-            if name == Ratio.TIP_ACCEL.value and s.in_blend[a + j]:
-                name = CORNER_LIMIT
             rec = self._open if (a == 0 and self._open is not None) else None
             if rec is None:
                 rec = dict(first_line=int(lines[a]), last_line=int(lines[b - 1]), start_s=float(t[a]),
-                           end_s=float(t[b - 1]), limit=name, ratio=peak)
+                           end_s=float(t[b - 1]), counts=np.zeros(len(NAMES), np.int64), peaks=np.zeros(len(SHARES)))
             else:
-                rec["last_line"] = int(lines[b - 1])
-                rec["end_s"] = float(t[b - 1])
-                if peak > rec["ratio"]:
-                    rec["limit"], rec["ratio"] = name, peak
+                rec["last_line"], rec["end_s"] = int(lines[b - 1]), float(t[b - 1])
+            rec["counts"] += np.bincount(idx[a:b], minlength=len(NAMES))
+            rec["peaks"] = np.maximum(rec["peaks"], R[a:b].max(axis=0))
             rec["first_line"] = min(rec["first_line"], int(lines[a:b].min()))
             rec["last_line"] = max(rec["last_line"], int(lines[a:b].max()))
             self._open = rec
@@ -244,9 +225,16 @@ class SampleChecks:
 
     def _close(self) -> None:
         if self._open is not None:
+            rec = self._open
+            counts, peaks = rec.pop("counts"), rec.pop("peaks")
+            counts[I_REST] = 0
+            bound = counts.copy()
+            bound[I_RAMP] = 0
+            k = int(np.argmax(bound)) if bound.any() else I_RAMP
+            share = peaks[I_TIP_ACCEL] if k == I_CORNER else peaks[k] if k < len(SHARES) else peaks.max()
             self.slowed_count += 1
             if len(self.slowed) < MAX_VIOLATIONS:
-                self.slowed.append(SlowedStretch(**self._open))
+                self.slowed.append(SlowedStretch(**rec, limit=NAMES[k], ratio=float(share)))
             self._open = None
 
     def finish(self) -> None:

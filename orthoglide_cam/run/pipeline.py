@@ -23,7 +23,7 @@ from ..planning.grid import MAX_GRID_INTERVALS
 from ..planning import (PlannedStretch, PlanningError, RunPlanner, WholeRunPlanner, groupable, joins_group,
                         plan_rests, plan_within_reach, sample_index, sample_stretch)
 from ..table import JOINTS, JOINTS_DDOT, JOINTS_DOT, N_COLUMNS, POSE, POSE_DDOT, POSE_DOT, Table
-from .checks import JointState, SampleChecks, Samples, limit_shares
+from .checks import JointState, SampleChecks, Samples
 from .settings import Settings
 from .summary import Corner, Summary
 
@@ -283,12 +283,7 @@ class Pipeline:
 
     def _emit(self, t, lines, X, V, A, joints: JointState, feed, cutting, in_blend) -> None:
         """Check a block of samples and, when there is a sink, hand its rows on."""
-        s = Samples(t, lines, X, V, A, joints, feed, cutting, in_blend)
-
-        def shares(sel):  # only the slowed samples' shares are ever needed: computed on demand
-            return limit_shares(V[sel], A[sel], joints.qdot[sel], joints.qddot[sel], self.lim)
-
-        self.checks.add(s, shares)
+        self.checks.add(Samples(t, lines, X, V, A, joints, feed, cutting, in_blend))
         if not self.emitting:
             return
         rows = np.empty((t.size, N_COLUMNS))

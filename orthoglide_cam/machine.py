@@ -33,6 +33,9 @@ __all__ = [
     "machine_to_dict",
     "machine_from_dict",
     "JOINT_NAMES",
+    "Bound",
+    "RATE_HZ",
+    "MACHINE_FILE_MAX_BYTES",
 ]
 
 #: Joint order everywhere in this package: the two wrist motors, then the three sliders.
@@ -106,39 +109,104 @@ class Machine:
         return Kinematics(self.leg_length_m, self.tool_length_m if tool_length_m is None else tool_length_m)
 
 
+# --- the bounds of every number a user gives ---------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Bound:
+    """The valid range of a number: ``lo <= v <= hi`` (``<`` where open), always finite.
+
+    >>> RATE_HZ.text, RATE_HZ.check(0.5) is None
+    ('[1, 100000]', False)
+    """
+
+    lo: float
+    hi: float
+    lo_open: bool = False
+    hi_open: bool = False
+
+    @property
+    def text(self) -> str:
+        return f"{'(' if self.lo_open else '['}{self.lo:g}, {self.hi:g}{')' if self.hi_open else ']'}"
+
+    def contains(self, v: float) -> bool:
+        return (math.isfinite(v) and (self.lo < v if self.lo_open else self.lo <= v)
+                and (v < self.hi if self.hi_open else v <= self.hi))
+
+    def check(self, v: Any) -> str | None:
+        """None when ``v`` is a number in the range, else why not (to follow a key's name)."""
+        if not _is_real(v) or not math.isfinite(v):
+            return f"expected a number, got {v!r}"
+        if self.lo == 0.0 and self.lo_open and v <= 0:
+            return f"must be positive, got {v!r}"
+        if not self.contains(float(v)):
+            return f"must be in {self.text}, got {v!r}"
+        return None
+
+    def scaled(self, k: float) -> "Bound":
+        """The same range in another unit (v * k)."""
+        return Bound(self.lo * k, self.hi * k, self.lo_open, self.hi_open)
+
+
+#: Lengths (mm): at most 10 m, beyond any parallel machine and far from float overflow.
+LENGTH_MM = Bound(0.0, 1e4, lo_open=True)
+#: Positions (mm): within 10 m of the machine's origin.
+POSITION_MM = Bound(-1e4, 1e4)
+#: Joint angles (deg): one turn.
+JOINT_ANGLE_DEG = Bound(-180.0, 180.0)
+#: Tool orientation (deg): the wrist's model holds for |alpha|, |beta| up to 90 deg.
+ORIENTATION_DEG = Bound(-90.0, 90.0)
+#: Speeds: tip and sliders up to 100 m/s, wrist and orientation up to 1000 rad/s (9550 rpm).
+SPEED_M_S = Bound(0.0, 100.0, lo_open=True)
+ANGULAR_SPEED_RAD_S = Bound(0.0, 1e3, lo_open=True)
+#: Accelerations: up to 1e4 m/s^2 (about 1000 g) and 1e6 rad/s^2.
+ACCEL_M_S2 = Bound(0.0, 1e4, lo_open=True)
+ANGULAR_ACCEL_RAD_S2 = Bound(0.0, 1e6, lo_open=True)
+#: Controller sample rate (Hz): 1 Hz to 100 kHz (a table of 1 ms moves at 1 Hz would be empty; past
+#: 100 kHz no servo loop runs, and the table would grow by a million rows every 10 s).
+RATE_HZ = Bound(1.0, 1e5)
+#: Smallest admitted leg margin (1 at the isotropic point, 0 at a singularity).
+MARGIN = Bound(0.0, 1.0, hi_open=True)
+#: Tool numbers of [tools] (and of T and H words): whole numbers of at most 9 digits.
+TOOL_NUMBER_MAX = 999_999_999
+#: A machine file is read up to this many bytes (its text is a few kB).
+MACHINE_FILE_MAX_BYTES = 1 << 20
+
 # --- the TOML schema ------------------------------------------------------------------------
-# (section, key, field, kind, scale): kind says how the TOML value is checked and converted,
-# scale converts the file's unit (named in the key) into SI.
+# (section, key, field, kind, scale, bound): kind says how the TOML value is checked and
+# converted, scale converts the file's unit (named in the key) into SI, bound is the valid range
+# of every number of the value in the file's unit (a pose: its own per coordinate).
 _Kind = str
-_SCHEMA: tuple[tuple[str | None, str, str, _Kind, float], ...] = (
-    (None, "name", "name", "str", 1.0),
-    ("geometry", "leg_length_mm", "leg_length_m", "length", _MM),
-    ("geometry", "tool_length_mm", "tool_length_m", "length", _MM),
-    ("joints", "rho_range_mm", "rho_range_m", "range", _MM),
-    ("joints", "theta1_range_deg", "theta1_range_rad", "range", _DEG),
-    ("joints", "theta2_range_deg", "theta2_range_rad", "range", _DEG),
-    ("joints", "wrist_speed_max_rad_s", "wrist_speed_max_rad_s", "positive", 1.0),
-    ("joints", "wrist_accel_max_rad_s2", "wrist_accel_max_rad_s2", "positive", 1.0),
-    ("joints", "prismatic_speed_max_m_s", "prismatic_speed_max_m_s", "positive", 1.0),
-    ("joints", "prismatic_accel_max_m_s2", "prismatic_accel_max_m_s2", "positive", 1.0),
-    ("workspace", "wrist_centre_min_mm", "wrist_centre_min_m", "vec3", _MM),
-    ("workspace", "wrist_centre_max_mm", "wrist_centre_max_m", "vec3", _MM),
-    ("workspace", "alpha_range_deg", "alpha_range_rad", "range", _DEG),
-    ("workspace", "beta_range_deg", "beta_range_rad", "range", _DEG),
-    ("workspace", "singularity_margin_min", "singularity_margin_min", "fraction", 1.0),
-    ("cartesian", "speed_max_m_s", "speed_max_m_s", "positive", 1.0),
-    ("cartesian", "accel_max_m_s2", "accel_max_m_s2", "positive", 1.0),
-    ("cartesian", "angular_speed_max_rad_s", "angular_speed_max_rad_s", "positive", 1.0),
-    ("cartesian", "angular_accel_max_rad_s2", "angular_accel_max_rad_s2", "positive", 1.0),
-    ("controller", "rate_hz", "rate_hz", "positive", 1.0),
-    ("home", "pose", "home_pose", "pose", 1.0),
+_SCHEMA: tuple[tuple[str | None, str, str, _Kind, float, Bound | None], ...] = (
+    (None, "name", "name", "str", 1.0, None),
+    ("geometry", "leg_length_mm", "leg_length_m", "length", _MM, LENGTH_MM),
+    ("geometry", "tool_length_mm", "tool_length_m", "length", _MM, LENGTH_MM),
+    ("joints", "rho_range_mm", "rho_range_m", "range", _MM, POSITION_MM),
+    ("joints", "theta1_range_deg", "theta1_range_rad", "range", _DEG, JOINT_ANGLE_DEG),
+    ("joints", "theta2_range_deg", "theta2_range_rad", "range", _DEG, JOINT_ANGLE_DEG),
+    ("joints", "wrist_speed_max_rad_s", "wrist_speed_max_rad_s", "positive", 1.0, ANGULAR_SPEED_RAD_S),
+    ("joints", "wrist_accel_max_rad_s2", "wrist_accel_max_rad_s2", "positive", 1.0, ANGULAR_ACCEL_RAD_S2),
+    ("joints", "prismatic_speed_max_m_s", "prismatic_speed_max_m_s", "positive", 1.0, SPEED_M_S),
+    ("joints", "prismatic_accel_max_m_s2", "prismatic_accel_max_m_s2", "positive", 1.0, ACCEL_M_S2),
+    ("workspace", "wrist_centre_min_mm", "wrist_centre_min_m", "vec3", _MM, POSITION_MM),
+    ("workspace", "wrist_centre_max_mm", "wrist_centre_max_m", "vec3", _MM, POSITION_MM),
+    ("workspace", "alpha_range_deg", "alpha_range_rad", "range", _DEG, ORIENTATION_DEG),
+    ("workspace", "beta_range_deg", "beta_range_rad", "range", _DEG, ORIENTATION_DEG),
+    ("workspace", "singularity_margin_min", "singularity_margin_min", "fraction", 1.0, MARGIN),
+    ("cartesian", "speed_max_m_s", "speed_max_m_s", "positive", 1.0, SPEED_M_S),
+    ("cartesian", "accel_max_m_s2", "accel_max_m_s2", "positive", 1.0, ACCEL_M_S2),
+    ("cartesian", "angular_speed_max_rad_s", "angular_speed_max_rad_s", "positive", 1.0, ANGULAR_SPEED_RAD_S),
+    ("cartesian", "angular_accel_max_rad_s2", "angular_accel_max_rad_s2", "positive", 1.0, ANGULAR_ACCEL_RAD_S2),
+    ("controller", "rate_hz", "rate_hz", "positive", 1.0, RATE_HZ),
+    ("home", "pose", "home_pose", "pose", 1.0, None),
 )
 _SECTIONS = {s for s, *_ in _SCHEMA if s} | {"tools"}
 _POSE_SCALE = (_MM, _MM, _MM, _DEG, _DEG)
+_POSE_BOUNDS = (POSITION_MM,) * 3 + (ORIENTATION_DEG,) * 2
 
 
-def _is_number(v: Any) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+def _is_real(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
 def _si(v: float, scale: float) -> float:
@@ -146,22 +214,24 @@ def _si(v: float, scale: float) -> float:
     return float(v) / 1000.0 if scale == _MM else float(v) * scale
 
 
-def _convert(kind: _Kind, value: Any, scale: float, where: str, err: Callable[[str], MachineError]):
+def _convert(kind: _Kind, value: Any, scale: float, where: str, err: Callable[[str], MachineError],
+             bound: Bound | None = None):
     if kind == "str":
         if not isinstance(value, str):
             raise err(f"{where}: expected a string, got {value!r}")
         return value
     if kind in ("length", "positive", "fraction"):
-        if not _is_number(value):
-            raise err(f"{where}: expected a number, got {value!r}")
-        if kind == "fraction" and not 0.0 <= value < 1.0:
-            raise err(f"{where}: must be in [0, 1), got {value!r}")
-        if kind != "fraction" and value <= 0:
-            raise err(f"{where}: must be positive, got {value!r}")
+        problem = bound.check(value) if bound is not None else None
+        if problem:
+            raise err(f"{where}: {problem}")
         return _si(value, scale)
     n = {"range": 2, "vec3": 3, "pose": 5}[kind]
-    if not (isinstance(value, list) and len(value) == n and all(_is_number(v) for v in value)):
+    if not (isinstance(value, list) and len(value) == n and all(_is_real(v) for v in value)):
         raise err(f"{where}: expected a list of {n} numbers, got {value!r}")
+    bounds = _POSE_BOUNDS if kind == "pose" else (bound,) * n
+    for i, (v, b) in enumerate(zip(value, bounds)):
+        if not b.contains(float(v)):
+            raise err(f"{where}: element {i + 1} must be a finite number in {b.text}, got {v!r}")
     if kind == "range":
         if not value[0] < value[1]:
             raise err(f"{where}: range must be ordered [min, max] with min < max, got {value!r}")
@@ -176,7 +246,7 @@ def _apply(base: dict[str, Any], data: dict[str, Any], source: str) -> dict[str,
         return MachineError(msg, file=source)
 
     out = dict(base)
-    by_key = {(s, k): (f, kind, scale) for s, k, f, kind, scale in _SCHEMA}
+    by_key = {(s, k): (f, kind, scale, bound) for s, k, f, kind, scale, bound in _SCHEMA}
     for top, value in data.items():
         if isinstance(value, dict):
             if top not in _SECTIONS:
@@ -184,22 +254,22 @@ def _apply(base: dict[str, Any], data: dict[str, Any], source: str) -> dict[str,
             if top == "tools":
                 tools = dict(out.get("tools_m", ()))
                 for k, v in value.items():
-                    if not k.isdigit():
-                        raise err(f"[tools] {k}: tool numbers must be whole numbers, got {k!r}")
-                    tools[int(k)] = _convert("length", v, _MM, f"[tools] {k}", err)
+                    if not (k.isascii() and k.isdigit() and int(k) <= TOOL_NUMBER_MAX):
+                        raise err(f"[tools] {k[:20]}: tool numbers must be whole numbers in [0, {TOOL_NUMBER_MAX}]")
+                    tools[int(k)] = _convert("length", v, _MM, f"[tools] {k}", err, LENGTH_MM)
                 out["tools_m"] = tuple(sorted(tools.items()))
                 continue
             for key, v in value.items():
                 if (top, key) not in by_key:
                     known = ", ".join(k for s, k, *_ in _SCHEMA if s == top)
                     raise err(f"[{top}] {key}: unknown key (known in [{top}]: {known})")
-                f, kind, scale = by_key[(top, key)]
-                out[f] = _convert(kind, v, scale, f"[{top}] {key}", err)
+                f, kind, scale, bound = by_key[(top, key)]
+                out[f] = _convert(kind, v, scale, f"[{top}] {key}", err, bound)
         else:
             if (None, top) not in by_key:
                 raise err(f"{top}: unknown key")
-            f, kind, scale = by_key[(None, top)]
-            out[f] = _convert(kind, value, scale, top, err)
+            f, kind, scale, bound = by_key[(None, top)]
+            out[f] = _convert(kind, value, scale, top, err, bound)
     return out
 
 
@@ -240,9 +310,15 @@ def _validate(m: Machine, source: str) -> Machine:
 
 def _read_toml(path: Path) -> dict[str, Any]:
     try:
-        text = path.read_bytes().decode("utf-8")
+        with open(path, "rb") as fh:  # bounded: a device or a FIFO is read as far as the limit
+            data = fh.read(MACHINE_FILE_MAX_BYTES + 1)
     except OSError as e:
         raise MachineError(f"cannot read machine file: {e.strerror or e}", file=str(path)) from None
+    if len(data) > MACHINE_FILE_MAX_BYTES:
+        raise MachineError(f"machine file larger than {MACHINE_FILE_MAX_BYTES} bytes (a machine file is a few kB)",
+                           file=str(path))
+    try:
+        text = data.decode("utf-8")
     except UnicodeDecodeError:
         raise MachineError("machine file is not UTF-8 text", file=str(path)) from None
     try:
@@ -259,6 +335,8 @@ def _read_toml(path: Path) -> dict[str, Any]:
             except ValueError:
                 pass
         raise MachineError(f"invalid TOML: {msg}", file=str(path), line=line, column=col) from None
+    except RecursionError:
+        raise MachineError("invalid TOML: arrays or tables nested too deeply", file=str(path)) from None
 
 
 def _default_values() -> dict[str, Any]:
@@ -337,7 +415,7 @@ def _fmt(v: float) -> str:
 def machine_to_dict(m: Machine) -> dict[str, Any]:
     """The description as nested plain data in the TOML layout (file units: mm, deg, SI rates)."""
     out: dict[str, Any] = {}
-    for section, key, f, kind, scale in _SCHEMA:
+    for section, key, f, kind, scale, _bound in _SCHEMA:
         v = getattr(m, f)
         if kind == "str":
             val: Any = v

@@ -16,17 +16,43 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .errors import InputError
 from .kinematics import UnreachableError
 from .limits import Limits
-from .machine import JOINT_NAMES, Machine
+from .machine import JOINT_NAMES, POSITION_MM, Bound, Machine
 
-__all__ = ["PoseReport", "inspect_pose", "inspect_joints", "NO_ASSEMBLY"]
+__all__ = ["PoseReport", "inspect_pose", "inspect_joints", "NO_ASSEMBLY", "PoseValueError"]
 
 DEG = 180.0 / math.pi
 #: Slack on every range [m, rad] (round-off).
 SLACK = 1e-12
 #: What fk says of joint values that do not close the legs.
 NO_ASSEMBLY = "no assembly: these joint values do not close the legs"
+#: The values ik and fk take (mm, deg): positions within 10 m, angles within a turn (two for a pose,
+#: whose angles the ranges then refuse), as the machine file's (docs/cli.md "Bounds").
+_TURNS = Bound(-360.0, 360.0)
+POSE_BOUNDS = (("X", POSITION_MM, 1e3, "mm"), ("Y", POSITION_MM, 1e3, "mm"), ("Z", POSITION_MM, 1e3, "mm"),
+               ("A", _TURNS, DEG, "deg"), ("B", _TURNS, DEG, "deg"))
+JOINT_BOUNDS = (("THETA1", _TURNS, DEG, "deg"), ("THETA2", _TURNS, DEG, "deg"),
+                *((f"RHO{i}", POSITION_MM, 1e3, "mm") for i in (1, 2, 3)))
+
+
+class PoseValueError(InputError):
+    """A value given to ik or fk that is not a finite number in its range (one line naming it)."""
+
+    def __str__(self) -> str:
+        return self.message
+
+
+def _checked(values, bounds) -> np.ndarray:
+    """(5,) SI values, each within its bound (in mm or deg), or PoseValueError naming it."""
+    v = np.asarray(values, float).reshape(-1)
+    if v.shape != (5,):
+        raise ValueError("expected 5 values")
+    for x, (name, bound, scale, unit) in zip(v.tolist(), bounds):
+        if not bound.contains(x * scale):
+            raise PoseValueError(f"{name} = {x * scale:g} {unit}: must be a finite number in {bound.text} {unit}")
+    return v
 
 
 @dataclass(frozen=True)
@@ -64,8 +90,15 @@ def _outside(name: str, v: float, lo: float, hi: float, scale: float, unit: str,
 
 
 def inspect_pose(m: Machine, pose) -> PoseReport:
-    """Joints, wrist centre and every range check of one pose (x, y, z [m], alpha, beta [rad])."""
-    pose = np.asarray(pose, float)
+    """Joints, wrist centre and every range check of one pose (x, y, z [m], alpha, beta [rad]).
+
+    Raises :class:`PoseValueError` for a value that is not finite or beyond ``POSE_BOUNDS``."""
+    return _report(m, _checked(pose, POSE_BOUNDS), None)
+
+
+def _report(m: Machine, pose: np.ndarray, given_q: np.ndarray | None) -> PoseReport:
+    """The report of a pose; with ``given_q`` (fk), the joints shown and checked are those given,
+    and joints that are not the machine's working mode for the pose are a problem too."""
     lim = Limits.from_machine(m)
     sol = m.kinematics().solve_inverse(pose[None, :])
     c = sol.wrist_centre[0]
@@ -74,15 +107,20 @@ def inspect_pose(m: Machine, pose) -> PoseReport:
     problems += [_outside(name, v, *rng, DEG, "deg", 2)
                  for name, v, rng in (("alpha", pose[3], lim.alpha_range_rad), ("beta", pose[4], lim.beta_range_rad))]
     joints = {}
-    if sol.reachable[0]:
-        q = sol.q[0]
+    if sol.reachable[0] or given_q is not None:
+        q = sol.q[0] if given_q is None else given_q
         joints = dict(theta_deg=[float(q[0] * DEG), float(q[1] * DEG)], rho_mm=[float(v * 1e3) for v in q[2:]],
                       leg_margin=float(sol.leg_margin[0]))
         problems += [_outside(name, q[j], lim.joint_min[j], lim.joint_max[j], *((DEG, "deg") if j < 2 else (1e3, "mm")), 4)
                      for j, name in enumerate(JOINT_NAMES)]
+        if given_q is not None and sol.reachable[0] and not np.allclose(sol.q[0], given_q, rtol=0.0, atol=1e-9):
+            mode = sol.q[0]
+            problems.append("not the machine's working mode: it holds this pose with theta = "
+                            f"({mode[0] * DEG:.4f}, {mode[1] * DEG:.4f}) deg, rho = "
+                            f"({', '.join(f'{v * 1e3:.4f}' for v in mode[2:])}) mm")
         if sol.leg_margin[0] < m.singularity_margin_min:
             problems.append(f"leg margin {sol.leg_margin[0]:.3f} below {m.singularity_margin_min}")
-    else:
+    if not sol.reachable[0]:
         problems.insert(0, "out of reach of the legs (no inverse solution)")
     return PoseReport(tip_mm=[float(v * 1e3) for v in pose[:3]], alpha_deg=float(pose[3] * DEG),
                       beta_deg=float(pose[4] * DEG), wrist_centre_mm=[float(v * 1e3) for v in c],
@@ -91,9 +129,17 @@ def inspect_pose(m: Machine, pose) -> PoseReport:
 
 def inspect_joints(m: Machine, q) -> PoseReport | None:
     """The pose of joint values (theta1, theta2 [rad], rho1..rho3 [m]), examined as
-    :func:`inspect_pose`; None when they do not close the legs (:data:`NO_ASSEMBLY`)."""
+    :func:`inspect_pose` with the given joints checked against their ranges (and against the
+    machine's working mode); None when they do not close the legs (:data:`NO_ASSEMBLY`).
+
+    >>> r = inspect_joints(default_machine(), [0.0, 0.0, -0.8, -0.8, -0.8])
+    >>> r.within_limits, r.problems[0]
+    (False, 'rho1 = -800.0000 mm outside [316.9873, 959.4698] mm')
+    """
+    q = _checked(q, JOINT_BOUNDS)
     try:
-        pose = m.kinematics().forward(np.asarray(q, float)[None, :])[0]
+        with np.errstate(all="ignore"):  # a slider at 0 divides by zero: no assembly either
+            pose = m.kinematics().forward(q[None, :])[0]
     except UnreachableError:
         return None
-    return inspect_pose(m, pose)
+    return _report(m, pose, q) if np.all(np.isfinite(pose)) else None

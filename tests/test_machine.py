@@ -200,13 +200,14 @@ finite = dict(allow_nan=False, allow_infinity=False)
 @given(
     leg=st.floats(700.0, 850.0, **finite),
     tool=st.floats(50.0, 150.0, **finite),
-    limits=st.lists(st.floats(1e-3, 1e4, **finite), min_size=9, max_size=9),
+    limits=st.lists(st.floats(1e-3, 100.0, **finite), min_size=8, max_size=8),
+    rate=st.floats(1.0, 1e5, **finite),
     margin=st.floats(0.0, 0.8, **finite),
     half_angle=st.floats(45.0, 80.0, **finite),
     tools=st.dictionaries(st.integers(0, 99), st.floats(1.0, 300.0, **finite), max_size=4),
 )
-def test_random_machine_files_round_trip_exactly(tmp_path, leg, tool, limits, margin, half_angle, tools):
-    w_v, w_a, p_v, p_a, c_v, c_a, a_v, a_a, rate = limits
+def test_random_machine_files_round_trip_exactly(tmp_path, leg, tool, limits, rate, margin, half_angle, tools):
+    w_v, w_a, p_v, p_a, c_v, c_a, a_v, a_a = limits
     text = f"""
 [geometry]
 leg_length_mm = {leg!r}
@@ -252,7 +253,7 @@ BAD_FILES = {
     "number for a string": ("name = 3\n", "name", "expected a string"),
     "bool in a list": ("[joints]\nrho_range_mm = [300, true]\n", "[joints] rho_range_mm", "list of 2 numbers"),
     "negative length": ("[geometry]\ntool_length_mm = -72\n", "[geometry] tool_length_mm", "must be positive"),
-    "zero rate": ("[controller]\nrate_hz = 0\n", "[controller] rate_hz", "must be positive"),
+    "zero rate": ("[controller]\nrate_hz = 0\n", "[controller] rate_hz", "must be in [1, 100000]"),
     "nan": ("[joints]\nwrist_speed_max_rad_s = nan\n", "[joints] wrist_speed_max_rad_s", "expected a number"),
     "margin of one": ("[workspace]\nsingularity_margin_min = 1.0\n", "[workspace] singularity_margin_min", "[0, 1)"),
     "unordered range": ("[joints]\nrho_range_mm = [959, 316]\n", "[joints] rho_range_mm", "must be ordered"),

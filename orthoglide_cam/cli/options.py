@@ -6,10 +6,11 @@ import math
 
 import click
 
-from ..machine import Machine, load_machine
+from ..machine import POSITION_MM, RATE_HZ, Bound, Machine, load_machine
 from ..run import PLANNERS, Settings
+from ..run.settings import SPEED_SCALE, TOLERANCE_M
 
-__all__ = ["machine_option", "max_rows_option", "planning_options", "parse_origin", "settings_of", "machine_of", "FORMAT_CHOICE",
+__all__ = ["BoundedFloat", "machine_option", "max_rows_option", "planning_options", "parse_origin", "settings_of", "machine_of", "FORMAT_CHOICE",
            "PLOTS_CHOICE"]
 
 FORMAT_CHOICE = click.Choice(["csv", "npz", "mat"])
@@ -31,6 +32,27 @@ max_rows_option = click.option(
 )
 
 
+class BoundedFloat(click.ParamType):
+    """A finite number within a :class:`~orthoglide_cam.machine.Bound` (the core's own), refused
+    as a usage error naming the option: ``Invalid value for '--rate': 0.5 is not in [1, 100000].``"""
+
+    name = "float"
+
+    def __init__(self, bound: Bound) -> None:
+        self.bound = bound
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, float) and self.bound.contains(value):
+            return value
+        try:
+            v = float(value)
+        except (TypeError, ValueError):
+            self.fail(f"{value!r} is not a number.", param, ctx)
+        if not self.bound.contains(v):
+            self.fail(f"{value} is not a finite number in {self.bound.text}.", param, ctx)
+        return v
+
+
 def machine_of(path: str | None) -> Machine:
     """The machine of ``--machine`` (the built-in one without it)."""
     return load_machine(path)
@@ -46,6 +68,8 @@ def parse_origin(value: str | None) -> tuple[float, float, float]:
         raise click.BadParameter(f"expected X,Y,Z in mm, got {value!r}") from None
     if len(vals) != 3 or not all(math.isfinite(v) for v in vals):
         raise click.BadParameter(f"expected X,Y,Z in mm, got {value!r}")
+    if not all(POSITION_MM.contains(v) for v in vals):
+        raise click.BadParameter(f"every coordinate must be in {POSITION_MM.text} mm, got {value!r}")
     return tuple(v / 1e3 for v in vals)
 
 
@@ -71,16 +95,17 @@ def planning_options(f):
     quiet, machine (in that order in ``--help``)."""
     opts = [
         planner_option(),
-        click.option("--rate", "rate_hz", type=click.FloatRange(min=1.0), default=None, metavar="HZ",
-                     help="Controller sample rate [Hz]; default: the machine's (1500)."),
-        click.option("--speed-scale", type=click.FloatRange(min=0.0, min_open=True, max=1.0), default=1.0,
+        click.option("--rate", "rate_hz", type=BoundedFloat(RATE_HZ), default=None, metavar="HZ",
+                     help=f"Controller sample rate [Hz] in {RATE_HZ.text}; default: the machine's (1500)."),
+        click.option("--speed-scale", type=BoundedFloat(SPEED_SCALE), default=1.0,
                      show_default=True, metavar="K",
                      help="Scale every speed limit and feed by K (the prototype ran at K = 0.1)."),
-        click.option("--tolerance", "tolerance_mm", type=click.FloatRange(min=0.0, min_open=True), default=0.05,
+        click.option("--tolerance", "tolerance_mm", type=BoundedFloat(TOLERANCE_M.scaled(1e3)), default=0.05,
                      show_default=True, metavar="MM",
-                     help="Path tolerance of corner blends [mm] where G64 gives no P."),
+                     help=f"Path tolerance of corner blends [mm] in {TOLERANCE_M.scaled(1e3).text} where G64 "
+                          "gives no P."),
         click.option("--origin", default=None, metavar="X,Y,Z",
-                     help="Program zero in the machine frame [mm]; default 0,0,0."),
+                     help=f"Program zero in the machine frame [mm], each in {POSITION_MM.text}; default 0,0,0."),
         click.option("--no-approach", is_flag=True,
                      help="Leave out the moves from the home pose to the program's first pose and back."),
         quiet_option(),

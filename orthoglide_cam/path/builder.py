@@ -147,9 +147,12 @@ class PathBuilder:
         """The stretches of a program, one after the other, with the approach from and the
         return to ``home_pose``.
 
-        The program's first pose is the end of its first straight move: the approach (line 0)
-        brings the tool there from home, so that move has nothing left to do (with
-        ``approach=False`` the tool is taken to be there already).
+        The program's first pose is the end of its first straight move: the approach brings the
+        tool there from home, so that move has nothing left to do (with ``approach=False`` the
+        tool is taken to be there already). The approach follows that move's own mode: a rapid
+        for a G00; for a G01 a rest-to-rest feed move at its programmed feed, cutting, with its
+        line (a feed move into material never runs at rapid speed). Otherwise (a first arc) it
+        is a rapid to the program's start, line 0, as is the return.
 
         With ``window_rows``, the program is built that many rows at a time (bounded memory on
         long programs): a blended run longer than a window comes as several pieces, each but
@@ -164,7 +167,7 @@ class PathBuilder:
         for d in np.flatnonzero(kind[:first] == MoveKind.DWELL):
             yield self._dwell(program, int(d), np.asarray(program.start, float))
         if approach:
-            yield from self._rest(home, first_pose, tool=self._tool_of_row(program, 0))
+            yield from self._approach(program, home, first_pose, motion, first)
         window = max(int(window_rows or (n - first)), 1)
         carry: tuple[Prims, int] | None = None  # the last move of the previous window, its row
         dwells: deque[int] = deque()
@@ -297,14 +300,29 @@ class PathBuilder:
         blend_after[c] = np.arange(c.size)
         return res, slowed, np.arange(c.size), blend_after, split
 
-    def _rest(self, p0, p1, *, tool: float):
+    def _approach(self, program, home: np.ndarray, first_pose: np.ndarray, motion: np.ndarray, first: int):
+        """The move from home to the program's first pose, in the mode of its first motion block:
+        a G01 is a feed move at its feed with its line, anything else a rapid (line 0)."""
+        if first > 0 and np.asarray(program.kind)[motion[0]] == MoveKind.LINE:
+            row = int(motion[0])
+            feed = float(program.feed_m_s[row])
+            translates = np.linalg.norm(first_pose[:3] - home[:3]) > MIN_MOVE_M
+            yield from self._rest(home, first_pose, tool=self._tool_of_row(program, row),
+                                  line=int(program.line[row]), feed_tip=feed if translates else np.inf,
+                                  feed_ang=np.inf if translates else feed)
+        else:
+            yield from self._rest(home, first_pose, tool=self._tool_of_row(program, 0))
+
+    def _rest(self, p0, p1, *, tool: float, line: int = 0, feed_tip: float = np.inf, feed_ang: float = np.inf):
+        """A straight rest-to-rest move from p0 to p1: a rapid (line 0) unless given a feed."""
         p0, p1 = np.asarray(p0, float)[None], np.asarray(p1, float)[None]
-        pr = build_prims(p0, p1, line=[0], kind_is_arc=[False], clockwise=[False], centre=np.full((1, 3), np.nan),
-                         plane=[17], turns=[0], feed_tip=[np.inf], feed_ang=[np.inf], cutting=[False],
+        rapid = not (np.isfinite(feed_tip) or np.isfinite(feed_ang))
+        pr = build_prims(p0, p1, line=[line], kind_is_arc=[False], clockwise=[False], centre=np.full((1, 3), np.nan),
+                         plane=[17], turns=[0], feed_tip=[feed_tip], feed_ang=[feed_ang], cutting=[not rapid],
                          tool=np.array([tool]))
         if pr.kind.size:
             yield Stretch(StretchKind.REST, _path_of(pr, np.array([0]), np.array([-1]), None, None, None), tool,
-                          rapid=True)
+                          rapid=rapid)
 
     def _dwell(self, program, k: int, pose) -> Stretch:
         return Stretch(StretchKind.DWELL, None, self._tool_of_row(program, k), pose=np.asarray(pose, float).copy(),

@@ -10,7 +10,7 @@ flagged ``slow`` instead and later lexed again, exactly and with columns, by :fu
 text of a line, so the fast lexer never has to locate an error itself.
 
 Both lexers follow LinuxCNC's reading rules: letters are case-insensitive, blanks (space, tab,
-CR) are removed before words are read (so ``X 1 . 5`` is ``X1.5`` and ``X1 2`` is ``X12``),
+and the CRs of a line end: the reader refuses any other CR) are removed before words are read (so ``X 1 . 5`` is ``X1.5`` and ``X1 2`` is ``X12``),
 numbers are ``[+-]digits[.digits]`` (``1.``, ``.5``, ``+2`` are numbers; ``1e3`` is not), and a
 comment is a word separator. Both convert numbers to the nearest float64 (correctly rounded, as
 ``float()`` does), so they agree bit for bit.

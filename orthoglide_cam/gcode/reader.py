@@ -26,6 +26,22 @@ from .state import RowSink
 CHUNK_BYTES = 1 << 18
 #: A file with CRs and no LF in this many first bytes (after a byte order mark) has CR line ends.
 CR_PROBE_BYTES = 65536
+#: The longest line read [bytes, without its LF; a CR of a CR LF counts]: a longer one (a file with no line ends, a
+#: device such as /dev/zero) is refused at its first column, having held at most this plus a chunk.
+MAX_LINE_BYTES = 1 << 20
+
+
+class _BadLine(Exception):
+    """Raised by the chunk readers after every line before the bad one was yielded: the bad line
+    is the next one; ``column`` (1-based) and ``message`` say what is wrong with it."""
+
+    def __init__(self, message: str, column: int = 1) -> None:
+        super().__init__(message)
+        self.message, self.column = message, column
+
+
+def _too_long() -> _BadLine:
+    return _BadLine(f"line longer than {MAX_LINE_BYTES} bytes (the longest line read; is this a G-code program?)")
 
 
 def read_program(
@@ -53,6 +69,11 @@ def read_program(
     chunk_bytes: bytes of text read and lexed at a time, in whole lines (a line longer than
         this makes its chunk longer); the result does not depend on it.
 
+    A line longer than :data:`MAX_LINE_BYTES` is an error at its first column, found while
+    holding no more than about that much of it; a carriage return inside a line (not part of
+    the line end, in a file whose lines end with LF) is an error at its column, never a blank
+    that would join two blocks. A FIFO or a device is read as a file, in the same chunks.
+
     Raises GCodeError (``FILE:LINE:COL: message``) for the first problem in line order.
     Nothing after M02, M30 or a closing ``%`` is read.
     """
@@ -77,12 +98,15 @@ def read_program(
     interp = Interpreter(file, start, origin, tool_table_m)
     parts = []
     line_base = 0
-    for raw in chunks:
-        cols, nlines = _read_chunk(raw, line_base, interp, fast)
-        parts.append(cols)
-        line_base += nlines
-        if interp.st.ended:
-            break
+    try:
+        for raw in _checked(chunks):
+            cols, nlines = _read_chunk(raw, line_base, interp, fast)
+            parts.append(cols)
+            line_base += nlines
+            if interp.st.ended:
+                break
+    except _BadLine as e:
+        raise GCodeError(e.message, file=file, line=line_base + 1, column=e.column) from None
     st = interp.st
     if st.percent_line is not None and not st.ended:
         raise GCodeError("the program starts with '%' here but has no closing '%' (or M02/M30)",
@@ -93,29 +117,85 @@ def read_program(
 
 
 def _file_chunks(path: Path, chunk_bytes: int) -> Iterator[bytes]:
-    """Whole lines of a file, about chunk_bytes at a time, each ending with a newline."""
+    """Whole lines of a file, about chunk_bytes at a time, each ending with a newline; read once,
+    front to back (a FIFO or a device too); _BadLine at a line longer than MAX_LINE_BYTES."""
     with open(path, "rb") as fh:
-        cr_only = _cr_only(fh.read(CR_PROBE_BYTES + 3).removeprefix(b"\xef\xbb\xbf")[:CR_PROBE_BYTES])
-        fh.seek(0)
+        head = _read_full(fh, CR_PROBE_BYTES + 3).removeprefix(b"\xef\xbb\xbf")  # UTF-8 byte order mark
+        cr_only = _cr_only(head[:CR_PROBE_BYTES])
         carry: list[bytes] = []  # the start of a line longer than a block (joined once: linear)
-        first = True
+        carried = 0
+        block = head
         while True:
-            block = fh.read(max(chunk_bytes, 3) if first else chunk_bytes)  # the whole BOM, if any
             if not block:
-                if any(carry):
+                if carried:
                     yield b"".join(carry) + b"\n"
                 return
-            if first:
-                block = block.removeprefix(b"\xef\xbb\xbf")  # UTF-8 byte order mark
-                first = False
             if cr_only:
                 block = block.replace(b"\r", b"\n")
             cut = block.rfind(b"\n")
             if cut < 0:
                 carry.append(block)
-                continue
-            yield b"".join(carry) + block[:cut + 1]
-            carry = [block[cut + 1:]]
+                carried += len(block)
+                if carried > MAX_LINE_BYTES:
+                    raise _too_long()
+            else:
+                if carried and carried + block.find(b"\n") > MAX_LINE_BYTES:
+                    raise _too_long()
+                yield b"".join(carry) + block[:cut + 1]
+                carry = [block[cut + 1:]]
+                carried = len(carry[0])
+            block = fh.read(chunk_bytes)
+
+
+def _read_full(fh, n: int) -> bytes:
+    """n bytes of fh, fewer only at its end (a FIFO's read may return less)."""
+    parts, got = [], 0
+    while got < n:
+        b = fh.read(n - got)
+        if not b:
+            break
+        parts.append(b)
+        got += len(b)
+    return b"".join(parts)
+
+
+def _checked(chunks: Iterator[bytes]) -> Iterator[bytes]:
+    """The chunks, cut before their first bad line (a line too long, a carriage return inside a
+    line), which is then raised as _BadLine: its lines before it are read first."""
+    for raw in chunks:
+        bad = _first_bad_line(raw)
+        if bad is None:
+            yield raw
+            continue
+        start, err = bad
+        if start:
+            yield raw[:start]
+        raise err
+
+
+def _first_bad_line(raw: bytes) -> tuple[int, _BadLine] | None:
+    """(offset of the line, its error) of the first bad line of a chunk of whole lines, or None.
+    Cheap on good chunks: two byte counts where a CR occurs, nothing more unless a chunk is longer
+    than a line may be."""
+    found = []
+    if b"\r" in raw and raw.count(b"\r") != raw.count(b"\r\n"):
+        b = np.frombuffer(raw, np.uint8)
+        cr = np.flatnonzero(b[:-1] == 13)
+        nxt = b[cr + 1]
+        lone = cr[(nxt != 10) & (nxt != 13)]  # a run of CRs before the LF is part of the line end
+        if lone.size:
+            pos = int(lone[0])
+            start = raw.rfind(b"\n", 0, pos) + 1
+            col = len(raw[start:pos].decode("utf-8", errors="replace")) + 1
+            found.append((start, _BadLine("carriage return (CR) inside a line: a line ends with LF or CR LF, "
+                                          "or the whole file with CR alone", col)))
+    if len(raw) > MAX_LINE_BYTES:
+        nl = np.flatnonzero(np.frombuffer(raw, np.uint8) == 10)
+        starts = np.concatenate([[0], nl[:-1] + 1])
+        long_ = np.flatnonzero(nl - starts > MAX_LINE_BYTES)
+        if long_.size:
+            found.append((int(starts[long_[0]]), _too_long()))
+    return min(found, key=lambda f: f[0]) if found else None
 
 
 def _cr_only(head: bytes) -> bool:

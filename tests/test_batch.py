@@ -159,14 +159,14 @@ def test_infeasible_gives_1_and_an_unexpected_error_never_stops_the_others(tmp_p
     assert run_batch([good, tilt], tmp_path / "o1", m, s, jobs=1).exit_code == ExitCode.INFEASIBLE
     assert run_batch([good], tmp_path / "o0", m, s, jobs=1).exit_code == ExitCode.OK
 
-    real = batch.convert_files
+    real = batch.jobs.convert_files
 
     def flaky(program_path, *args, **kw):
         if program_path.endswith("tilt.ngc"):
             raise ZeroDivisionError("boom\nsecond line")
         return real(program_path, *args, **kw)
 
-    monkeypatch.setattr(batch, "convert_files", flaky)
+    monkeypatch.setattr(batch.jobs, "convert_files", flaky)
     res = run_batch([tilt, good], tmp_path / "o2", m, s, jobs=1)
     assert [r.status for r in res.programs] == [Status.ERROR, Status.OK]
     assert res.programs[0].message == "ZeroDivisionError: boom second line"

@@ -16,13 +16,15 @@ on an Agg canvas): no pyplot, no global state, no display. Long tables are decim
 drawing, keeping each bin's minimum and maximum, so that peaks survive and 5 million samples
 draw in seconds; :class:`TableDigest` keeps such rows of a streamed table (``docs/plots.md``).
 
-Modules: :mod:`.digest` (decimation, the digest), :mod:`.draw` (the limits drawn, the style,
-shared helpers), :mod:`.figures` (the figures against time), :mod:`.path_figure` (the path),
+Modules: :mod:`.digest` (decimation, the digest), :mod:`.draw` (the limits drawn, the layout,
+shared helpers), :mod:`.marks` (the violations marked), :mod:`.figures` (tip and joints against
+time), :mod:`.limits_figure` (the share of the limits), :mod:`.path_figure` (the path),
 :mod:`.report` (the summary page and the files).
 """
 
 from .digest import TableDigest, decimate
-from .figures import figure_joints, figure_limits, figure_tip
+from .figures import figure_joints, figure_tip
+from .limits_figure import figure_limits
 from .path_figure import figure_path
 from .report import FIGURES, figure_summary, plot_table, write_plots
 

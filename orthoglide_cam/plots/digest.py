@@ -12,10 +12,27 @@ import numpy as np
 
 from ..table import N_COLUMNS, Table
 
-__all__ = ["decimate", "TableDigest", "MAX_POINTS"]
+__all__ = ["decimate", "decimate_indices", "TableDigest", "MAX_POINTS"]
 
 #: Most points drawn per curve; longer series keep each bin's min and max (2 points per bin).
 MAX_POINTS = 4000
+
+
+def decimate_indices(y: np.ndarray, max_points: int = MAX_POINTS) -> np.ndarray:
+    """The indices :func:`decimate` keeps: each bin's minimum and maximum, and both ends."""
+    n = y.size
+    if n <= max_points:
+        return np.arange(n)
+    bins = max(1, max_points // 2)
+    k = -(-n // bins)  # samples per bin
+    nb = n // k
+    body = y[: nb * k].reshape(nb, k)
+    offs = np.arange(nb) * k
+    parts = [body.argmin(axis=1) + offs, body.argmax(axis=1) + offs, np.array([0, n - 1])]
+    if nb * k < n:  # the last, partial bin
+        tail = y[nb * k:]
+        parts.append(np.array([nb * k + int(tail.argmin()), nb * k + int(tail.argmax())]))
+    return np.unique(np.concatenate(parts))
 
 
 def decimate(t: np.ndarray, y: np.ndarray, max_points: int = MAX_POINTS) -> tuple[np.ndarray, np.ndarray]:
@@ -30,19 +47,9 @@ def decimate(t: np.ndarray, y: np.ndarray, max_points: int = MAX_POINTS) -> tupl
     >>> len(td) <= 102, float(yd.max()), float(td[yd.argmax()])
     (True, 5.0, 4321.0)
     """
-    n = y.size
-    if n <= max_points:
+    if y.size <= max_points:
         return t, y
-    bins = max(1, max_points // 2)
-    k = -(-n // bins)  # samples per bin
-    nb = n // k
-    body = y[: nb * k].reshape(nb, k)
-    offs = np.arange(nb) * k
-    parts = [body.argmin(axis=1) + offs, body.argmax(axis=1) + offs, np.array([0, n - 1])]
-    if nb * k < n:  # the last, partial bin
-        tail = y[nb * k:]
-        parts.append(np.array([nb * k + int(tail.argmin()), nb * k + int(tail.argmax())]))
-    idx = np.unique(np.concatenate(parts))
+    idx = decimate_indices(y, max_points)
     return t[idx], y[idx]
 
 

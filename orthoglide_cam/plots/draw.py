@@ -1,4 +1,4 @@
-"""What every figure shares: the limits it draws, the style, and small drawing helpers.
+"""What every figure shares: the limits it draws, the layout and style, and small drawing helpers.
 
 The figures take the table as a :class:`~orthoglide_cam.table.Table` (or anything indexable by
 column name) and the summary as a Mapping (the summary's JSON form), or None. The limits drawn are
@@ -6,18 +6,21 @@ the machine's of ``summary["machine"]`` (the TOML layout; keys missing or unusab
 default machine's), at speed scale 1.
 
 Only matplotlib's object API is used (a ``Figure`` on an Agg canvas): no pyplot, no global state,
-no display.
+no display. Figures are laid out by hand (fixed margins, legends above their panel, never on the
+data): matplotlib's constrained layout and its "best" legend place cost a second per figure.
 
 >>> lim = machine_limits({"machine": {"joints": {"prismatic_accel_max_m_s2": 10.0}}})
 >>> lim.joint_name_accel("rho2"), lim.joint_name_accel("theta1"), fmt_limit([-3.27, 3.27])
 (10.0, 270.0, '±3.27')
+>>> line_name(0), line_name(12)
+('approach/return', 'line 12')
 """
 
 from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING, Mapping, Union
+from typing import TYPE_CHECKING, Mapping, Sequence, Union
 
 import numpy as np
 
@@ -25,13 +28,14 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 from ..limits import Limits
-from ..machine import JOINT_NAMES, default_machine, machine_from_dict
+from ..machine import JOINT_NAMES, Machine, default_machine, machine_from_dict
 from ..table import Table
-from .digest import decimate
+from .digest import decimate_indices
 
 __all__ = [
-    "TableLike", "machine_limits", "new_figure", "figure_title", "plot_decimated", "limit_lines",
-    "off_scale", "fmt_limit", "fmt_g", "extent", "style_axes", "column", "joint_ratios",
+    "TableLike", "machine_of", "machine_limits", "new_figure", "grid", "figure_title", "infeasible",
+    "plot_line", "plot_band", "limit_lines", "off_scale", "fmt_limit", "fmt_g", "extent", "style_axes",
+    "legend_above", "column", "joint_ratios", "line_name", "tip_speed_mm_s", "rapid_mask",
 ]  # fmt: skip
 
 #: A table the figures can draw: a Table, or any mapping of column names to 1-D arrays.
@@ -40,51 +44,129 @@ TableLike = Union[Table, Mapping[str, np.ndarray]]
 #: Figure size [in] (1400 x 900 pixels at the PNG files' 100 dpi).
 FIG_SIZE_IN = (14.0, 9.0)
 #: A limit further than this multiple of the data's extent is named in the panel, not drawn, so
-#: that the curves are not squashed flat against the axis.
+#: that the curves are not squashed flat against the axis (unless the program breaks it).
 LIMIT_VIEW_FACTOR = 2.5
+#: Points of a drawn curve: a panel is at most ~1,200 pixels wide, each bin keeps its min and max.
+LINE_POINTS = 2400
+#: Bins of an envelope band (a dense series drawn as its min-max band per bin).
+BAND_BINS = 900
+#: A program line whose peak speed exceeds this multiple of the median speed of the program's
+#: samples is a rapid-like move, drawn apart from the cutting feeds (like line 0, approach/return).
+RAPID_FACTOR = 3.0
+#: A joint whose peak share is below this "does not move".
+AT_REST_SHARE = 1e-6
 JOINT_LABELS = {"theta1": "θ1", "theta2": "θ2", "rho1": "ρ1", "rho2": "ρ2", "rho3": "ρ3"}
 JOINT_COLOURS = {"theta1": "C0", "theta2": "C1", "rho1": "C2", "rho2": "C3", "rho3": "C4"}
 AXIS_COLOURS = {"x": "C0", "y": "C1", "z": "C2", "alpha": "C3", "beta": "C4"}
-LIMIT_STYLE = dict(color="#d62728", linestyle="--", linewidth=1.2)
+RED = "#d62728"
+LIMIT_STYLE = dict(color=RED, linestyle="--", linewidth=1.2)
+RAPID_COLOUR = "0.6"
+
+
+def machine_of(summary: Mapping | None) -> Machine:
+    """The machine of ``summary["machine"]`` (TOML layout) over the default machine."""
+    m = summary.get("machine") if isinstance(summary, Mapping) else None
+    return default_machine() if m is None else machine_from_dict(m, "<summary>", lenient=True)
 
 
 def machine_limits(summary: Mapping | None) -> Limits:
     """The limits of ``summary["machine"]`` (TOML layout) over the default machine, speed scale 1."""
-    m = summary.get("machine") if isinstance(summary, Mapping) else None
-    machine = default_machine() if m is None else machine_from_dict(m, "<summary>", lenient=True)
-    return Limits.from_machine(machine)
+    return Limits.from_machine(machine_of(summary))
 
 
 def new_figure(size: tuple[float, float] = FIG_SIZE_IN) -> "Figure":
-    """An empty figure on its own Agg canvas (constrained layout)."""
+    """An empty figure on its own Agg canvas (laid out by hand: see :func:`grid`)."""
     # matplotlib is imported when a figure is first drawn: importing it takes most of a second,
     # which every command would pay otherwise
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=size, layout="constrained")
+    fig = Figure(figsize=size)
     FigureCanvasAgg(fig)
     return fig
 
 
-def figure_title(fig: Figure, what: str, summary: Mapping | None) -> None:
-    """The figure's title: ``what`` and the program's file name, if the summary has one."""
-    prog = Path(str((summary or {}).get("program") or "")).name
-    fig.suptitle(f"{what}" + (f" — {prog}" if prog else ""), fontsize=13, fontweight="bold")
+def grid(fig: "Figure", rows: int, cols: int, *, right: float = 0.985, hspace: float = 0.42,
+         top: float = 0.87, sharex: bool = True):
+    """Panels in fixed margins (room above each for its legend); a 2-D array of Axes."""
+    return fig.subplots(rows, cols, sharex=sharex, squeeze=False, gridspec_kw=dict(
+        left=0.055, right=right, top=top, bottom=0.06, hspace=hspace, wspace=0.17))
 
 
-def plot_decimated(ax, t: np.ndarray, y: np.ndarray, label: str | None = None, **kw) -> None:
+def infeasible(summary: Mapping | None) -> bool:
+    """Whether the summary says the program cannot run."""
+    return isinstance(summary, Mapping) and summary.get("feasible") is False
+
+
+def figure_title(fig: "Figure", what: str, summary: Mapping | None) -> None:
+    """The figure's title: ``what`` and the program's file name; INFEASIBLE and what breaks first,
+    in red, for a program that cannot run."""
+    s = summary if isinstance(summary, Mapping) else {}
+    prog = Path(str(s.get("program") or "")).name
+    title = f"{what}" + (f" — {prog}" if prog else "")
+    if not infeasible(s):
+        fig.suptitle(title, fontsize=13, fontweight="bold", y=0.985)
+        return
+    fig.suptitle(f"INFEASIBLE — {title}", fontsize=13, fontweight="bold", color=RED, y=0.985)
+    viol = [v for v in (s.get("violations") or []) if isinstance(v, Mapping)]
+    n = s.get("violating_samples")
+    seen: list[str] = []
+    for v in viol:
+        txt = f"{v.get('quantity', '?')} at {line_name(v.get('line'))}"
+        if txt not in seen:
+            seen.append(txt)
+    more = f" and {len(seen) - 4} more" if len(seen) > 4 else ""
+    sub = ("limits broken: " + "; ".join(seen[:4]) + more + " (red spans)") if seen else "limits broken"
+    if n:
+        sub += f" — {n} violating samples"
+    fig.text(0.5, 0.958, sub, ha="center", va="top", fontsize=9.5, color=RED)
+
+
+def line_name(line) -> str:
+    """A G-code line as a person reads it: "approach/return" for line 0 (the inserted moves)."""
+    try:
+        n = int(line)
+    except (TypeError, ValueError):
+        return "line ?"
+    return "approach/return" if n == 0 else f"line {n}"
+
+
+def plot_line(ax, t: np.ndarray, y: np.ndarray, label: str | None = None, **kw):
     """Plot y(t) decimated (each bin's extremes kept); ``linewidth`` defaults to 1.1."""
-    td, yd = decimate(t, y)
-    ax.plot(td, yd, label=label, linewidth=kw.pop("linewidth", 1.1), **kw)
+    idx = decimate_indices(y, LINE_POINTS)
+    return ax.plot(t[idx], y[idx], label=label, linewidth=kw.pop("linewidth", 1.1), **kw)
 
 
-def limit_lines(ax, values: list[float], data_extent: float, label: str, unit: str) -> None:
-    """Draw horizontal limit lines, or name them in the panel if far off the data."""
+def plot_band(ax, t: np.ndarray, y: np.ndarray, label: str | None = None, *, color, alpha: float = 0.45,
+              bins: int = BAND_BINS, edge: bool = False, **kw):
+    """A dense series as its envelope: the min-max band of each of ``bins`` bins (one polygon,
+    readable where thousands of oscillations would be a wall of colour), with ``edge`` its upper
+    edge as a line; a short series is drawn as a line."""
+    n = y.size
+    if n <= 2 * bins:
+        return plot_line(ax, t, y, label, color=color, linewidth=kw.pop("linewidth", 1.0), **kw)
+    k = -(-n // bins)
+    nb = -(-n // k)
+    pad = nb * k - n
+    yy = np.concatenate([y, np.full(pad, y[-1])]).reshape(nb, k)
+    lo, hi = yy.min(axis=1), yy.max(axis=1)
+    tb = t[np.minimum(np.arange(nb) * k, n - 1)]
+    tb = np.append(tb, t[-1])
+    lo, hi = np.append(lo, lo[-1]), np.append(hi, hi[-1])
+    band = ax.fill_between(tb, lo, hi, step="post", color=color, alpha=alpha, linewidth=0,
+                           label=None if edge else label, **kw)
+    if edge:
+        ax.step(tb, hi, where="post", color=color, linewidth=0.8, label=label, **kw)
+    return band
+
+
+def limit_lines(ax, values: list[float], data_extent: float, label: str, unit: str, *, force: bool = False) -> None:
+    """Draw horizontal limit lines, or name them in the legend if far off the data (never when
+    ``force``: a broken limit is always drawn)."""
     if not values:
         return
     reach = max(abs(v) for v in values)
-    if data_extent > 0 and reach > LIMIT_VIEW_FACTOR * data_extent:
+    if not force and data_extent > 0 and reach > LIMIT_VIEW_FACTOR * data_extent:
         off_scale(ax, f"{label} {fmt_limit(values)} {unit} (off scale)")
         return
     for i, v in enumerate(values):
@@ -112,19 +194,28 @@ def extent(*arrays: np.ndarray) -> float:
     """The largest magnitude in the arrays (0 if all are empty)."""
     ext = 0.0
     for a in arrays:
-        if a.size:
+        if a.size and np.isfinite(a).any():
             ext = max(ext, float(np.nanmax(np.abs(a))))
     return ext
 
 
+def legend_above(ax, ncols: int | None = None) -> None:
+    """The panel's legend in one row above it, off the data."""
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:
+        ax.legend(handles, labels, loc="lower left", bbox_to_anchor=(0.0, 1.0), ncols=ncols or len(handles),
+                  fontsize=8, frameon=False, borderaxespad=0.15, handlelength=1.5, columnspacing=1.0,
+                  handletextpad=0.4)
+
+
 def style_axes(ax, ylabel: str, *, xlabel: bool = False) -> None:
-    """The y label, a grid, and the legend; the time label on the bottom row (``xlabel``)."""
+    """The y label, a grid, and the legend above the panel; the time label on the bottom row."""
     ax.set_ylabel(ylabel, fontsize=10)
     if xlabel:
         ax.set_xlabel("time t [s]", fontsize=10)
     ax.grid(True, alpha=0.3)
     ax.tick_params(labelsize=9)
-    ax.legend(fontsize=8, loc="best", ncols=2, framealpha=0.85, borderaxespad=0.3)
+    legend_above(ax)
 
 
 def column(table: TableLike, name: str) -> np.ndarray:
@@ -140,3 +231,32 @@ def joint_ratios(table: TableLike, lim: Limits) -> tuple[dict[str, np.ndarray], 
         rv[n] = np.abs(column(table, f"{n}_dot_{base}_s")) / lim.joint_name_speed(n)
         ra[n] = np.abs(column(table, f"{n}_ddot_{base}_s2")) / lim.joint_name_accel(n)
     return rv, ra
+
+
+def tip_speed_mm_s(table: TableLike) -> np.ndarray:
+    """The tip speed |v| per sample [mm/s]."""
+    return np.sqrt(sum(column(table, f"{a}_dot_m_s") ** 2 for a in "xyz")) * 1e3
+
+
+def rapid_mask(table: TableLike, speed: np.ndarray | None = None) -> np.ndarray:
+    """The samples drawn apart from the cutting feeds: line 0 (approach/return) and the program
+    lines whose peak speed exceeds :data:`RAPID_FACTOR` times the median speed of the program's
+    moving samples (rapid moves; the table does not say which moves are G00)."""
+    v = tip_speed_mm_s(table) if speed is None else speed
+    line = np.asarray(table["line"]).astype(np.int64)
+    rapid = line == 0
+    prog = ~rapid & (v > 1e-6)
+    if not prog.any():
+        return rapid
+    ref = float(np.median(v[prog]))
+    lines, inv = np.unique(line, return_inverse=True)
+    peak = np.zeros(lines.size)
+    np.maximum.at(peak, inv, v)
+    fast = (peak > RAPID_FACTOR * ref) & (lines != 0)
+    return rapid | fast[inv]
+
+
+def shared_span(values: Sequence[float]) -> tuple[float, float]:
+    """(min, max) of finite values, (0, 0) if none."""
+    a = np.asarray([v for v in values if v is not None and np.isfinite(v)], dtype=float)
+    return (float(a.min()), float(a.max())) if a.size else (0.0, 0.0)

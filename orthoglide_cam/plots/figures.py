@@ -1,13 +1,15 @@
-"""Figures of a table against time: the tool tip, the joints, and the share of the joint limits.
+"""Figures of a table against time: the tool tip and the joints.
 
-- :func:`figure_tip`: tool-tip position and orientation, their rates and accelerations vs time;
-- :func:`figure_joints`: joint positions, rates and accelerations vs time;
-- :func:`figure_limits`: the share of each joint's speed and acceleration limit in use vs time,
-  the G-code lines of the peaks named.
+- :func:`figure_tip`: tool-tip position and orientation, the wrist centre against its workspace
+  box, the legs' singularity margin, the tip speed and acceleration, the angular rates;
+- :func:`figure_joints`: joint positions, rates and accelerations vs time.
 
 Each takes the table (a :class:`~orthoglide_cam.table.Table`, or anything indexable by column
 name) and the summary (its JSON form, a Mapping) or None, and returns a matplotlib Figure; the
-limits drawn are the summary's machine's (:func:`~orthoglide_cam.plots.draw.machine_limits`).
+limits drawn are the summary's machine's (:func:`~orthoglide_cam.plots.draw.machine_limits`), a
+limit the program breaks always drawn, and each violation's span marked
+(:mod:`~orthoglide_cam.plots.marks`). Speeds are in mm/s (rad/s for angles), accelerations in
+m/s² (rad/s²).
 """
 
 from __future__ import annotations
@@ -16,185 +18,210 @@ from typing import Mapping
 
 import numpy as np
 
-from ..limits import DEG_PER_RAD
-from ..machine import JOINT_NAMES
+from ..limits import DEG_PER_RAD, Limits
+from .digest import decimate_indices
 from .draw import (
-    AXIS_COLOURS, JOINT_COLOURS, JOINT_LABELS, LIMIT_STYLE, LIMIT_VIEW_FACTOR, TableLike, column, extent,
-    figure_title, fmt_g, joint_ratios, limit_lines, machine_limits, new_figure, off_scale, plot_decimated,
-    style_axes,
+    AXIS_COLOURS, JOINT_COLOURS, JOINT_LABELS, LIMIT_STYLE, LIMIT_VIEW_FACTOR, LINE_POINTS, RAPID_COLOUR, TableLike, column,
+    extent, figure_title, fmt_g, grid, limit_lines, machine_of, new_figure, off_scale, plot_band, plot_line,
+    rapid_mask, style_axes, tip_speed_mm_s,
 )  # fmt: skip
+from .marks import broken_quantities, mark_violations, violation_spans
 
-__all__ = ["figure_tip", "figure_joints", "figure_limits"]
+__all__ = ["figure_tip", "figure_joints"]
+
+#: The tip speed panel's top is this multiple of the fastest cutting speed (faster moves: off scale).
+SPEED_VIEW_FACTOR = 1.25
+
+
+def range_lines(ax, lo: float, hi: float, data: list[np.ndarray], label: str, unit: str, *, force: bool = False,
+                color=None) -> None:
+    """A range [lo, hi] drawn as two limit lines, or named off scale when far from the data."""
+    finite = [y[np.isfinite(y)] for y in data]
+    finite = [y for y in finite if y.size]
+    style = dict(LIMIT_STYLE, **({"color": color} if color else {}))
+    text = f"{label} {fmt_g(lo)} … {fmt_g(hi)} {unit}"
+    if finite and not force:
+        dmin, dmax = min(float(y.min()) for y in finite), max(float(y.max()) for y in finite)
+        span = dmax - dmin
+        # (flat data: the range squashes nothing and is drawn)
+        if span > 0.01 * (hi - lo) and min(abs(lo - dmin), abs(lo - dmax), abs(hi - dmin), abs(hi - dmax)) > LIMIT_VIEW_FACTOR * span and \
+                lo < dmin and hi > dmax:
+            ax.plot([], [], label=text + " (off scale)", **style)
+            return
+    ax.axhline(lo, label=text, **style)
+    ax.axhline(hi, **style)
+
+
+def _mark(axs, table, summary) -> None:
+    spans = violation_spans(table, summary)
+    for r, row in enumerate(axs):
+        for ax in row:
+            mark_violations(ax, spans, names=r == 0, legend=r == 0)
+
+
+def _finish(axs, labels) -> None:
+    for r, row in enumerate(axs):
+        for c, ax in enumerate(row):
+            style_axes(ax, labels[r][c], xlabel=r == len(axs) - 1)
 
 
 def figure_tip(table: TableLike, summary: Mapping | None = None):
-    """Tool-tip position [mm] and orientation [deg], their rates and accelerations vs time [s].
+    """The tool tip and the workspace vs time [s], against the machine's limits.
 
-    Left: x, y, z with the tip speed |v| and acceleration |a| against the Cartesian limits.
-    Right: alpha, beta against their range, their rates against the angular limits. Returns a
-    matplotlib Figure.
+    Left: tip position x, y, z [mm]; the wrist centre [mm] against the workspace box; the tip
+    speed |v| [mm/s] (cutting in black, rapid and approach/return moves in grey; the scale is
+    the cutting feeds'); |a| [m/s²]. Right: orientation α, β [deg] against their ranges; the
+    legs' singularity margin against its minimum; the angular rates [rad/s] and accelerations.
+    Returns a matplotlib Figure.
     """
-    lim = machine_limits(summary)
+    m = machine_of(summary)
+    lim = Limits.from_machine(m)
+    broken = broken_quantities(summary)
     t = column(table, "t_s")
+    P = {a: column(table, f"{a}_m") for a in "xyz"}
+    al, be = column(table, "alpha_rad"), column(table, "beta_rad")
     fig = new_figure()
-    axs = fig.subplots(3, 2, sharex=True)
+    axs = grid(fig, 4, 2)
+    # mark first: the spans sit under the curves
+    for ax in axs.ravel():
+        ax.set_xlim(*((float(t[0]), float(t[-1])) if t.size > 1 and t[-1] > t[0] else (0.0, 1.0)))
+    _mark(axs, table, summary)
     # position
     ax = axs[0, 0]
     for a in "xyz":
-        plot_decimated(ax, t, column(table, f"{a}_m") * 1e3, f"{a}", color=AXIS_COLOURS[a])
-    style_axes(ax, "tip position [mm]")
-    ax.set_title("tool tip: translation", fontsize=11)
-    # velocity and acceleration, each axis and the norm against its limit
-    for row, (suffix, dots, norm, limit, unit, label) in enumerate((
-            ("dot_m_s", r"\dot", "|v|", lim.tip_speed, "m/s", "tip velocity [m/s]"),
-            ("ddot_m_s2", r"\ddot", "|a|", lim.tip_accel, "m/s²", "tip acceleration [m/s²]")), start=1):
-        ax = axs[row, 0]
-        comp = np.stack([column(table, f"{a}_{suffix}") for a in "xyz"])
-        for i, a in enumerate("xyz"):
-            plot_decimated(ax, t, comp[i], rf"${dots} {a}$", color=AXIS_COLOURS[a])
-        mag = np.sqrt((comp**2).sum(axis=0))
-        plot_decimated(ax, t, mag, norm, color="k", linewidth=1.4)
-        limit_lines(ax, [limit], extent(mag, comp), "limit", unit)
-        style_axes(ax, label, xlabel=row == 2)
-    # orientation
+        plot_line(ax, t, P[a] * 1e3, a, color=AXIS_COLOURS[a])
     ax = axs[0, 1]
-    ang = {a: column(table, f"{a}_rad") for a in ("alpha", "beta")}
+    ang = {"alpha": al * DEG_PER_RAD, "beta": be * DEG_PER_RAD}
     for a, y in ang.items():
-        plot_decimated(ax, t, y * DEG_PER_RAD, a, color=AXIS_COLOURS[a])
-    rng = sorted({*lim.alpha_range_rad, *lim.beta_range_rad})
-    limit_lines(ax, [rng[0] * DEG_PER_RAD, rng[-1] * DEG_PER_RAD], extent(*(y * DEG_PER_RAD for y in ang.values())),
-                 "range", "deg")
-    style_axes(ax, "orientation [deg]")
-    ax.set_title("tool tip: orientation", fontsize=11)
+        plot_line(ax, t, y, a, color=AXIS_COLOURS[a])
+    ra, rb = (np.array(lim.alpha_range_rad) * DEG_PER_RAD, np.array(lim.beta_range_rad) * DEG_PER_RAD)
+    if np.allclose(ra, rb):
+        range_lines(ax, ra[0], ra[1], list(ang.values()), "range", "deg", force=bool({"alpha", "beta"} & broken))
+    else:
+        for a, r in (("alpha", ra), ("beta", rb)):
+            range_lines(ax, r[0], r[1], [ang[a]], f"{a} range", "deg", force=a in broken, color=AXIS_COLOURS[a])
+    # the wrist centre against its box; the legs' margin from the singularity
+    sa, ca, sb, cb = np.sin(al), np.cos(al), np.sin(be), np.cos(be)
+    lt = m.tool_length_m
+    C = {"x": P["x"] + lt * sb, "y": P["y"] - lt * sa * cb, "z": P["z"] + lt * ca * cb}
+    ax = axs[1, 0]
+    for a in "xyz":
+        plot_line(ax, t, C[a] * 1e3, f"centre {a}", color=AXIS_COLOURS[a])
+    lo, hi = np.array(m.wrist_centre_min_m) * 1e3, np.array(m.wrist_centre_max_m) * 1e3
+    wc = {f"wrist centre {a}" for a in "xyz"} & broken
+    if np.allclose(lo, lo[0]) and np.allclose(hi, hi[0]):
+        range_lines(ax, lo[0], hi[0], [C[a] * 1e3 for a in "xyz"], "workspace box", "mm", force=bool(wc))
+    else:
+        for i, a in enumerate("xyz"):
+            range_lines(ax, lo[i], hi[i], [C[a] * 1e3], f"box {a}", "mm", force=f"wrist centre {a}" in wc,
+                        color=AXIS_COLOURS[a])
     ax = axs[1, 1]
-    w = [column(table, f"{a}_dot_rad_s") for a in ("alpha", "beta")]
-    for a, y in zip(("alpha", "beta"), w):
-        plot_decimated(ax, t, y, rf"$\dot\{a}$", color=AXIS_COLOURS[a])
-    limit_lines(ax, [-lim.ang_speed, lim.ang_speed], extent(*w), "limit", "rad/s")
-    style_axes(ax, "angular rate [rad/s]")
+    with np.errstate(invalid="ignore"):
+        legs = np.column_stack([column(table, f"rho{i}_m") - C[a] for i, a in zip((1, 2, 3), "xyz")])
+        margin = np.nanmin(legs, axis=1) / m.leg_length_m if legs.size else np.zeros(0)
+    plot_line(ax, t, margin, "leg margin (shortest leg projection / leg length)", color="C5")
+    mmin = m.singularity_margin_min
+    if "singularity margin" in broken or not margin.size or \
+            np.nanmin(margin) - mmin <= LIMIT_VIEW_FACTOR * max(float(np.nanmax(margin) - np.nanmin(margin)), 1e-3):
+        ax.axhline(mmin, label=f"minimum {fmt_g(mmin)}", **LIMIT_STYLE)
+    else:
+        off_scale(ax, f"minimum {fmt_g(mmin)} (off scale)")
+    # tip speed, cutting and rapid apart, on the cutting feeds' scale
+    ax = axs[2, 0]
+    v = tip_speed_mm_s(table)
+    rapid = rapid_mask(table, v)
+    edges = np.flatnonzero(np.diff(rapid.astype(np.int8)))
+    idx = np.unique(np.concatenate([decimate_indices(v, LINE_POINTS), edges, edges + 1])).astype(np.int64)
+    vc, vr = np.where(rapid[idx], np.nan, v[idx]), np.where(rapid[idx], v[idx], np.nan)
+    top_cut = float(np.nanmax(vc)) if np.isfinite(vc).any() else extent(v)
+    top = SPEED_VIEW_FACTOR * top_cut if top_cut > 0 else 1.0
+    vmax = extent(v)
+    if np.isfinite(vr).any():
+        ax.plot(t[idx], vr, color=RAPID_COLOUR, linewidth=1.0,
+                label=f"rapid, approach/return: ≤ {vmax:.0f} mm/s{' (off scale)' if vmax > top * 1.001 else ''}")
+    ax.plot(t[idx], vc, color="k", linewidth=1.2, label=f"cutting: ≤ {top_cut:.1f} mm/s")
+    vlim = lim.tip_speed * 1e3
+    if vlim <= top or vmax <= top * 1.001:
+        ax.axhline(vlim, label=f"limit {fmt_g(vlim)} mm/s", **LIMIT_STYLE)
+        top = max(top, vlim * 1.05) if vmax > top * 1.001 else max(top, vmax * 1.05, vlim * 1.05)
+    else:
+        off_scale(ax, f"limit {fmt_g(vlim)} mm/s (off scale)")
+    ax.set_ylim(0.0, top)
+    ax = axs[3, 0]
+    acc = np.sqrt(sum(column(table, f"{a}_ddot_m_s2") ** 2 for a in "xyz"))
+    plot_band(ax, t, acc, "|a| (band: min-max)", color="k", alpha=0.55)
+    limit_lines(ax, [lim.tip_accel], extent(acc), "limit", "m/s²")
+    ax.set_ylim(bottom=0.0)
+    # angular rates
     ax = axs[2, 1]
-    wd = [column(table, f"{a}_ddot_rad_s2") for a in ("alpha", "beta")]
-    for a, y in zip(("alpha", "beta"), wd):
-        plot_decimated(ax, t, y, rf"$\ddot\{a}$", color=AXIS_COLOURS[a])
-    limit_lines(ax, [-lim.ang_accel, lim.ang_accel], extent(*wd), "limit", "rad/s²")
-    style_axes(ax, "angular acceleration [rad/s²]", xlabel=True)
+    w = {a: column(table, f"{a}_dot_rad_s") for a in ("alpha", "beta")}
+    for a, y in w.items():
+        plot_line(ax, t, y, rf"$\dot\{a}$", color=AXIS_COLOURS[a])
+    limit_lines(ax, [-lim.ang_speed, lim.ang_speed], extent(*w.values()), "limit", "rad/s")
+    ax = axs[3, 1]
+    for a in ("alpha", "beta"):
+        plot_band(ax, t, column(table, f"{a}_ddot_rad_s2"), rf"$\ddot\{a}$", color=AXIS_COLOURS[a], alpha=0.45)
+    limit_lines(ax, [-lim.ang_accel, lim.ang_accel],
+                extent(*(column(table, f"{a}_ddot_rad_s2") for a in ("alpha", "beta"))), "limit", "rad/s²")
+    _finish(axs, (("tip position [mm]", "orientation [deg]"), ("wrist centre [mm]", "leg margin [share of leg]"),
+                  ("tip speed [mm/s]", "angular rate [rad/s]"), ("tip acceleration [m/s²]",
+                                                                 "angular acceleration [rad/s²]")))
+    fig.text(0.28, 0.918, "tool tip: translation, workspace, speed", ha="center", fontsize=11)
+    fig.text(0.77, 0.918, "tool tip: orientation, singularity, angular rates", ha="center", fontsize=11)
     figure_title(fig, "Tool tip vs time", summary)
     return fig
 
 
-
-
 def figure_joints(table: TableLike, summary: Mapping | None = None):
-    """Joint positions (θ [deg], ρ [mm]), rates and accelerations (SI) vs time [s], with limits.
+    """Joint positions (θ [deg], ρ [mm]), rates (rad/s, mm/s) and accelerations (rad/s², m/s²)
+    vs time [s], with their limits.
 
-    Left column the wrist joints θ1, θ2 (rates in rad/s, rad/s²), right column the prismatic
-    joints ρ1..ρ3 (rates in m/s, m/s²). Returns a matplotlib Figure.
+    Left column the wrist joints θ1, θ2, right column the prismatic joints ρ1..ρ3. Returns a
+    matplotlib Figure.
     """
-    lim = machine_limits(summary)
+    lim = Limits.from_machine(machine_of(summary))
+    broken = broken_quantities(summary)
     t = column(table, "t_s")
     fig = new_figure()
-    axs = fig.subplots(3, 2, sharex=True)
+    axs = grid(fig, 3, 2)
+    for ax in axs.ravel():
+        ax.set_xlim(*((float(t[0]), float(t[-1])) if t.size > 1 and t[-1] > t[0] else (0.0, 1.0)))
+    _mark(axs, table, summary)
     groups = (("theta1", "theta2"), ("rho1", "rho2", "rho3"))
+    labels = []
     for c, names in enumerate(groups):
         wrist = c == 0
         scale, punit = (DEG_PER_RAD, "deg") if wrist else (1e3, "mm")
-        vunit, aunit = ("rad/s", "rad/s²") if wrist else ("m/s", "m/s²")
+        vscale, vunit, aunit = (1.0, "rad/s", "rad/s²") if wrist else (1e3, "mm/s", "m/s²")
         base = "rad" if wrist else "m"
         q = [column(table, f"{n}_{base}") * scale for n in names]
-        qd = [column(table, f"{n}_dot_{base}_s") for n in names]
-        qdd = [column(table, f"{n}_ddot_{base}_s2") for n in names]
         ax = axs[0, c]
         for n, y in zip(names, q):
-            plot_decimated(ax, t, y, JOINT_LABELS[n], color=JOINT_COLOURS[n])
-        ranges = [lim.joint_name_range(n) for n in names]
-        lo, hi = min(r[0] for r in ranges) * scale, max(r[1] for r in ranges) * scale
-        if wrist:
-            limit_lines(ax, [lo, hi], extent(*q), "range", punit)
-            ax.set_title("wrist joints θ1, θ2", fontsize=11)
+            plot_line(ax, t, y, JOINT_LABELS[n], color=JOINT_COLOURS[n])
+        ranges = [np.array(lim.joint_name_range(n)) * scale for n in names]
+        hit = {f"{n} range" for n in names} & broken
+        if all(np.allclose(r, ranges[0]) for r in ranges):
+            range_lines(ax, ranges[0][0], ranges[0][1], q, "range" if wrist else "stroke", punit, force=bool(hit))
         else:
-            span = max(extent(*q), 1e-9)
-            qmin = min(float(np.min(y)) for y in q) if q[0].size else 0.0
-            qmax = max(float(np.max(y)) for y in q) if q[0].size else 0.0
-            # positions sit far from zero: judge "off scale" on the distance to the data range
-            off = [v for v in (lo, hi) if min(abs(v - qmin), abs(v - qmax)) > LIMIT_VIEW_FACTOR * max(qmax - qmin, 1e-3 * span)]
-            if off:
-                off_scale(ax, f"stroke {fmt_g(lo)} … {fmt_g(hi)} mm (off scale)")
-            else:
-                ax.axhline(lo, label=f"stroke {fmt_g(lo)} … {fmt_g(hi)} mm", **LIMIT_STYLE)
-                ax.axhline(hi, **LIMIT_STYLE)
-            ax.set_title("prismatic joints ρ1, ρ2, ρ3", fontsize=11)
-        style_axes(ax, f"position [{punit}]")
-        vl = lim.joint_name_speed(names[0])
+            for n, r, y in zip(names, ranges, q):
+                range_lines(ax, r[0], r[1], [y], f"{JOINT_LABELS[n]} range", punit, force=f"{n} range" in hit,
+                            color=JOINT_COLOURS[n])
+        vl = lim.joint_name_speed(names[0]) * vscale
         al = lim.joint_name_accel(names[0])
         ax = axs[1, c]
+        qd = [column(table, f"{n}_dot_{base}_s") * vscale for n in names]
         for n, y in zip(names, qd):
-            plot_decimated(ax, t, y, f"{JOINT_LABELS[n]} rate", color=JOINT_COLOURS[n])
-        limit_lines(ax, [-vl, vl], extent(*qd), "limit", vunit)
-        style_axes(ax, f"rate [{vunit}]")
+            plot_line(ax, t, y, f"{JOINT_LABELS[n]} rate", color=JOINT_COLOURS[n])
+        limit_lines(ax, [-vl, vl], extent(*qd), "limit", vunit, force=bool({f"{n} speed" for n in names} & broken))
         ax = axs[2, c]
+        qdd = [column(table, f"{n}_ddot_{base}_s2") for n in names]
         for n, y in zip(names, qdd):
-            plot_decimated(ax, t, y, f"{JOINT_LABELS[n]} accel.", color=JOINT_COLOURS[n])
-        limit_lines(ax, [-al, al], extent(*qdd), "limit", aunit)
-        style_axes(ax, f"acceleration [{aunit}]", xlabel=True)
+            plot_band(ax, t, y, f"{JOINT_LABELS[n]} accel.", color=JOINT_COLOURS[n], alpha=0.4)
+        limit_lines(ax, [-al, al], extent(*qdd), "limit", aunit,
+                    force=bool({f"{n} acceleration" for n in names} & broken))
+        labels.append((f"position [{punit}]", f"rate [{vunit}]", f"acceleration [{aunit}]"))
+    _finish(axs, tuple(zip(*labels)))
+    fig.text(0.28, 0.918, "wrist joints θ1, θ2", ha="center", fontsize=11)
+    fig.text(0.77, 0.918, "prismatic joints ρ1, ρ2, ρ3", ha="center", fontsize=11)
     figure_title(fig, "Joints vs time", summary)
     return fig
-
-
-
-
-def _line_name(line: int) -> str:
-    return "approach/return" if line == 0 else f"line {line}"
-
-
-
-
-def figure_limits(table: TableLike, summary: Mapping | None = None):
-    """Share of each joint's speed limit |q̇|/q̇max and acceleration limit |q̈|/q̈max vs time.
-
-    The limit (1.0) is a red line; each joint's peak is marked and named with its G-code line
-    in the legend, and the highest peak of each panel is annotated. A speed scale K < 1 from
-    the summary is drawn as a dotted line (the planner's cap). Returns a matplotlib Figure.
-    """
-    lim = machine_limits(summary)
-    t = column(table, "t_s")
-    line = np.asarray(table["line"])
-    rv, ra = joint_ratios(table, lim)
-    fig = new_figure()
-    axs = fig.subplots(2, 1, sharex=True)
-    k = (summary or {}).get("speed_scale")
-    for ax, ratios, what in ((axs[0], rv, "speed"), (axs[1], ra, "acceleration")):
-        top = (-1.0, None, None, None)
-        for n in JOINT_NAMES:
-            r = ratios[n]
-            plot_decimated(ax, t, r, None, color=JOINT_COLOURS[n], linewidth=0.9, alpha=0.85)
-            if not r.size or not np.nanmax(r) > 0:
-                ax.plot([], [], color=JOINT_COLOURS[n], label=f"{JOINT_LABELS[n]}: does not move")
-                continue
-            i = int(np.nanargmax(r))
-            ln = int(line[i])
-            ax.plot([t[i]], [r[i]], marker="o", markersize=6, color=JOINT_COLOURS[n], linestyle="none",
-                    label=f"{JOINT_LABELS[n]}: peak {100 * r[i]:.1f} % at {_line_name(ln)}")
-            if r[i] > top[0]:
-                top = (float(r[i]), float(t[i]), ln, n)
-        ax.axhline(1.0, label="limit (1.0)", **LIMIT_STYLE)
-        if isinstance(k, (int, float)) and 0 < k < 1 and what == "speed":
-            ax.axhline(k, color="0.4", linestyle=":", linewidth=1.2, label=f"speed scale K = {k:g}")
-        if top[1] is not None:
-            t0, t1 = (float(t[0]), float(t[-1])) if t.size else (0.0, 1.0)
-            right = t1 > t0 and (top[1] - t0) > 0.6 * (t1 - t0)  # near the right edge: text on the left
-            ax.annotate(f"{_line_name(top[2])}\n{JOINT_LABELS[top[3]]} {100 * top[0]:.1f} %", xy=(top[1], top[0]),
-                        xytext=(-12 if right else 12, 6), textcoords="offset points", fontsize=9,
-                        ha="right" if right else "left", arrowprops=dict(arrowstyle="->", color="0.3"),
-                        bbox=dict(boxstyle="round,pad=0.2", fc="white", ec="0.6", alpha=0.9))
-        hi = max(1.1, top[0] * 1.15 if top[0] > 0 else 1.1)
-        ax.set_ylim(0, hi)
-        sym = r"$|\dot q|\,/\,\dot q_{max}$" if what == "speed" else r"$|\ddot q|\,/\,\ddot q_{max}$"
-        ax.set_ylabel(f"{sym}  [1]", fontsize=10)
-        ax.set_title(f"share of the joint {what} limits", fontsize=11)
-        ax.grid(True, alpha=0.3)
-        ax.tick_params(labelsize=9)
-        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.005, 1.0), framealpha=0.9)
-    axs[1].set_xlabel("time t [s]", fontsize=10)
-    figure_title(fig, "Joint limits in use", summary)
-    return fig
-

@@ -20,8 +20,9 @@ if TYPE_CHECKING:
 
 from ..io import atomic_path, read_summary, read_table
 from ..machine import JOINT_NAMES
-from .draw import JOINT_LABELS, TableLike, column, fmt_g, joint_ratios, machine_limits, new_figure
-from .figures import figure_joints, figure_limits, figure_tip
+from .draw import AT_REST_SHARE, JOINT_LABELS, TableLike, column, fmt_g, joint_ratios, line_name, machine_limits, new_figure
+from .figures import figure_joints, figure_tip
+from .limits_figure import figure_limits
 from .path_figure import figure_path
 
 __all__ = ["figure_summary", "write_plots", "plot_table", "FIGURES", "FIGURE_BUILDERS"]
@@ -51,7 +52,7 @@ def _overview_lines(table: TableLike, summary: Mapping | None) -> list[str]:
     if "planner" in s:
         row("planner", s["planner"])
     if "feasible" in s:
-        row("verdict", "feasible" if s["feasible"] else "NOT FEASIBLE")
+        row("verdict", "feasible" if s["feasible"] else "INFEASIBLE (violations: right)")
     ct = s.get("cycle_time_s", float(t[-1] - t[0]) if t.size else None)
     if ct is not None:
         row("cycle time", f"{ct:.3f} s" + (f"  ({ct / 60:.1f} min)" if ct >= 120 else ""))
@@ -82,12 +83,19 @@ def _overview_lines(table: TableLike, summary: Mapping | None) -> list[str]:
             iv, ia = int(np.argmax(rv[j])), int(np.argmax(ra[j]))
             pr[j] = dict(speed=float(rv[j][iv]), speed_line=int(line[iv]), acceleration=float(ra[j][ia]),
                          acceleration_line=int(line[ia]))
-    out.append(f"  {'joint':<7}{'speed':>9}{'line':>7}{'accel.':>10}{'line':>7}")
+    out.append(f"  {'joint':<7}{'speed':>8}  {'line':<16}{'accel.':>7}  {'line':<16}")
     for j in JOINT_NAMES:
         d = pr.get(j, {}) if isinstance(pr, Mapping) else {}
+        if not isinstance(d, Mapping):
+            d = {}
         sp, ac = d.get("speed"), d.get("acceleration")
-        out.append(f"  {JOINT_LABELS[j]:<7}{'' if sp is None else f'{100 * sp:.1f} %':>9}{d.get('speed_line', ''):>7}"
-                   f"{'' if ac is None else f'{100 * ac:.1f} %':>10}{d.get('acceleration_line', ''):>7}")
+        if sp is not None and ac is not None and sp <= AT_REST_SHARE and ac <= AT_REST_SHARE:
+            out.append(f"  {JOINT_LABELS[j]:<7}does not move")
+            continue
+        cells = []
+        for v, ln in ((sp, d.get("speed_line")), (ac, d.get("acceleration_line"))):
+            cells.append(("" if v is None else f"{100 * v:.1f} %", "" if ln is None else line_name(ln)))
+        out.append(f"  {JOINT_LABELS[j]:<7}{cells[0][0]:>8}  {cells[0][1]:<16}{cells[1][0]:>7}  {cells[1][1]:<16}")
     return out
 
 
@@ -115,7 +123,7 @@ def _issue_lines(summary: Mapping | None, max_lines: int = SUMMARY_MAX_LINES, wi
         if isinstance(v, Mapping):
             val, limv, u = v.get("value"), v.get("limit"), v.get("unit", "")
             tt = v.get("time_s")
-            out.append(f"  line {v.get('line', '?')}: {v.get('quantity', '?')} {'' if val is None else fmt_g(val)}"
+            out.append(f"  {line_name(v.get('line'))}: {v.get('quantity', '?')} {'' if val is None else fmt_g(val)}"
                        f" {u} > {'' if limv is None else fmt_g(limv)} {u}" + ("" if tt is None else f" at {tt:.3f} s"))
         else:
             out.append(f"  {v}")
@@ -127,7 +135,9 @@ def _issue_lines(summary: Mapping | None, max_lines: int = SUMMARY_MAX_LINES, wi
 def figure_summary(table: TableLike, summary: Mapping | None = None):
     """A text page: program, verdict, cycle time, peak ratios, feed adherence, warnings, violations."""
     fig = new_figure((11.69, 8.27))  # A4 landscape
-    fig.text(0.04, 0.95, "orthoglide-cam report", fontsize=18, fontweight="bold", va="top")
+    bad = isinstance(summary, Mapping) and summary.get("feasible") is False
+    fig.text(0.04, 0.95, "orthoglide-cam report" + (" — INFEASIBLE" if bad else ""), fontsize=18, fontweight="bold",
+             va="top", color="#d62728" if bad else "k")
     fig.text(0.04, 0.88, "\n".join(_overview_lines(table, summary)), fontsize=10, family="monospace", va="top",
              linespacing=1.4)
     fig.text(0.47, 0.88, "\n".join(_issue_lines(summary)), fontsize=9, family="monospace", va="top",

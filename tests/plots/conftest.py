@@ -69,3 +69,12 @@ def full_summary():
 def any_summary(request, full_summary):
     """No summary, an empty one, and the full one."""
     return {"none": None, "empty": {}, "full": full_summary}[request.param]
+
+
+def set_lines(table: Table, lines) -> Table:
+    """A copy of the table with its ``line`` column set (the Table's int64 line column is a copy)."""
+    from orthoglide_cam.table import column_index
+
+    rows = np.asarray(table).copy()
+    rows[:, column_index("line")] = lines
+    return Table(rows)

@@ -1,0 +1,94 @@
+"""What the figures cost: `convert` with and without them, and `plot` on a long and a short table.
+
+Runs the CLI as a user does (a fresh interpreter each time, so matplotlib's import is counted):
+
+1. ``convert samples/finishing_5axis.ngc`` with ``--plots none``, ``png`` (the default) and ``pdf``,
+   alternated ``--repeat`` times, the best time of each kept; printed side by side with the
+   ratios png/none and pdf/none (the floors: png <= 1.5, pdf <= 2);
+2. ``plot`` of the finishing table (120,605 rows) and of paper_linear's (1,909 rows), png and pdf,
+   next to the same interpreter doing nothing but importing the package (the start-up a command
+   pays anyway); and, in this process, the drawing time of each figure of both tables.
+
+    .venv/bin/python benchmarks/bench_plots.py [--repeat 3]
+
+To compare with another version of the package, run it with ``PYTHONPATH=/that/tree``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+SAMPLES = Path(__file__).resolve().parent.parent / "orthoglide_cam" / "samples"
+
+
+def cli(*args: str) -> float:
+    """Wall time [s] of one ``orthoglide-cam ARGS`` in a fresh interpreter (exit code 0 or 1)."""
+    t0 = time.perf_counter()
+    r = subprocess.run([sys.executable, "-m", "orthoglide_cam", *args], capture_output=True, text=True)
+    dt = time.perf_counter() - t0
+    if r.returncode not in (0, 1):
+        raise SystemExit(f"orthoglide-cam {' '.join(args)} failed: {r.stderr.strip()}")
+    return dt
+
+
+def best(fn, repeat: int) -> float:
+    return min(fn() for _ in range(repeat))
+
+
+def draw_times(table_path: Path) -> dict[str, float]:
+    """In this process: seconds to draw and save each PNG figure, and the PDF report."""
+    from orthoglide_cam.io import read_summary, read_table
+    from orthoglide_cam.plots import write_plots
+    from orthoglide_cam.plots.report import FIGURE_BUILDERS
+
+    table, summary = read_table(table_path), read_summary(table_path)
+    out = {}
+    with tempfile.TemporaryDirectory() as d:
+        write_plots(table, summary, d, "warm", "png", figures={"limits": FIGURE_BUILDERS["limits"]})  # imports
+        for name, build in FIGURE_BUILDERS.items():
+            t0 = time.perf_counter()
+            write_plots(table, summary, d, "s", "png", figures={name: build})
+            out[name] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        write_plots(table, summary, d, "s", "pdf")
+        out["pdf"] = time.perf_counter() - t0
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=3, help="runs of each case; the best is kept")
+    args = ap.parse_args()
+    finishing, linear = str(SAMPLES / "finishing_5axis.ngc"), str(SAMPLES / "paper_linear.ngc")
+    with tempfile.TemporaryDirectory() as tmp:
+        times = {"none": [], "png": [], "pdf": []}
+        for _ in range(args.repeat):  # alternated, so that a slow moment of the machine hits all three
+            for mode in times:
+                times[mode].append(cli("convert", finishing, "-o", os.path.join(tmp, mode), "-q", "--plots", mode))
+        t = {m: min(v) for m, v in times.items()}
+        print(f"convert {Path(finishing).name} (best of {args.repeat}):")
+        print(f"  {'--plots none':>14} {'png':>8} {'pdf':>8}   {'png/none':>9} {'pdf/none':>9}")
+        print(f"  {t['none']:>12.2f} s {t['png']:>6.2f} s {t['pdf']:>6.2f} s   {t['png'] / t['none']:>9.2f} "
+              f"{t['pdf'] / t['none']:>9.2f}   (floors: 1.5, 2.0)")
+        cli("convert", linear, "-o", os.path.join(tmp, "linear"), "-q", "--plots", "none")
+        tables = {"finishing (120,605 rows)": Path(tmp, "none", "finishing_5axis.csv"),
+                  "paper_linear (1,909 rows)": Path(tmp, "linear", "paper_linear.csv")}
+        start = best(lambda: cli("machine"), args.repeat)
+        print(f"\nplot TABLE (best of {args.repeat}; a command that draws nothing, `machine`, takes {start:.2f} s):")
+        print(f"  {'table':<27}{'png':>8}{'pdf':>8}   drawn in this process: " + " ".join(
+            f"{n:>7}" for n in ("tip", "joints", "limits", "path", "pdf")))
+        for name, path in tables.items():
+            png = best(lambda: cli("plot", str(path)), args.repeat)
+            pdf = best(lambda: cli("plot", str(path), "--plots", "pdf"), args.repeat)
+            d = draw_times(path)
+            print(f"  {name:<27}{png:>6.2f} s{pdf:>6.2f} s   {'':>22}" + " ".join(f"{v:>6.2f}s" for v in d.values()))
+
+
+if __name__ == "__main__":
+    main()

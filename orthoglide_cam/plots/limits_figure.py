@@ -1,0 +1,96 @@
+"""The share of the joint limits in use vs time: what limits the program, and on which line.
+
+:func:`figure_limits`: top |q̇|/q̇max of the five joints, bottom |q̈|/q̈max (an envelope band
+per joint on long tables), the limit at 1, each joint's peak a dot named with its G-code line
+in the legend, the approach/return moves shaded grey and each violation's span red.
+"""
+
+from __future__ import annotations
+
+from typing import Mapping
+
+import numpy as np
+
+from ..machine import JOINT_NAMES
+from .draw import (
+    AT_REST_SHARE, JOINT_COLOURS, JOINT_LABELS, LIMIT_STYLE, TableLike, column, figure_title, grid, joint_ratios,
+    line_name, machine_limits, new_figure, plot_band, plot_line,
+)  # fmt: skip
+from .marks import mark_violations, violation_spans
+
+__all__ = ["figure_limits", "PEAK_GID"]
+
+PEAK_GID = "peak"
+#: Bins of the acceleration shares' envelopes (each bin's maximum drawn as a step).
+SHARE_BINS = 200
+APPROACH_GID = "approach"
+
+
+def _approach_spans(t: np.ndarray, line: np.ndarray) -> list[tuple[float, float]]:
+    """The time spans of line 0 (the inserted approach and return moves)."""
+    z = np.concatenate([[False], line == 0, [False]]).astype(np.int8)
+    d = np.diff(z)
+    starts, ends = np.flatnonzero(d == 1), np.flatnonzero(d == -1) - 1
+    return [(float(t[a]), float(t[b])) for a, b in zip(starts, ends) if b > a]
+
+
+def figure_limits(table: TableLike, summary: Mapping | None = None):
+    """Share of each joint's speed limit |q̇|/q̇max and acceleration limit |q̈|/q̈max vs time.
+
+    The limit (1.0) is a red line; each joint's peak is a dot, named with its G-code line in the
+    legend ("approach/return" for line 0, "does not move" for a joint at rest), the highest peak
+    of each panel annotated. A speed scale K < 1 from the summary is a dotted line (the planner's
+    cap). Returns a matplotlib Figure.
+    """
+    lim = machine_limits(summary)
+    t = column(table, "t_s")
+    line = np.asarray(table["line"])
+    rv, ra = joint_ratios(table, lim)
+    fig = new_figure()
+    axs = grid(fig, 2, 1, right=0.80, hspace=0.18, top=0.90)[:, 0]
+    k = (summary or {}).get("speed_scale") if isinstance(summary, Mapping) else None
+    t0, t1 = (float(t[0]), float(t[-1])) if t.size > 1 and t[-1] > t[0] else (0.0, 1.0)
+    spans = violation_spans(table, summary)
+    approach = _approach_spans(t, line)
+    for r, (ax, ratios, what) in enumerate(((axs[0], rv, "speed"), (axs[1], ra, "acceleration"))):
+        ax.set_xlim(t0, t1)
+        for i, (a, b) in enumerate(approach):
+            ax.axvspan(a, b, color="0.85", alpha=0.6, linewidth=0, zorder=0.4, gid=APPROACH_GID,
+                       label="approach/return (line 0)" if i == 0 else None)
+        mark_violations(ax, spans, names=r == 0)
+        top = (-1.0, None, None, None)
+        for n in JOINT_NAMES:
+            y = ratios[n]
+            if what == "acceleration":
+                plot_band(ax, t, y, None, color=JOINT_COLOURS[n], alpha=0.12, bins=SHARE_BINS, edge=True)
+            else:
+                plot_line(ax, t, y, None, color=JOINT_COLOURS[n], linewidth=0.9, alpha=0.85)
+            if not y.size or not np.nanmax(y) > AT_REST_SHARE:
+                ax.plot([], [], color=JOINT_COLOURS[n], label=f"{JOINT_LABELS[n]}: does not move")
+                continue
+            i = int(np.nanargmax(y))
+            ln = int(line[i])
+            # peaks on top of every band, with a white rim: each dot stays visible
+            ax.plot([t[i]], [y[i]], marker="o", markersize=7, color=JOINT_COLOURS[n], markeredgecolor="white",
+                    markeredgewidth=1.2, linestyle="none", zorder=10, clip_on=False, gid=PEAK_GID,
+                    label=f"{JOINT_LABELS[n]}: peak {100 * y[i]:.1f} % at {line_name(ln)}")
+            if y[i] > top[0]:
+                top = (float(y[i]), float(t[i]), ln, n)
+        ax.axhline(1.0, label="limit (1.0 = 100 %)", **LIMIT_STYLE)
+        if isinstance(k, (int, float)) and 0 < k < 1 and what == "speed":
+            ax.axhline(k, color="0.4", linestyle=":", linewidth=1.2, label=f"speed scale K = {k:g}")
+        if top[1] is not None:
+            right = t1 > t0 and (top[1] - t0) > 0.6 * (t1 - t0)  # near the right edge: text on the left
+            ax.annotate(f"{line_name(top[2])}\n{JOINT_LABELS[top[3]]} {100 * top[0]:.1f} %", xy=(top[1], top[0]),
+                        xytext=(-14 if right else 14, -22), textcoords="offset points", fontsize=9,
+                        ha="right" if right else "left", arrowprops=dict(arrowstyle="->", color="0.3"), zorder=11,
+                        bbox=dict(boxstyle="round,pad=0.2", fc="white", ec="0.6", alpha=0.9))
+        ax.set_ylim(0, max(1.1, top[0] * 1.12 if top[0] > 0 else 1.1))
+        ax.set_ylabel(f"{what}: share of limit  |q{'̇' if what == 'speed' else '̈'}| / limit", fontsize=10)
+        ax.set_title(f"share of the joint {what} limits", fontsize=11, loc="left")
+        ax.grid(True, alpha=0.3)
+        ax.tick_params(labelsize=9)
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.005, 1.0), framealpha=0.9)
+    axs[1].set_xlabel("time t [s]", fontsize=10)
+    figure_title(fig, "Joint limits in use", summary)
+    return fig

@@ -149,3 +149,36 @@ def test_a_worker_lost_mid_program(lib, tmp_path):
 
 if sys.platform != "linux":  # pragma: no cover
     pytestmark = pytest.mark.skip(reason="needs Linux /proc")
+
+
+def test_sigterm_stops_the_running_dask_tasks(lib, tmp_path):
+    """SIGTERM to ``batch --dask`` while a worker converts: the task stops (its temporaries
+    removed), nothing is written after the command ended, exit 143."""
+    import subprocess
+
+    (lib / "creep.ngc").write_text(CREEP.format(f=0.3))  # about 3 s of writing
+    out = tmp_path / "out"
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                  protocol="tcp", dashboard_address=None) as cluster:
+        proc = subprocess.Popen([sys.executable, "-m", "orthoglide_cam", "batch", str(lib), "-o", str(out),
+                                 "--dask", cluster.scheduler_address], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                text=True)
+        try:
+            _wait_for_holder(out, ".creep.csv.", timeout_s=60)
+            proc.send_signal(signal.SIGTERM)
+            _, stderr = proc.communicate(timeout=20)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+        assert proc.returncode == 143
+        assert stderr.splitlines() == ["orthoglide-cam: interrupted by SIGTERM; the batch summary was not written"]
+        time.sleep(1.0)  # (a task still running would go on writing)
+        assert _holders_in(out) == {} and _temporaries(tmp_path) == []
+    assert not (out / "creep.csv").exists() and not (out / "batch_summary.csv").exists()
+
+
+def _holders_in(folder: Path) -> dict:
+    from test_batch_workers import _holders
+
+    return _holders(folder)

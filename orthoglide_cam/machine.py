@@ -168,7 +168,7 @@ RATE_HZ = Bound(1.0, 1e5)
 #: Smallest admitted leg margin (1 at the isotropic point, 0 at a singularity).
 MARGIN = Bound(0.0, 1.0, hi_open=True)
 #: Tool numbers of [tools] (and of T and H words): whole numbers of at most 9 digits.
-TOOL_NUMBER_MAX = 999_999_999
+TOOL_NUMBER_MAX = 999_999_999  # (9 digits: checked on the text, before int())
 #: A machine file is read up to this many bytes (its text is a few kB).
 MACHINE_FILE_MAX_BYTES = 1 << 20
 
@@ -254,7 +254,7 @@ def _apply(base: dict[str, Any], data: dict[str, Any], source: str) -> dict[str,
             if top == "tools":
                 tools = dict(out.get("tools_m", ()))
                 for k, v in value.items():
-                    if not (k.isascii() and k.isdigit() and int(k) <= TOOL_NUMBER_MAX):
+                    if not (k.isascii() and k.isdigit() and len(k.lstrip("0")) <= 9):
                         raise err(f"[tools] {k[:20]}: tool numbers must be whole numbers in [0, {TOOL_NUMBER_MAX}]")
                     tools[int(k)] = _convert("length", v, _MM, f"[tools] {k}", err, LENGTH_MM)
                 out["tools_m"] = tuple(sorted(tools.items()))

@@ -155,10 +155,10 @@ def test_timeout_with_dask_is_refused(tmp_path):
 
 
 def test_jobs_above_the_cores_print_a_note(tmp_path):
-    lib = _library(tmp_path, creep_feed=1, small=2)
+    cores = default_jobs()
+    lib = _library(tmp_path, creep_feed=1, small=cores + 1)
     (lib / "creep.ngc").unlink()
     runner = CliRunner()
-    cores = default_jobs()
     r = runner.invoke(cli, ["batch", str(lib), "-o", str(tmp_path / "a"), "-j", str(cores + 1), "-q"])
     assert r.exit_code == 0, r.stderr
     assert r.stderr == (f"orthoglide-cam: note: --jobs {cores + 1} is more than the {cores} core(s) this process may "
@@ -166,6 +166,8 @@ def test_jobs_above_the_cores_print_a_note(tmp_path):
                         "each), not speed\n")
     r = runner.invoke(cli, ["batch", str(lib), "-o", str(tmp_path / "b"), "-j", str(cores), "-q"])
     assert r.exit_code == 0 and r.stderr == ""
+    few = runner.invoke(cli, ["batch", str(lib / "p0.ngc"), "-o", str(tmp_path / "f"), "-j", str(cores + 1), "-q"])
+    assert few.exit_code == 0 and few.stderr == ""  # one program: one worker, whatever -j says
     r = runner.invoke(cli, ["batch", str(lib), "-o", str(tmp_path / "c"), "-j", "257"])
     assert r.exit_code == 2 and "'-j' / '--jobs': 257 is not in the range 1<=x<=256" in r.stderr
 
@@ -214,3 +216,25 @@ def test_a_signal_stops_every_worker_and_leaves_nothing(tmp_path, signame, to_gr
     assert not [w for w in workers if _alive(w)], "a worker outlived the batch"
     assert _temporaries(tmp_path) == []
     assert not (out / "batch_summary.csv").exists() and not (out / "creep.csv").exists()
+
+
+def test_workers_die_with_a_batch_killed_outright(tmp_path):
+    """SIGKILL to the command (nothing it can catch): its workers end with it (PR_SET_PDEATHSIG)."""
+    lib = _library(tmp_path, creep_feed=0.3, small=0)
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "orthoglide_cam", "batch", str(lib), "-o", str(out), "-j", "2",
+                             "--timeout", "60"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        _wait_for_holder(out, ".creep")
+        workers = _children(proc.pid)
+        assert workers
+        proc.kill()
+        proc.wait(10)
+        deadline = time.monotonic() + 5
+        while any(_alive(w) for w in workers) and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert not [w for w in workers if _alive(w)], "a worker outlived the batch"
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()

@@ -27,10 +27,11 @@ def _timeout(_ctx, _param, value):
     return value
 
 
-def jobs_note(jobs: int | None, dask_address: str | None) -> str | None:
-    """The note printed when ``--jobs`` asks for more workers than there are cores."""
+def jobs_note(jobs: int | None, dask_address: str | None, programs: int) -> str | None:
+    """The note printed when ``--jobs`` asks for more workers than there are cores (and programs
+    to give them)."""
     cores = default_jobs()
-    if jobs is None or dask_address is not None or jobs <= cores:
+    if jobs is None or dask_address is not None or min(jobs, programs) <= cores:
         return None
     return (f"orthoglide-cam: note: --jobs {jobs} is more than the {cores} core(s) this process may use: "
             f"the conversions are CPU-bound, so the workers beyond {cores} add memory (about 150 MB each), not speed")
@@ -87,7 +88,7 @@ def batch_command(inputs, outdir, fmt, plots, jobs, timeout_s, dask_address, max
     settings = settings_of(planner, rate_hz, speed_scale, tolerance_mm, no_approach)
     origin_m = parse_origin(origin)
     programs = collect_programs(inputs)
-    note = jobs_note(jobs, dask_address)
+    note = jobs_note(jobs, dask_address, len(programs))
     if note is not None:
         click.echo(note, err=True)
     bar = None if quiet else Progress(len(programs), "batch", enabled=None, unit="programs")

@@ -16,10 +16,11 @@ from pathlib import Path
 import click
 import pytest
 from click.testing import CliRunner
+from hypothesis import given, settings as hyp_settings, strategies as st
 
 from orthoglide_cam.cli import cli
 from orthoglide_cam.cli.options import BoundedFloat
-from orthoglide_cam.machine import _SCHEMA, RATE_HZ, Bound, load_machine
+from orthoglide_cam.machine import _SCHEMA, RATE_HZ, Bound, default_machine, load_machine, machine_to_dict
 from orthoglide_cam.errors import MachineError
 from orthoglide_cam.run import Settings
 from orthoglide_cam.run.settings import SettingsError
@@ -125,7 +126,6 @@ def test_argument_values(tmp_path, command):
 def _machine_cases():
     """(label, TOML text) of every key with every value (each element of a list in turn)."""
     defaults = {}
-    from orthoglide_cam.machine import default_machine, machine_to_dict
     d = machine_to_dict(default_machine())
     for section, key, _f, kind, _scale, _bound in _SCHEMA:
         if kind == "str":
@@ -200,3 +200,35 @@ def test_settings_refuse_values_out_of_their_bounds(field, value):
 def test_settings_and_options_share_the_bounds():
     assert Settings(rate_hz=RATE_HZ.lo).rate_hz == 1.0 and Settings(rate_hz=RATE_HZ.hi).rate_hz == 1e5
     assert Bound(0.0, 1.0, lo_open=True).text == "(0, 1]"
+
+
+# --- fuzz: any number for any option, any setting ---------------------------------------------
+
+_NUMBER_TEXT = st.one_of(st.floats().map(repr), st.integers(-10**400, 10**400).map(str),
+                         st.sampled_from(["nan", "-nan", "+inf", "1e309", "0x10", "1_000", " 5", "", "e", "--1"]))
+_OPTIONS = [(p.opts[-1], p) for p in cli.commands["check"].params if isinstance(p.type, BoundedFloat)]
+
+
+@hyp_settings(max_examples=200, deadline=None, derandomize=True, database=None)
+@given(option=st.sampled_from(_OPTIONS), text=_NUMBER_TEXT)
+def test_fuzz_option_values_are_within_their_bound_or_refused(option, text):
+    flag, param = option
+    try:
+        v = param.type.convert(text, param, None)
+    except click.BadParameter as e:
+        assert "\n" not in e.format_message()
+        return
+    assert param.type.bound.contains(v)
+
+
+@hyp_settings(max_examples=200, deadline=None, derandomize=True, database=None)
+@given(field=st.sampled_from(["rate_hz", "speed_scale", "tolerance_m"]),
+       value=st.one_of(st.floats(), st.integers(-10**30, 10**30), st.booleans(), st.none()))
+def test_fuzz_settings_are_within_their_bound_or_refused(field, value):
+    try:
+        s = Settings(**{field: value})
+    except SettingsError as e:
+        assert str(e).startswith(f"{field}: ") and "\n" not in str(e)
+        return
+    v = getattr(s, field)
+    assert v is None and field == "rate_hz" or math.isfinite(v)

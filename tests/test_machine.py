@@ -21,6 +21,7 @@ from hypothesis import strategies as st
 from orthoglide_cam.errors import ExitCode, MachineError
 from orthoglide_cam.kinematics import Kinematics
 from orthoglide_cam.machine import (
+    _SCHEMA,
     JOINT_NAMES,
     Machine,
     default_machine,
@@ -327,3 +328,67 @@ def test_machine_is_built_from_plain_numbers():
         items = v if isinstance(v, tuple) else (v,)
         flat = list(itertools.chain.from_iterable(x if isinstance(x, tuple) else (x,) for x in items))
         assert all(isinstance(x, (str, float, int)) for x in flat), f.name
+
+
+# --- bounds (issue 18): every number of the file within its range, the file read bounded ---------
+
+
+@pytest.mark.parametrize("depth", [100, 3000, 100_000])
+def test_deeply_nested_toml_is_a_one_line_error(tmp_path, depth):
+    """Before: RecursionError (an internal error) from 3000 nested arrays on."""
+    path = write(tmp_path, "a = " + "[" * depth + "]" * depth + "\n")
+    with pytest.raises(MachineError) as e:
+        load_machine(path)
+    assert str(e.value).startswith(f"{path}: ") and "\n" not in str(e.value)
+
+
+def test_a_machine_file_beyond_the_size_limit_is_refused_unread(tmp_path):
+    from orthoglide_cam.machine import MACHINE_FILE_MAX_BYTES
+    path = tmp_path / "big.toml"
+    path.write_bytes(b"# " + b"x" * MACHINE_FILE_MAX_BYTES + b"\n")
+    with pytest.raises(MachineError, match=r"machine file larger than 1048576 bytes"):
+        load_machine(path)
+    ok = write(tmp_path, "# " + "x" * (MACHINE_FILE_MAX_BYTES - 1000) + "\n", "ok.toml")
+    assert load_machine(ok) == default_machine()
+
+
+@pytest.mark.skipif(not Path("/dev/zero").exists(), reason="no /dev/zero")
+def test_dev_zero_as_a_machine_file_ends_at_once():
+    with pytest.raises(MachineError, match=r"^/dev/zero: machine file larger than"):
+        load_machine("/dev/zero")
+
+
+_TOML_NUMBERS = st.one_of(
+    st.sampled_from(["nan", "inf", "-inf", "+inf", "-nan", "0", "-0.0", "1e300", "-1e300", "5e-324",
+                     "9223372036854775807", "-9223372036854775808", "1e-9", "true", '"1"', "[]", "{}"]),
+    st.floats(allow_nan=False, allow_infinity=False).map(repr),
+    st.integers(-10**6, 10**6).map(str),
+)
+
+
+@settings(max_examples=300, deadline=None, derandomize=True, database=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(key=st.sampled_from([(s, k, kind) for s, k, _f, kind, _sc, _b in _SCHEMA if kind != "str"]),
+       values=st.lists(_TOML_NUMBERS, min_size=1, max_size=6), scalar=st.booleans())
+def test_fuzz_machine_values_load_or_fail_on_one_line(tmp_path, key, values, scalar):
+    """Any value for any key: the machine loads with every number finite and within its key's
+    range, or a one-line MachineError names the file and the key; nothing else."""
+    section, name, kind = key
+    value = values[0] if scalar else f"[{', '.join(values)}]"
+    path = write(tmp_path, f"[{section}]\n{name} = {value}\n")
+    try:
+        m = load_machine(path)
+    except MachineError as e:
+        msg = str(e)
+        assert "\n" not in msg and msg.startswith(f"{path}: ") and len(msg) < 400, msg
+        return
+    d = machine_to_dict(m)
+    for s, k, _f, kd, _sc, bound in _SCHEMA:
+        if kd == "str":
+            continue
+        v = d[s][k]
+        for x in (v if isinstance(v, list) else [v]):
+            assert math.isfinite(x), (s, k, v)
+        if bound is not None:
+            for x in (v if isinstance(v, list) else [v]):
+                assert bound.contains(x) or math.isclose(x, bound.hi) or math.isclose(x, bound.lo), (s, k, v)

@@ -179,6 +179,45 @@ def test_surrogates_in_str_source():
     assert str(info.value).startswith(f"{NAME}:1:7: unexpected character")
 
 
+
+# --- the reader's bounds (issue 18): long lines, carriage returns -------------------------------
+
+
+@fuzz(60)
+@given(programs(), st.data())
+def test_a_cr_anywhere_is_a_line_end_or_an_error_never_a_merge(text, data):
+    """A CR put anywhere in an LF program: the same program (a CR before a line end), or an
+    error; never another program read silently (two blocks joined, digits joined)."""
+    raw = text.encode()
+    if b"\r" in raw or b"\n" not in raw:
+        return
+    i = data.draw(st.integers(0, len(raw)), label="cr at")
+    mutated = raw[:i] + b"\r" + raw[i:]
+    before, after = read_checked(raw), read_all_ways(mutated)
+    if after[0] == "ok":
+        assert before[0] == "ok", (before, mutated)
+        same_program(before[1], after[1])
+    elif raw[i:i + 1] in (b"\n", b""):
+        same_outcome(before, after)  # a CR of a line end changes nothing, not even an error
+
+
+@fuzz(6)
+@given(st.sampled_from([b"", b"G21\n", b"G1 X1 F100\n", b"G1 Q1\n"]),
+       st.sampled_from([b"\0", b"X1", b" ", b"(a)", b"\r", b"9"]), st.integers(-3, 3))
+def test_lines_about_the_length_limit(head, unit, k):
+    """Lines of about MAX_LINE_BYTES: read or refused alike every way, a line beyond the limit at its
+    first column (unless an earlier line fails first)."""
+    from orthoglide_cam.gcode.reader import MAX_LINE_BYTES
+    n = MAX_LINE_BYTES + k
+    line = (unit * (n // len(unit) + 1))[:n]
+    out = read_all_ways(head + line + b"\nM30\n")
+    if k > 0 and head != b"G1 Q1\n":
+        where = head.count(b"\n") + 1
+        assert out == ("error", f"{NAME}:{where}:1: line longer than {MAX_LINE_BYTES} bytes "
+                                "(the longest line read; is this a G-code program?)")
+    elif out[0] == "error":
+        assert "line longer than" not in out[1]
+
 # --- reading time is linear in the input size -------------------------------------------------
 
 _TIMING = textwrap.dedent("""

@@ -238,3 +238,21 @@ def test_workers_die_with_a_batch_killed_outright(tmp_path):
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+
+
+def test_the_machine_file_is_never_overwritten(tmp_path):
+    """A machine file that is also an output of the batch (here OUTDIR/p0.csv) is refused for
+    that program (unreadable), and stays as it was."""
+    lib = _library(tmp_path, creep_feed=1, small=2)
+    (lib / "creep.ngc").unlink()
+    out = tmp_path / "out"
+    out.mkdir()
+    r = CliRunner().invoke(cli, ["machine"])
+    machine = out / "p0.csv"
+    machine.write_text(r.stdout)
+    r = CliRunner().invoke(cli, ["batch", str(lib), "-o", str(out), "--machine", str(machine), "-j", "1"])
+    assert r.exit_code == 2, r.output
+    rows = {Path(x.split()[0]).name: x for x in r.stdout.splitlines()[1:-1]}
+    assert " unreadable " in rows["p0.ngc"] and "the machine file is also an output of this run" in rows["p0.ngc"]
+    assert " ok " in rows["p1.ngc"]
+    assert machine.read_text() == CliRunner().invoke(cli, ["machine"]).stdout

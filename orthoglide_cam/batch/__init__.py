@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 from ..io import atomic_write_text
@@ -66,7 +66,8 @@ def run_batch(programs: Sequence[str | os.PathLike], outdir: str | os.PathLike, 
               origin: tuple[float, float, float] = (0.0, 0.0, 0.0), fmt: str = "csv", plots: str = "none",
               jobs: int | None = None, dask_address: str | None = None,
               progress: Callable[[ProgramResult], None] | None = None, *, timeout_s: float | None = None,
-              max_rows: int | None = None, dask_timeout_s: float = DASK_CONNECT_TIMEOUT_S) -> BatchResult:
+              max_rows: int | None = None, dask_timeout_s: float = DASK_CONNECT_TIMEOUT_S,
+              inputs: Mapping[str, str | os.PathLike] | None = None) -> BatchResult:
     """Convert every program as ``convert`` does into its own folder under OUTDIR; summarize.
 
     programs: paths (:func:`collect_programs` makes them); outputs go where
@@ -76,7 +77,9 @@ def run_batch(programs: Sequence[str | os.PathLike], outdir: str | os.PathLike, 
     (``tcp://host:8786``) to run on instead, where ``jobs`` is ignored, reached within
     dask_timeout_s [s]. timeout_s: the longest a program may take (wall clock) [s]; one that
     takes longer fails with "timed out after S s" and its worker is replaced (local workers
-    only). progress: called with each program's result as it ends.
+    only). progress: called with each program's result as it ends. inputs: the run's other
+    input files, {what: path} ({"the machine file": path}): a program whose outputs would
+    overwrite one of them is refused (unreadable), as by ``convert``.
 
     Every program ends with a :class:`Status`; none raises. Writes OUTDIR/batch_summary.csv and
     OUTDIR/batch_summary.json (atomically) and returns the :class:`BatchResult`. Raises
@@ -94,10 +97,11 @@ def run_batch(programs: Sequence[str | os.PathLike], outdir: str | os.PathLike, 
     progs = [Path(p) for p in programs]
     folders = output_folders(progs, outdir)
     remote = dask_address is not None
+    others = tuple((what, os.path.abspath(path) if remote else os.fspath(path)) for what, path in (inputs or {}).items())
     job_list = [
         Job(program=os.fspath(p), outdir=os.fspath(folders[p]), rel_outdir=os.path.relpath(folders[p], outdir),
             machine=machine, settings=settings, origin_m=tuple(float(v) for v in origin), fmt=fmt, plots=plots,
-            cwd=os.getcwd() if remote else None, max_rows=max_rows)
+            cwd=os.getcwd() if remote else None, max_rows=max_rows, inputs=others)
         for p in progs
     ]
     results: list[ProgramResult | None] = [None] * len(job_list)

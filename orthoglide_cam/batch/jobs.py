@@ -43,6 +43,7 @@ class Job:
     plots: str
     cwd: str | None = None  #: the submitting process's working folder (Dask), None locally
     max_rows: int | None = None  #: refuse a program whose table would be longer (None: no limit)
+    inputs: tuple[tuple[str, str], ...] = ()  #: the run's other inputs, (what, path): never overwritten
 
     def paths(self) -> tuple[str, str]:
         """Program and output folder as this worker must open them.
@@ -86,7 +87,8 @@ def convert_one(job: Job, progress: Callable[[float], None] | None = None) -> Pr
     program, outdir = job.paths()
     try:
         written = convert_files(program, outdir, job.machine, job.settings, origin_m=job.origin_m, format=job.fmt,
-                                plots=job.plots, progress=progress, max_rows=job.max_rows)
+                                plots=job.plots, progress=progress, max_rows=job.max_rows,
+                                inputs=dict(job.inputs))
     except Stopped:
         return ProgramResult(status=Status.ERROR, message="interrupted", **fail)
     except InputError as e:

@@ -95,7 +95,7 @@ def batch_command(inputs, outdir, fmt, plots, jobs, timeout_s, dask_address, max
     try:
         result = run_batch(programs, Path(outdir), m, settings, origin_m, fmt, plots, jobs, dask_address,
                            progress=None if bar is None else (lambda _res: bar.update(1)), timeout_s=timeout_s,
-                           max_rows=max_rows)
+                           max_rows=max_rows, inputs={"the machine file": machine_file} if machine_file else None)
     except KeyboardInterrupt as e:
         # Not click's "Aborted!" with exit code 1, which means "infeasible" here.
         click.echo(_interrupted(e), err=True)

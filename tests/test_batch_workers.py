@@ -162,7 +162,7 @@ def test_jobs_above_the_cores_print_a_note(tmp_path):
     r = runner.invoke(cli, ["batch", str(lib), "-o", str(tmp_path / "a"), "-j", str(cores + 1), "-q"])
     assert r.exit_code == 0, r.stderr
     assert r.stderr == (f"orthoglide-cam: note: --jobs {cores + 1} is more than the {cores} core(s) this process may "
-                        f"use: the conversions are CPU-bound, so the workers beyond {cores} add memory (about 150 MB "
+                        f"use: the conversions are CPU-bound, so the workers beyond {cores} add memory (over 100 MB "
                         "each), not speed\n")
     r = runner.invoke(cli, ["batch", str(lib), "-o", str(tmp_path / "b"), "-j", str(cores), "-q"])
     assert r.exit_code == 0 and r.stderr == ""

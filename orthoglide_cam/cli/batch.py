@@ -34,7 +34,7 @@ def jobs_note(jobs: int | None, dask_address: str | None, programs: int) -> str 
     if jobs is None or dask_address is not None or min(jobs, programs) <= cores:
         return None
     return (f"orthoglide-cam: note: --jobs {jobs} is more than the {cores} core(s) this process may use: "
-            f"the conversions are CPU-bound, so the workers beyond {cores} add memory (about 150 MB each), not speed")
+            f"the conversions are CPU-bound, so the workers beyond {cores} add memory (over 100 MB each), not speed")
 
 
 def _interrupted(e: KeyboardInterrupt) -> str:

@@ -28,8 +28,9 @@ from orthoglide_cam.run.settings import SettingsError
 VALUES = ("nan", "inf", "-inf", "0", "-1", "1e300")
 PROGRAM = "G21 G90\nG1 X1 F600\nM30\n"
 #: Options whose value is a name, not a number (a folder, a file, a Dask address): nothing to
-#: bound; the machine file is walked key by key below, the Dask address by its own tests.
-NAMES = {"outdir", "machine_file", "dask_address"}
+#: bound (a --name is a program's name); the machine file is walked key by key below, the Dask
+#: address by its own tests.
+NAMES = {"outdir", "machine_file", "dask_address", "name"}
 
 
 def invoke(args, cwd: Path):

@@ -254,3 +254,20 @@ def test_dask_local_cluster_matches_local_pool(library, tmp_path):
         remote = run_batch(progs, tmp_path / "dask", m, s, dask_address=cluster.scheduler_address)
     assert remote.programs == local.programs
     assert _files(tmp_path / "dask") == _files(tmp_path / "local")
+
+
+def test_an_interrupt_turned_into_an_error_still_interrupts(tmp_path, monkeypatch):
+    """Ctrl-C inside compiled code surfaces as a SystemError raised from the KeyboardInterrupt:
+    with -j 1 (in this process) it interrupts the batch, never a status "error" and on to the next."""
+    good = _write(tmp_path / "good.ngc", GOOD.format(dx=50, dy=60))
+
+    def interrupted(*_a, **_k):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as e:
+            raise SystemError("<built-in function kernel> returned a result with an exception set") from e
+
+    monkeypatch.setattr(batch.jobs, "convert_files", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        run_batch([good, good], tmp_path / "o", default_machine(), Settings(), jobs=1)
+    assert not (tmp_path / "o" / "batch_summary.csv").exists()

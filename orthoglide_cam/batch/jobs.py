@@ -101,8 +101,22 @@ def convert_one(job: Job, progress: Callable[[float], None] | None = None) -> Pr
         return ProgramResult(status=Status.UNREADABLE if mine else Status.ERROR,
                              message=one_line(f"{name}: {e.strerror or e}"), **fail)
     except Exception as e:  # noqa: BLE001 - a batch reports every failure and goes on
+        interrupt = _interrupt_in(e)
+        if interrupt is not None:  # Ctrl-C inside compiled code comes out as a SystemError
+            raise interrupt from None
         return ProgramResult(status=Status.ERROR, message=one_line(f"{type(e).__name__}: {e}"), **fail)
     return _from_summary(job, written.summary)
+
+
+def _interrupt_in(e: BaseException) -> KeyboardInterrupt | None:
+    """The KeyboardInterrupt an exception was raised from or while handling, if any."""
+    seen = set()
+    while e is not None and id(e) not in seen:
+        if isinstance(e, KeyboardInterrupt):
+            return e
+        seen.add(id(e))
+        e = e.__cause__ or e.__context__
+    return None
 
 
 def failed_run(job: Job, message: str) -> ProgramResult:

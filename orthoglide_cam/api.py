@@ -17,23 +17,27 @@ package's exceptions (:mod:`orthoglide_cam.errors`), each one line naming the fi
 
 from __future__ import annotations
 
+import dataclasses
 import os
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Callable
 
-from .errors import InfeasibleError
+from .errors import InfeasibleError, InputError
 from .gcode import Program, read_program
 from .io import atomic_write_text, open_table_writer, summary_to_json
+from .io.outputs import check_names, refuse_inputs, remove_outputs, sha256_of, stem_outputs, summary_name
 from .machine import Machine, default_machine, load_machine
-from .plots import TableDigest, write_plots
-from .run import Result, Settings, Summary, run
+from .plots import FIGURES, TableDigest, write_plots
+from .run import Pipeline, Result, Settings, Summary, run
 from .run.pipeline import Sink
+from .run.summary import OutputFile
 from .table import Table
 
 __all__ = ["load_machine", "read", "convert", "check", "write", "plot", "convert_files", "Written", "sample",
-           "SAMPLES"]
+           "SAMPLES", "output_names"]
 
 #: The sample programs shipped with the package (``orthoglide_cam/samples``).
 SAMPLES = ("paper_linear.ngc", "paper_circle.ngc", "pocket.ngc", "finishing_5axis.ngc")
@@ -48,17 +52,21 @@ def sample(name: str) -> Path:
     return Path(str(resources.files("orthoglide_cam").joinpath("samples", name)))
 
 
-def read(program: ProgramLike, machine: Machine | None = None, *, origin_m=(0.0, 0.0, 0.0)) -> Program:
+def read(program: ProgramLike | bytes, machine: Machine | None = None, *, origin_m=(0.0, 0.0, 0.0),
+         name: str | None = None) -> Program:
     """Read a G-code file for a machine: from its home pose, with its tool table; ``origin_m``
-    (3,) is the program's zero in the machine frame [m]. A Program is returned as it is."""
+    (3,) is the program's zero in the machine frame [m]. A Program is returned as it is. With
+    ``name``, ``program`` may also be the program's text (str or bytes: standard input, say),
+    and ``name`` is what messages call it."""
     if isinstance(program, Program):
         return program
     m = machine or default_machine()
-    return read_program(program, start_pose=m.home_pose, origin_m=origin_m, tool_table_m=m.tools or None)
+    return read_program(program, name=name, start_pose=m.home_pose, origin_m=origin_m, tool_table_m=m.tools or None)
 
 
 def convert(program: ProgramLike, machine: Machine | None = None, settings: Settings | None = None, *,
-            origin_m=(0.0, 0.0, 0.0), sink: Sink | None = None, progress: Progress | None = None) -> Result:
+            origin_m=(0.0, 0.0, 0.0), sink: Sink | None = None, progress: Progress | None = None,
+            max_rows: int | None = None) -> Result:
     """Convert a program into the controller's joint table; returns a :class:`~orthoglide_cam.run.Result`.
 
     Without ``sink`` the table is kept in memory as ``result.table`` (a
@@ -66,22 +74,25 @@ def convert(program: ProgramLike, machine: Machine | None = None, settings: Sett
     chunk of it goes there instead and ``result.table`` is None (a long program's table never
     has to fit in memory). ``result.summary`` is the typed :class:`~orthoglide_cam.run.Summary`;
     an infeasible program still has its table (the command line does not write it).
-    ``progress`` receives the share of the program done, from 0 to 1.
+    ``progress`` receives the share of the program done, from 0 to 1. ``max_rows`` (None: no
+    bound) refuses a table of more rows with an InputError (see :class:`~orthoglide_cam.run.Pipeline`).
+    A program without motion is an InputError ("no motion in the program").
     """
     m = machine or default_machine()
     chunks: list[Table] = []
     result = run(read(program, m, origin_m=origin_m), m, settings or Settings(), sink=sink or chunks.append,
-                 progress=progress)
+                 progress=progress, max_rows=max_rows)
     if sink is None:
         result.table = Table.concat(chunks)
     return result
 
 
 def check(program: ProgramLike, machine: Machine | None = None, settings: Settings | None = None, *,
-          origin_m=(0.0, 0.0, 0.0), progress: Progress | None = None) -> Result:
-    """Read, plan and check a program without keeping its table (``result.table`` is None)."""
+          origin_m=(0.0, 0.0, 0.0), progress: Progress | None = None, max_rows: int | None = None) -> Result:
+    """Read, plan and check a program without keeping its table (``result.table`` is None);
+    ``max_rows`` as for :func:`convert`."""
     m = machine or default_machine()
-    return run(read(program, m, origin_m=origin_m), m, settings or Settings(), progress=progress)
+    return run(read(program, m, origin_m=origin_m), m, settings or Settings(), progress=progress, max_rows=max_rows)
 
 
 def _stem(result: Result, stem: str | None) -> str:
@@ -114,15 +125,24 @@ def plot(result: Result, outdir: str | os.PathLike, *, format: str = "png", stem
     return write_plots(result.table, result.summary.to_dict(), outdir, _stem(result, stem), format)
 
 
+def output_names(stem: str) -> tuple[str, ...]:
+    """Every file a run of :func:`convert_files` for ``stem`` may write in its folder, the table
+    in each format, each figure, the report and the summary: the run writes some of them and
+    removes the others."""
+    return stem_outputs(stem, FIGURES)
+
+
 @dataclass(frozen=True)
 class Written:
     """What :func:`convert_files` wrote: the table (None for an infeasible program), the summary
-    file and the figures, and the summary itself."""
+    file and the figures, the summary itself (its ``outputs`` name the table and the figures
+    with their SHA-256), and the files of an earlier run it removed."""
 
     summary: Summary
     table: Path | None
     summary_file: Path
     figures: tuple[Path, ...]
+    removed: tuple[Path, ...] = ()
 
     @property
     def feasible(self) -> bool:
@@ -133,40 +153,85 @@ class _Discard(Exception):
     """Raised inside the table writer to discard the table of an infeasible program."""
 
 
-def convert_files(program: str | os.PathLike, outdir: str | os.PathLike, machine: Machine | None = None,
+def _inputs_of(program, name: str | None, inputs) -> dict[str, str | os.PathLike]:
+    """{what: path} of the files the run reads: the program's (unless given as text), ``inputs``."""
+    named = dict(inputs) if isinstance(inputs, Mapping) else {"an input of the run": p for p in inputs}
+    named = {what: p for what, p in named.items() if p is not None}
+    if name is None or isinstance(program, os.PathLike):
+        named = {"the program": program, **named}
+    return named
+
+
+def convert_files(program: str | os.PathLike | bytes, outdir: str | os.PathLike, machine: Machine | None = None,
                   settings: Settings | None = None, *, origin_m=(0.0, 0.0, 0.0), format: str = "csv",
-                  plots: str = "png", progress: Progress | None = None) -> Written:
+                  plots: str = "png", progress: Progress | None = None, name: str | None = None,
+                  inputs: Iterable[str | os.PathLike] | Mapping[str, str | os.PathLike] = (),
+                  max_rows: int | None = None) -> Written:
     """Convert a program file into OUTDIR as ``orthoglide-cam convert`` does, in bounded memory.
 
-    Streams ``STEM.<format>`` (csv, npz or mat), writes ``STEM.summary.json`` and, with ``plots``
-    "png" or "pdf", the figures (also for an infeasible program: they show where). The table of
-    an infeasible program is not written (nor left behind). Every file appears whole or not at
-    all.
+    Streams ``STEM.<format>`` (csv, npz or mat), then draws, with ``plots`` "png" or "pdf", the
+    figures (also for an infeasible program: they show where), removes every other file of the
+    stem an earlier run may have left (:func:`output_names`: the table in another format, other
+    figures, the table of a now infeasible program) and writes ``STEM.summary.json`` last,
+    naming the files it belongs to with their SHA-256 (``summary.outputs``). The table of an
+    infeasible program is not written. Every file appears whole or not at all.
+
+    STEM is the program file's stem, or ``name``'s when given: ``program`` is then the program's
+    text (str or bytes, standard input) or a file that messages call ``name``. ``inputs``: other
+    files the run reads (the machine file), as paths or {what it is: path}; no output may be one
+    of them or the program, also through a link (InputError, before anything is written).
+    ``max_rows``: see :func:`convert`.
+
+    Raises InputError (exit code 2) before writing anything for a stem too long for the folder's
+    file names or an output that is an input. A program that cannot be converted (it cannot be
+    read, has no motion, its table would be longer than ``max_rows``, a stretch cannot be
+    planned: InputError, or an OSError reading it) writes nothing and removes every file of its
+    stem, the summary included, before the error is raised: nothing in OUTDIR describes a
+    program that was not converted. An error while writing (a full disk) or an interrupt leaves
+    the earlier run's files as they were, less those already replaced.
     """
     m = machine or default_machine()
-    prog = read(program, m, origin_m=origin_m)
+    src = os.fspath(name if name is not None else program)
+    stem = Path(src).stem or "program"
     out = Path(outdir)
-    out.mkdir(parents=True, exist_ok=True)
-    stem = Path(program).stem
+    names = output_names(stem)
+    check_names(out, stem, names, source=src)
+    refuse_inputs(out, names, _inputs_of(program, name, inputs))
     table = out / f"{stem}.{format}"
     digest = TableDigest() if plots != "none" else None  # what the figures need, in bounded memory
-    try:
-        with open_table_writer(table, format) as w:
-            def sink(chunk: Table) -> None:
-                w.write(chunk)
-                if digest is not None:
-                    digest.add(chunk)
+    writer = None
+    reading = True  # (an OSError then is the program's)
 
-            result = run(prog, m, settings or Settings(), sink=sink, progress=progress)
-            if not result.feasible:
-                raise _Discard
-            w.summary = result.summary.to_dict()
-    except _Discard:
-        pass
-    del prog  # (a million lines: 110 MB that the figures do not need)
+    def sink(chunk: Table) -> None:
+        writer.write(chunk)
+        if digest is not None:
+            digest.add(chunk)
+
+    try:
+        pipe = Pipeline(read(program, m, origin_m=origin_m, name=name), m, settings or Settings(), sink=sink,
+                        progress=progress, max_rows=max_rows)
+        pipe.check_size()
+        reading = False
+        out.mkdir(parents=True, exist_ok=True)
+        try:
+            with open_table_writer(table, format) as writer:
+                result = pipe.run()
+                if not result.feasible:
+                    raise _Discard
+                writer.summary = result.summary.to_dict()
+        except _Discard:
+            pass
+    except (InputError, OSError) as e:
+        if isinstance(e, InputError) or reading:  # the program's fault, not the output's
+            remove_outputs(out, names)
+        raise
+    del pipe  # (a million lines: 110 MB that the figures do not need)
     summary = result.summary.to_dict()
-    summary_file = atomic_write_text(out / f"{stem}.summary.json", summary_to_json(summary))
     figures = ()
     if digest is not None and digest.rows:
         figures = tuple(write_plots(digest.table(), summary, out, stem, plots))
-    return Written(result.summary, table if result.feasible else None, summary_file, figures)
+    written = ([table] if result.feasible else []) + list(figures)
+    removed = remove_outputs(out, [n for n in names if n not in {p.name for p in written} | {summary_name(stem)}])
+    final = dataclasses.replace(result.summary, outputs=tuple(OutputFile(p.name, sha256_of(p)) for p in written))
+    summary_file = atomic_write_text(out / summary_name(stem), summary_to_json(final.to_dict()))
+    return Written(final, table if result.feasible else None, summary_file, figures, tuple(removed))

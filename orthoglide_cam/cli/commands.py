@@ -19,8 +19,8 @@ from ..plots import plot_table
 from ..pose import NO_ASSEMBLY, inspect_joints, inspect_pose
 from ..run import Settings
 from . import render
-from .options import (FORMAT_CHOICE, PLOTS_CHOICE, machine_of, machine_option, parse_origin, planner_option,
-                      planning_options, quiet_option, settings_of)
+from .options import (FORMAT_CHOICE, MAX_ROWS_DEFAULT, PLOTS_CHOICE, machine_of, machine_option, max_rows_option,
+                      parse_origin, planner_option, planning_options, quiet_option, settings_of)
 from .progress import share_bar
 
 DEG = 180.0 / math.pi
@@ -28,6 +28,31 @@ DEG = 180.0 / math.pi
 
 def _exit(feasible: bool):
     sys.exit(0 if feasible else int(ExitCode.INFEASIBLE))
+
+
+#: The names of standard input as a PROGRAM; without --name its messages and its stem say "stdin".
+STDIN_NAMES = ("-", "/dev/stdin")
+STDIN_STEM = "stdin"
+
+name_option = click.option(
+    "--name", default=None, metavar="NAME",
+    help="The name of a program read from standard input (PROGRAM '-'), for its messages and as the stem of "
+         "its outputs; default: stdin.")
+
+
+def _program_source(program: str, name: str | None) -> tuple[str | bytes, str | None, dict]:
+    """(source, name, inputs) for the core: a file as it is; standard input ("-", "/dev/stdin")
+    read whole, named ``--name`` (default "stdin"), and itself an input no output may be (its
+    file, when stdin is redirected from one)."""
+    if program not in STDIN_NAMES:
+        if name is not None:
+            raise click.BadParameter("only for a program read from standard input (PROGRAM '-')",
+                                     param_hint="'--name'")
+        return program, None, {}
+    if name is not None and (not name.strip() or name in (".", "..") or "/" in name or "\0" in name):
+        raise click.BadParameter(f"expected a file name without '/', got {name!r}", param_hint="'--name'")
+    data = sys.stdin.buffer.read()
+    return data, name or STDIN_STEM, {"standard input": "/dev/stdin"}
 
 
 # --- ik / fk / machine ------------------------------------------------------------------------
@@ -92,14 +117,19 @@ def machine_cmd(machine_file):
 
 
 def convert_and_report(program: str, outdir: str, machine, settings: Settings, origin_m, fmt: str, plots: str,
-                       quiet: bool) -> None:
+                       quiet: bool, *, name: str | None = None, max_rows: int = MAX_ROWS_DEFAULT,
+                       machine_file: str | None = None) -> None:
     """convert and demo: write the outputs, print what was found and written, exit."""
-    with share_bar(Path(program).stem, not quiet) as progress:
-        written = api.convert_files(program, outdir, machine, settings, origin_m=origin_m, format=fmt, plots=plots,
-                                    progress=progress)
+    source, name, inputs = _program_source(program, name)
+    if machine_file is not None:
+        inputs["the machine file"] = machine_file
+    shown = name if name is not None else program
+    with share_bar(Path(shown).stem, not quiet) as progress:
+        written = api.convert_files(source, outdir, machine, settings, origin_m=origin_m, format=fmt, plots=plots,
+                                    progress=progress, name=name, inputs=inputs, max_rows=max_rows)
     s = written.summary
     if not written.feasible:
-        render.print_violations(s, program)
+        render.print_violations(s, shown)
         if not quiet:
             render.print_result(s, verbose_peaks=False)
         _exit(False)
@@ -110,22 +140,26 @@ def convert_and_report(program: str, outdir: str, machine, settings: Settings, o
 
 
 @click.command()
-@click.argument("program", type=click.Path(dir_okay=False))
+@click.argument("program", type=click.Path(dir_okay=False, allow_dash=True))
 @click.option("-o", "--outdir", type=click.Path(file_okay=False), default=".", show_default=True,
               help="Folder for STEM.<format>, STEM.summary.json and the plots.")
 @click.option("--format", "fmt", type=FORMAT_CHOICE, default="csv", show_default=True,
               help="Table format (all carry the same 32 SI columns; docs/formats.md).")
 @click.option("--plots", type=PLOTS_CHOICE, default="png", show_default=True,
               help="png: one image per figure; pdf: one report; none: no plots.")
+@max_rows_option
+@name_option
 @planning_options
-def convert(program, outdir, fmt, plots, planner, rate_hz, speed_scale, tolerance_mm, origin, no_approach, quiet,
-            machine_file):
+def convert(program, outdir, fmt, plots, max_rows, name, planner, rate_hz, speed_scale, tolerance_mm, origin,
+            no_approach, quiet, machine_file):
     """Convert a G-code PROGRAM into the controller's joint table.
 
     Writes OUTDIR/STEM.csv (or .npz/.mat): one row per controller sample, 32 columns in SI units
     (time, G-code line, tip pose and its rates, joints and their rates; docs/formats.md), and
     OUTDIR/STEM.summary.json. Every sample is checked against the joint ranges, speeds and
-    accelerations, the workspace and the orientation range.
+    accelerations, the workspace and the orientation range. Files of STEM that this run does
+    not write (another format's table, the table of a program now infeasible) are removed.
+    PROGRAM '-' reads standard input (named by --name).
 
     \b
     Example:
@@ -135,14 +169,16 @@ def convert(program, outdir, fmt, plots, planner, rate_hz, speed_scale, toleranc
     """
     convert_and_report(program, outdir, machine_of(machine_file),
                        settings_of(planner, rate_hz, speed_scale, tolerance_mm, no_approach), parse_origin(origin), fmt,
-                       plots, quiet)
+                       plots, quiet, name=name, max_rows=max_rows, machine_file=machine_file)
 
 
 @click.command()
-@click.argument("program", type=click.Path(dir_okay=False))
+@click.argument("program", type=click.Path(dir_okay=False, allow_dash=True))
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
+@name_option
 @planning_options
-def check(program, as_json, planner, rate_hz, speed_scale, tolerance_mm, origin, no_approach, quiet, machine_file):
+def check(program, as_json, name, planner, rate_hz, speed_scale, tolerance_mm, origin, no_approach, quiet,
+          machine_file):
     """Read, plan and check PROGRAM without writing anything.
 
     Prints what the program contains (moves, path length, bounding box, feeds), the verdict,
@@ -156,7 +192,9 @@ def check(program, as_json, planner, rate_hz, speed_scale, tolerance_mm, origin,
     """
     m = machine_of(machine_file)
     settings = settings_of(planner, rate_hz, speed_scale, tolerance_mm, no_approach)
-    prog = api.read(program, m, origin_m=parse_origin(origin))
+    source, name, _ = _program_source(program, name)
+    prog = api.read(source, m, origin_m=parse_origin(origin), name=name)
+    program = prog.source
     stats = program_stats(prog)
     with share_bar(Path(program).stem, not (quiet or as_json)) as progress:
         result = api.check(prog, m, settings, progress=progress)

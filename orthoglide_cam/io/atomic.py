@@ -2,7 +2,9 @@
 
 :func:`atomic_path` yields a temporary name in the target folder (``.NAME.XXXXXXXX.tmp``, see
 :func:`temp_name`) and renames it onto ``NAME`` with :func:`os.replace` only when the block
-completes; an exception or a KeyboardInterrupt removes it and leaves ``NAME`` untouched.
+completes; an exception or a KeyboardInterrupt removes it and leaves ``NAME`` untouched. An
+OSError about the temporary (a full disk, a folder without write permission) names ``NAME``, the
+file the user asked for, never its temporary (:func:`name_target`).
 
 >>> import tempfile, pathlib
 >>> d = pathlib.Path(tempfile.mkdtemp())
@@ -18,12 +20,37 @@ import secrets
 from pathlib import Path
 from typing import Iterator
 
-__all__ = ["atomic_path", "atomic_write_bytes", "atomic_write_text", "temp_name"]
+__all__ = ["atomic_path", "atomic_write_bytes", "atomic_write_text", "temp_name", "is_temp_name", "name_target",
+           "TEMP_EXTRA_BYTES"]
+
+
+#: How many bytes longer than its target's name a temporary's name is: ``.`` + ``.XXXXXXXX.tmp``.
+TEMP_EXTRA_BYTES = 14
 
 
 def temp_name(path: Path) -> Path:
     """A fresh temporary name beside ``path``: ``.NAME.XXXXXXXX.tmp`` (32 random bits)."""
     return path.with_name(f".{path.name}.{secrets.token_hex(4)}.tmp")
+
+
+def is_temp_name(name: str | os.PathLike, path: str | os.PathLike) -> bool:
+    """Whether ``name`` is one of :func:`temp_name`'s names for ``path`` (same folder).
+
+    >>> is_temp_name("out/.a.csv.0123abcd.tmp", "out/a.csv"), is_temp_name("out/a.csv", "out/a.csv")
+    (True, False)
+    """
+    n, p = Path(os.fsdecode(name)), Path(os.fsdecode(path))
+    return (os.path.abspath(n.parent) == os.path.abspath(p.parent) and n.name.startswith(f".{p.name}.")
+            and n.name.endswith(".tmp") and len(n.name) == len(p.name) + TEMP_EXTRA_BYTES)
+
+
+def name_target(e: BaseException, path: str | os.PathLike) -> None:
+    """Make an OSError about a temporary of ``path`` (or about no file: a write that failed)
+    name ``path`` instead, so that messages name the file the user asked for. In place."""
+    if isinstance(e, OSError) and (e.filename is None or is_temp_name(e.filename, path)):
+        e.filename = os.fspath(path)
+        if e.filename2 is not None and os.fspath(e.filename2) == e.filename:  # a rename onto it
+            e.filename2 = None
 
 
 @contextlib.contextmanager
@@ -43,6 +70,9 @@ def atomic_path(path: str | os.PathLike, *, fsync: bool = True) -> Iterator[Path
             break
         except FileExistsError:  # pragma: no cover - 32 random bits collided
             continue
+        except OSError as e:
+            name_target(e, path)
+            raise
     os.close(fd)
     try:
         yield tmp
@@ -53,9 +83,10 @@ def atomic_path(path: str | os.PathLike, *, fsync: bool = True) -> Iterator[Path
             finally:
                 os.close(fd)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as e:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
+        name_target(e, path)
         raise
 
 

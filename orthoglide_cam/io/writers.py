@@ -78,8 +78,8 @@ class TableWriter:
                 self._f.write((",".join(COLUMNS) + "\n").encode())
             else:
                 self._spool = ColumnSpool(self.path, spool_rows=spool_rows)
-        except BaseException:
-            self._abort()
+        except BaseException as e:
+            self._abort(type(e), e, e.__traceback__)
             raise
 
     # -- context manager

@@ -5,16 +5,24 @@ rest where the previous one ended), samples each at the controller's instants, p
 samples through the inverse models, checks every sample, and hands the table to a sink in chunks
 (:class:`~orthoglide_cam.table.Table`), so memory stays bounded however long the program runs.
 :meth:`Pipeline.run` returns a :class:`Result` with the typed :class:`~.summary.Summary`.
+
+A program without motion (no move, no dwell) is an error ("no motion in the program"). With
+``max_rows``, a run refuses a table longer than that: at once when :func:`min_duration_s`, a
+lower bound on the program's time, already says so, and otherwise as soon as the samples pass it
+(no sink ever receives a row beyond it).
 """
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
 
-from ..gcode import MoveKind, Program
+from ..errors import InputError
+from ..gcode import PLANE_AXES, MoveKind, Program, arc_sweep_rad
 from ..kinematics import Kinematics, UnreachableError
 from ..limits import Limits
 from ..machine import Machine, machine_to_dict
@@ -27,7 +35,7 @@ from .checks import JointState, SampleChecks, Samples
 from .settings import Settings
 from .summary import Corner, Summary
 
-__all__ = ["Pipeline", "Result", "run", "build_stretches", "WINDOW_ROWS", "CHUNK_SAMPLES"]
+__all__ = ["Pipeline", "Result", "run", "build_stretches", "min_duration_s", "WINDOW_ROWS", "CHUNK_SAMPLES"]
 
 #: The program is built and planned this many rows at a time (a blended run longer than that is
 #: planned window by window: see ``planning.RunPlanner``), which bounds memory on long programs.
@@ -39,6 +47,63 @@ MAX_CORNERS = 5000
 
 #: A sink takes the table chunk by chunk.
 Sink = Callable[[Table], None]
+
+#: :func:`min_duration_s` lets every move run this much faster than its feed (or the machine's
+#: speed limit) allows, and be this many path tolerances shorter at each end (a corner blend cuts
+#: less than 2.7 tolerances from each of its moves: docs/planning.md), so it never says more than
+#: the planner will plan.
+_SPEED_MARGIN = 1.01
+_BLEND_CUT_TOLERANCES = 4.0
+
+
+def _rows(program: Program, a: int, b: int) -> Program:
+    """Rows a..b of a program as a program (views: no copy), starting where row a starts."""
+    cols = {f.name: getattr(program, f.name)[a:b] for f in dataclasses.fields(Program)
+            if f.name not in ("source", "start", "units")}
+    start = program.end[a - 1] if a > 0 else program.start
+    return Program(source=program.source, start=np.asarray(start), units=program.units, **cols)
+
+
+def min_duration_s(program: Program, machine: Machine, settings: Settings = Settings()) -> float:
+    """A lower bound on the time the program's motion takes [s]: every dwell, plus every move's
+    tip travel (arcs at their length) at its programmed feed, rapids at the machine's speed limit
+    (both times the speed scale). Block by block, in O(rows) time and bounded memory.
+
+    >>> from orthoglide_cam.gcode import read_program
+    >>> from orthoglide_cam.machine import default_machine
+    >>> p = read_program("G04 P100\\nG01 X10 F600\\n", name="p.ngc")
+    >>> round(min_duration_s(p, default_machine()), 3)  # 100 s and 10 mm at 10 mm/s, less margins
+    100.95
+    """
+    return sum(float(times.sum()) for _, times in _min_times(program, machine, settings))
+
+
+def _min_times(program: Program, machine: Machine, settings: Settings):
+    """:func:`min_duration_s` row by row: (lines (n,), lower bounds of the rows' times (n,)) per block."""
+    lim = Limits.from_machine(machine, settings.speed_scale)
+    for a in range(0, len(program), CHUNK_SAMPLES):
+        p = _rows(program, a, min(a + CHUNK_SAMPLES, len(program)))
+        k, s, e = p.kind, p.starts, p.end
+        length = np.linalg.norm(e[:, :3] - s[:, :3], axis=1)
+        sweep = arc_sweep_rad(p)
+        for plane, (i, j, nrm) in PLANE_AXES.items():
+            arc = np.flatnonzero(~np.isnan(sweep) & (p.plane == plane))
+            if arc.size:
+                c = p.centre[arc]
+                r = 0.5 * (np.hypot(s[arc, i] - c[:, i], s[arc, j] - c[:, j])
+                           + np.hypot(e[arc, i] - c[:, i], e[arc, j] - c[:, j]))
+                length[arc] = np.hypot(r * sweep[arc], e[arc, nrm] - s[arc, nrm])
+        tol = np.where(np.isfinite(p.tolerance_m), p.tolerance_m, settings.tolerance_m)
+        length = np.maximum(length - 2 * _BLEND_CUT_TOLERANCES * tol, 0.0)
+        with np.errstate(invalid="ignore"):
+            speed = np.where(k == MoveKind.RAPID, lim.tip_speed, np.fmin(p.feed_m_s * lim.speed_scale, lim.tip_speed))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            times = np.where(k == MoveKind.DWELL, p.dwell_s, np.where(length > 0, length / (speed * _SPEED_MARGIN), 0.0))
+        yield p.line, times
+
+
+def _seconds(t: float) -> str:
+    return f"{t:,.0f}" if t >= 100 else f"{t:.3g}"
 
 
 @dataclass
@@ -118,14 +183,17 @@ class Pipeline:
     ``sink`` receives the table in chunks (:class:`~orthoglide_cam.table.Table`); None checks
     only. ``progress`` receives the share of the program done, 0 to 1, never decreasing.
     ``window_rows`` and ``engine`` ("auto", "compiled", "numpy": the planner's kernels) tune the
-    work, never its result; ``max_grid_intervals`` bounds a stretch's planning grid (memory). A program found infeasible still streams to the sink: the caller
-    discards the output (the writers do that safely).
+    work, never its result; ``max_grid_intervals`` bounds a stretch's planning grid (memory).
+    ``max_rows`` (None: no bound) refuses a table of more rows, with an InputError naming the
+    program: before planning when :func:`min_duration_s` already says so (:meth:`check_size`),
+    else when the samples pass it. A program found infeasible still streams to the sink: the
+    caller discards the output (the writers do that safely).
     """
 
     def __init__(self, program: Program, machine: Machine, settings: Settings = Settings(), *,
                  sink: Sink | None = None, progress: Callable[[float], None] | None = None,
                  window_rows: int = WINDOW_ROWS, engine: str = "auto",
-                 max_grid_intervals: int = MAX_GRID_INTERVALS):
+                 max_grid_intervals: int = MAX_GRID_INTERVALS, max_rows: int | None = None):
         self.program, self.machine, self.settings = program, machine, settings
         self.rate = float(settings.rate_hz or machine.rate_hz)
         self.lim = Limits.from_machine(machine, settings.speed_scale)
@@ -147,12 +215,40 @@ class Pipeline:
         self.run_planner: RunPlanner | WholeRunPlanner | None = None
         self.done_share = 0.0
         self.last_row_line = int(program.line[-1]) if len(program) else 1
+        self.max_rows = max_rows
+        self.rows_out = 0  #: samples made so far
+        self.out_of_range: bool | None = None  #: a programmed pose out of range (None: not checked yet)
 
     # -- the run ------------------------------------------------------------------------------
 
+    def check_size(self) -> None:
+        """Before any planning: refuse a program without motion, check its programmed poses (one
+        out of range makes the run infeasible, with nothing planned) and, when they are in range,
+        refuse a table of more than ``max_rows`` rows by :func:`min_duration_s`. InputErrors name
+        the program, and for the size the line where the bound passes ``max_rows``."""
+        if self.out_of_range is not None:
+            return
+        if len(self.program) == 0:
+            raise InputError("no motion in the program", file=self.program.source)
+        self.out_of_range = self._poses_out_of_range()
+        if self.max_rows is None or self.out_of_range:
+            return
+        total, line = 0.0, None
+        for lines, times in _min_times(self.program, self.machine, self.settings):
+            if line is None:
+                cum = total + np.cumsum(times)
+                past = np.flatnonzero(np.floor(cum * self.rate) > self.max_rows)
+                line = int(lines[past[0]]) if past.size else None
+            total += float(times.sum())
+        if line is not None:
+            rows = math.floor(total * self.rate)
+            raise InputError(f"the table would have at least {rows:,} rows ({_seconds(total)} s at {self.rate:g} Hz); "
+                             f"--max-rows is {self.max_rows:,}", file=self.program.source, line=line)
+
     def run(self) -> Result:
+        self.check_size()
         warnings: list[str] = []
-        if self._poses_out_of_range():
+        if self.out_of_range:
             # A programmed pose beyond the machine: infeasible before any planning. (Planning towards
             # it would be planning towards a singularity, or a pose a million kilometres away.)
             warnings.append("programmed poses out of the machine's range: nothing was planned")
@@ -283,6 +379,12 @@ class Pipeline:
 
     def _emit(self, t, lines, X, V, A, joints: JointState, feed, cutting, in_blend) -> None:
         """Check a block of samples and, when there is a sink, hand its rows on."""
+        if self.max_rows is not None and self.rows_out + t.size > self.max_rows:
+            i = self.max_rows - self.rows_out  # the first row beyond the bound
+            raise InputError(f"the table would have more than {self.max_rows:,} rows ({_seconds(t[i])} s at "
+                             f"{self.rate:g} Hz reached here); --max-rows is {self.max_rows:,}",
+                             file=self.program.source, line=int(lines[i]))
+        self.rows_out += t.size
         self.checks.add(Samples(t, lines, X, V, A, joints, feed, cutting, in_blend))
         if not self.emitting:
             return
@@ -357,5 +459,6 @@ class Pipeline:
 def run(program: Program, machine: Machine, settings: Settings = Settings(), *, sink: Sink | None = None,
         progress: Callable[[float], None] | None = None, **tuning) -> Result:
     """Plan, sample, check and (with ``sink``) stream the table of a read program: a
-    :class:`Pipeline` run once (``tuning``: its ``window_rows``, ``engine``, ``max_grid_intervals``)."""
+    :class:`Pipeline` run once (``tuning``: its ``window_rows``, ``engine``, ``max_grid_intervals``,
+    ``max_rows``)."""
     return Pipeline(program, machine, settings, sink=sink, progress=progress, **tuning).run()

@@ -19,7 +19,7 @@ from typing import Any
 from ..machine import JOINT_NAMES
 from .settings import Settings
 
-__all__ = ["Summary", "Violation", "PeakRatio", "SlowedStretch", "Corner"]
+__all__ = ["Summary", "Violation", "PeakRatio", "SlowedStretch", "Corner", "OutputFile"]
 
 
 @dataclass(frozen=True)
@@ -88,6 +88,14 @@ class Corner:
 
 
 @dataclass(frozen=True)
+class OutputFile:
+    """A file the summary belongs to: its name in the output folder and its SHA-256 (hex)."""
+
+    file: str
+    sha256: str
+
+
+@dataclass(frozen=True)
 class Summary:
     """The summary of a run. Lengths in m, times in s; shares of limits as fractions (1 = the limit).
 
@@ -95,7 +103,10 @@ class Summary:
     out of the machine's range. ``feed_adherence`` is the share of the cutting length run at the
     programmed feed (None without cutting moves). ``machine`` is the machine in the TOML layout
     of ``orthoglide-cam machine``. At most 200 violations and slowed stretches are kept;
-    ``violating_samples`` and ``slowed_stretch_count`` count them all.
+    ``violating_samples`` and ``slowed_stretch_count`` count them all. ``outputs`` names the
+    files written with this summary (the table, the figures) with their SHA-256, as
+    :func:`orthoglide_cam.convert_files` sets it; empty otherwise (a run in memory, the summary
+    embedded in an npz or mat table).
     """
 
     program: str
@@ -122,6 +133,7 @@ class Summary:
     corners: tuple[Corner, ...]
     machine: dict[str, Any] = field(repr=False)
     settings: Settings = field(default_factory=Settings)
+    outputs: tuple[OutputFile, ...] = ()
 
     @property
     def peak(self) -> tuple[float | None, str]:

@@ -393,8 +393,11 @@ def machine_from_dict(data: dict[str, Any], source: str = "<dict>", *, lenient: 
 
 
 def with_overrides(m: Machine, **changes: Any) -> Machine:
-    """A copy of ``m`` with some fields replaced, validated again."""
-    return _validate(replace(m, **changes), "<options>")
+    """A copy of ``m`` with some fields replaced, validated again (every number within its
+    key's range too: the values, in SI, are checked in the file's units)."""
+    new = replace(m, **changes)
+    _apply({}, machine_to_dict(new), "<options>")  # the bounds only: the values stay exactly as given
+    return _validate(new, "<options>")
 
 
 def _file(v: float, scale: float) -> float:

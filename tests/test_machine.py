@@ -392,3 +392,15 @@ def test_fuzz_machine_values_load_or_fail_on_one_line(tmp_path, key, values, sca
         if bound is not None:
             for x in (v if isinstance(v, list) else [v]):
                 assert bound.contains(x) or math.isclose(x, bound.hi) or math.isclose(x, bound.lo), (s, k, v)
+
+
+@pytest.mark.parametrize("change, phrase", [
+    (dict(rate_hz=0.5), "<options>: [controller] rate_hz: must be in [1, 100000], got 0.5"),
+    (dict(leg_length_m=math.inf), "<options>: [geometry] leg_length_mm: expected a number, got inf"),
+    (dict(tool_length_m=1e300), "<options>: [geometry] tool_length_mm: must be in (0, 10000]"),
+])
+def test_with_overrides_checks_the_bounds(change, phrase):
+    with pytest.raises(MachineError) as e:
+        with_overrides(default_machine(), **change)
+    assert str(e.value).startswith(phrase), str(e.value)
+    assert with_overrides(default_machine(), rate_hz=1e5).rate_hz == 1e5

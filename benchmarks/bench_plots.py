@@ -9,7 +9,7 @@ Runs the CLI as a user does (a fresh interpreter each time, so matplotlib's impo
    next to the same interpreter doing nothing but importing the package (the start-up a command
    pays anyway); and, in this process, the drawing time of each figure of both tables.
 
-    .venv/bin/python benchmarks/bench_plots.py [--repeat 3]
+    .venv/bin/python benchmarks/bench_plots.py [--repeat 3] [--cpu]
 
 To compare with another version of the package, run it with ``PYTHONPATH=/that/tree``.
 """
@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -27,13 +28,22 @@ from pathlib import Path
 SAMPLES = Path(__file__).resolve().parent.parent / "orthoglide_cam" / "samples"
 
 
+#: Time measured: "wall" (what a person waits) or "cpu" (user + system time of the command: the
+#: same on a busy machine, where the wall time of the three cases drifts apart).
+CLOCK = "wall"
+
+
 def cli(*args: str) -> float:
-    """Wall time [s] of one ``orthoglide-cam ARGS`` in a fresh interpreter (exit code 0 or 1)."""
+    """Time [s] of one ``orthoglide-cam ARGS`` in a fresh interpreter (exit code 0 or 1)."""
+    u0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     r = subprocess.run([sys.executable, "-m", "orthoglide_cam", *args], capture_output=True, text=True)
     dt = time.perf_counter() - t0
+    u1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     if r.returncode not in (0, 1):
         raise SystemExit(f"orthoglide-cam {' '.join(args)} failed: {r.stderr.strip()}")
+    if CLOCK == "cpu":
+        return (u1.ru_utime - u0.ru_utime) + (u1.ru_stime - u0.ru_stime)
     return dt
 
 
@@ -64,7 +74,10 @@ def draw_times(table_path: Path) -> dict[str, float]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3, help="runs of each case; the best is kept")
+    ap.add_argument("--cpu", action="store_true", help="CPU time of the commands instead of the wall time")
     args = ap.parse_args()
+    global CLOCK
+    CLOCK = "cpu" if args.cpu else "wall"
     finishing, linear = str(SAMPLES / "finishing_5axis.ngc"), str(SAMPLES / "paper_linear.ngc")
     with tempfile.TemporaryDirectory() as tmp:
         times = {"none": [], "png": [], "pdf": []}
@@ -72,7 +85,7 @@ def main() -> None:
             for mode in times:
                 times[mode].append(cli("convert", finishing, "-o", os.path.join(tmp, mode), "-q", "--plots", mode))
         t = {m: min(v) for m, v in times.items()}
-        print(f"convert {Path(finishing).name} (best of {args.repeat}):")
+        print(f"convert {Path(finishing).name} ({CLOCK} time, best of {args.repeat}):")
         print(f"  {'--plots none':>14} {'png':>8} {'pdf':>8}   {'png/none':>9} {'pdf/none':>9}")
         print(f"  {t['none']:>12.2f} s {t['png']:>6.2f} s {t['pdf']:>6.2f} s   {t['png'] / t['none']:>9.2f} "
               f"{t['pdf'] / t['none']:>9.2f}   (floors: 1.5, 2.0)")

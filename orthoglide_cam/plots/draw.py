@@ -46,10 +46,10 @@ FIG_SIZE_IN = (14.0, 9.0)
 #: A limit further than this multiple of the data's extent is named in the panel, not drawn, so
 #: that the curves are not squashed flat against the axis (unless the program breaks it).
 LIMIT_VIEW_FACTOR = 2.5
-#: Points of a drawn curve: a panel is at most ~1,200 pixels wide, each bin keeps its min and max.
-LINE_POINTS = 2400
+#: Points of a drawn curve: a panel is at most ~800 pixels wide, each bin keeps its min and max.
+LINE_POINTS = 1600
 #: Bins of an envelope band (a dense series drawn as its min-max band per bin).
-BAND_BINS = 900
+BAND_BINS = 700
 #: A program line whose peak speed exceeds this multiple of the median speed of the program's
 #: samples is a rapid-like move, drawn apart from the cutting feeds (like line 0, approach/return).
 RAPID_FACTOR = 3.0

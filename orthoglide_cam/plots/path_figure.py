@@ -18,7 +18,7 @@ from .draw import RAPID_COLOUR, RED, TableLike, column, figure_title, line_name,
 __all__ = ["figure_path", "MAX_PATH_POINTS"]
 
 #: Most points of the drawn 3D path (picked along the arc length).
-MAX_PATH_POINTS = 8000
+MAX_PATH_POINTS = 5000
 #: Violations marked on the path, at most (the first in time).
 MAX_PATH_VIOLATIONS = 12
 #: Up to this many corners get full-size markers; more get smaller, fainter ones.

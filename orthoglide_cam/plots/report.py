@@ -35,6 +35,11 @@ FIGURE_BUILDERS: Mapping[str, Callable[[TableLike, Mapping | None], "Figure"]] =
 FIGURES = tuple(FIGURE_BUILDERS)
 #: Resolution of the PNG files [dpi]: 1400 x 900 pixels.
 PNG_DPI = 100
+#: In the PDF, a curve or collection of more points than this is drawn as an image (the vector
+#: form of thousands of points is slow to write and to view, and no sharper at print size).
+RASTER_POINTS = 500
+#: PNG compression (zlib level): 1 writes several times faster than the default 6, files ~25 % larger.
+PNG_COMPRESS_LEVEL = 1
 #: Lines of warnings and violations that fit on the report's first page.
 SUMMARY_MAX_LINES = 38
 
@@ -147,6 +152,22 @@ def figure_summary(table: TableLike, summary: Mapping | None = None):
     return fig
 
 
+def _rasterize_dense(fig: "Figure") -> "Figure":
+    """Mark the figure's dense curves, bands and path collections to be drawn as images in a PDF."""
+    for ax in fig.axes:
+        if ax.name == "3d":  # (mplot3d rasterizes the axes whole, not its artists)
+            ax.set_rasterized(True)
+            continue
+        for a in (*ax.lines, *ax.collections):
+            try:
+                n = len(a.get_xdata()) if hasattr(a, "get_xdata") else sum(len(p.vertices) for p in a.get_paths())
+            except (TypeError, AttributeError):
+                n = 0
+            if n > RASTER_POINTS or len(getattr(a, "get_offsets", lambda: ())()) > RASTER_POINTS:
+                a.set_rasterized(True)
+    return fig
+
+
 def write_plots(table: TableLike, summary: Mapping | None, out_dir: str | os.PathLike, stem: str,
                 fmt: str = "png", *, figures: Mapping[str, Callable] | None = None) -> list[Path]:
     """Draw every figure of a table and write it into ``out_dir``; returns the paths written.
@@ -170,7 +191,8 @@ def write_plots(table: TableLike, summary: Mapping | None, out_dir: str | os.Pat
             fig = build(table, summary)
             path = out_dir / f"{stem}.{name}.png"
             with atomic_path(path) as tmp:
-                fig.savefig(tmp, format="png", dpi=PNG_DPI, metadata={"Software": None})
+                fig.savefig(tmp, format="png", dpi=PNG_DPI, metadata={"Software": None},
+                            pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
             written.append(path)
         return written
     from matplotlib.backends.backend_pdf import PdfPages  # (imported when first drawn: see draw.new_figure)
@@ -180,7 +202,7 @@ def write_plots(table: TableLike, summary: Mapping | None, out_dir: str | os.Pat
         with PdfPages(tmp, metadata={"Creator": "orthoglide-cam", "Producer": None, "CreationDate": None}) as pdf:
             pdf.savefig(figure_summary(table, summary))
             for build in figures.values():
-                pdf.savefig(build(table, summary))
+                pdf.savefig(_rasterize_dense(build(table, summary)), dpi=PNG_DPI)
     written.append(path)
     return written
 

@@ -7,6 +7,7 @@ the others one at a time (:class:`~.interpreter.Interpreter`), and the chunk's r
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 from typing import Iterator, Mapping
 
@@ -38,6 +39,10 @@ class _BadLine(Exception):
     def __init__(self, message: str, column: int = 1) -> None:
         super().__init__(message)
         self.message, self.column = message, column
+
+
+#: A CR followed by neither LF nor another CR: inside a line (CR LF and CR CR LF are line ends).
+_LONE_CR = re.compile(rb"\r(?=[^\r\n])")
 
 
 def _too_long() -> _BadLine:
@@ -175,20 +180,16 @@ def _checked(chunks: Iterator[bytes]) -> Iterator[bytes]:
 
 def _first_bad_line(raw: bytes) -> tuple[int, _BadLine] | None:
     """(offset of the line, its error) of the first bad line of a chunk of whole lines, or None.
-    Cheap on good chunks: two byte counts where a CR occurs, nothing more unless a chunk is longer
-    than a line may be."""
+    Cheap on good chunks: one search for a CR (and, where there is one, one regex scan), nothing
+    more unless a chunk is longer than a line may be."""
     found = []
-    if b"\r" in raw and raw.count(b"\r") != raw.count(b"\r\n"):
-        b = np.frombuffer(raw, np.uint8)
-        cr = np.flatnonzero(b[:-1] == 13)
-        nxt = b[cr + 1]
-        lone = cr[(nxt != 10) & (nxt != 13)]  # a run of CRs before the LF is part of the line end
-        if lone.size:
-            pos = int(lone[0])
-            start = raw.rfind(b"\n", 0, pos) + 1
-            col = len(raw[start:pos].decode("utf-8", errors="replace")) + 1
-            found.append((start, _BadLine("carriage return (CR) inside a line: a line ends with LF or CR LF, "
-                                          "or the whole file with CR alone", col)))
+    lone = _LONE_CR.search(raw) if b"\r" in raw else None  # a run of CRs before the LF is a line end
+    if lone is not None:
+        pos = lone.start()
+        start = raw.rfind(b"\n", 0, pos) + 1
+        col = len(raw[start:pos].decode("utf-8", errors="replace")) + 1
+        found.append((start, _BadLine("carriage return (CR) inside a line: a line ends with LF or CR LF, "
+                                      "or the whole file with CR alone", col)))
     if len(raw) > MAX_LINE_BYTES:
         nl = np.flatnonzero(np.frombuffer(raw, np.uint8) == 10)
         starts = np.concatenate([[0], nl[:-1] + 1])

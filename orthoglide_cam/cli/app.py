@@ -90,7 +90,11 @@ def _raise_later(signum: int, frame) -> None:
 
     frame.f_trace = trace
     frame.f_trace_lines = True
-    sys.settrace(lambda *_: None)  # tracing on (the frame's own tracer), new frames untraced
+    sys.settrace(_untraced)  # tracing on (the frame's own tracer), new frames untraced
+
+
+def _untraced(*_):
+    return None
 
 
 def _on_signal(signum, frame):
@@ -288,6 +292,8 @@ def main(argv=None):
         click.echo(_interrupted_message(_received), err=True)
         code = exit_code_of_signal(_received)
     finally:
+        if sys.gettrace() is _untraced:  # an interrupt deferred to a line that never came
+            sys.settrace(None)
         for s in (sys.stdout, sys.stderr):
             try:
                 s.flush()

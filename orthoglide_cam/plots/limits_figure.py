@@ -13,7 +13,7 @@ import numpy as np
 
 from ..machine import JOINT_NAMES
 from .draw import (
-    AT_REST_SHARE, JOINT_COLOURS, JOINT_LABELS, LIMIT_STYLE, TableLike, column, figure_title, grid, joint_ratios,
+    AT_REST_SHARE, BAND_BINS, JOINT_COLOURS, JOINT_LABELS, LIMIT_STYLE, TableLike, column, figure_title, grid, joint_ratios,
     line_name, machine_limits, new_figure, plot_band, plot_line,
 )  # fmt: skip
 from .marks import mark_violations, violation_spans
@@ -62,7 +62,8 @@ def figure_limits(table: TableLike, summary: Mapping | None = None):
         for n in JOINT_NAMES:
             y = ratios[n]
             if what == "acceleration":
-                plot_band(ax, t, y, None, color=JOINT_COLOURS[n], alpha=0.12, bins=SHARE_BINS, edge=True)
+                plot_band(ax, t, y, None, color=JOINT_COLOURS[n], alpha=0.12, edge=True,
+                          bins=SHARE_BINS if y.size > 2 * BAND_BINS else BAND_BINS)
             else:
                 plot_line(ax, t, y, None, color=JOINT_COLOURS[n], linewidth=0.9, alpha=0.85)
             if not y.size or not np.nanmax(y) > AT_REST_SHARE:

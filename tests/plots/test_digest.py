@@ -35,7 +35,8 @@ def test_digest_keeps_every_bins_extremes(synthetic):
     assert got["line"].dtype == np.int64
     # the limits figure finds the same peaks and lines from the digest as from the whole table
     # (given here as a mapping of columns: any table indexable by name draws)
-    lab = lambda t: sorted(ln.get_label() for ax in figure_limits(t).axes for ln in ax.get_lines())  # noqa: E731
+    lab = lambda t: sorted(ln.get_label() for ax in figure_limits(t).axes for ln in ax.get_lines()  # noqa: E731
+                           if not ln.get_label().startswith("_"))
     assert lab(got) == lab({k: full[k] for k in COLUMNS})
 
 

@@ -85,3 +85,18 @@ def test_plot_table_from_a_file(tmp_path, synthetic, full_summary):
         w.write(synthetic(800))
     paths = plot_table(tmp_path / "part.npz", fmt="pdf")
     assert paths == [tmp_path / "part.report.pdf"]
+
+
+def test_summary_page_names_approach_return_and_joints_at_rest(synthetic, full_summary):
+    from orthoglide_cam.plots.report import _issue_lines, _overview_lines
+
+    full_summary["peak_ratio"]["theta1"] = {"speed": 0.0, "acceleration": 0.0, "speed_line": 0,
+                                            "acceleration_line": 0}
+    full_summary["peak_ratio"]["rho1"]["speed_line"] = 0
+    full_summary["violations"] = [dict(full_summary["violations"][0], line=0)]
+    over = "\n".join(_overview_lines(synthetic(100), full_summary))
+    assert "θ1     does not move" in over and " 0.0 %" not in over
+    assert any(ln.startswith("  ρ1") and "approach/return" in ln for ln in over.splitlines())
+    assert "verdict          INFEASIBLE" in over
+    issues = "\n".join(_issue_lines(full_summary))
+    assert "approach/return: rho1 acceleration 14.2 m/s^2 > 13" in issues and "line 0" not in issues

@@ -82,7 +82,8 @@ def _raise_later(signum: int, frame) -> None:
             return trace
         if event in ("line", "exception"):
             targets.clear()
-            sys.settrace(None)
+            if sys.gettrace() is _untraced:
+                sys.settrace(None)
             f.f_trace = None
             if event == "line":
                 raise Interrupted(signum)
@@ -90,7 +91,8 @@ def _raise_later(signum: int, frame) -> None:
 
     frame.f_trace = trace
     frame.f_trace_lines = True
-    sys.settrace(_untraced)  # tracing on (the frame's own tracer), new frames untraced
+    if sys.gettrace() is None:  # (a debugger's or coverage's tracer keeps tracing on itself)
+        sys.settrace(_untraced)  # tracing on (the frame's own tracer), new frames untraced
 
 
 def _untraced(*_):

@@ -106,7 +106,10 @@ def test_option_values(tmp_path, monkeypatch, command, option):
         quiet = ["-q"] if "quiet" in base else []
         base.pop("quiet", None)
         args = [command, *_arguments(command, prog), *sum(base.values(), []), *quiet, f"{flag}={value}"]
-        assert_documented(invoke(args, tmp_path), args)
+        r = invoke(args, tmp_path)
+        assert_documented(r, args)
+        if r.exit_code == 2:  # the message names the option
+            assert f"'{flag}'" in r.output, (args, r.output)
 
 
 @pytest.mark.parametrize("command", ["ik", "fk"])

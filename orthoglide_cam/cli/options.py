@@ -65,11 +65,12 @@ def parse_origin(value: str | None) -> tuple[float, float, float]:
     try:
         vals = [float(p) for p in value.split(",")]
     except ValueError:
-        raise click.BadParameter(f"expected X,Y,Z in mm, got {value!r}") from None
+        raise click.BadParameter(f"expected X,Y,Z in mm, got {value!r}", param_hint="'--origin'") from None
     if len(vals) != 3 or not all(math.isfinite(v) for v in vals):
-        raise click.BadParameter(f"expected X,Y,Z in mm, got {value!r}")
+        raise click.BadParameter(f"expected X,Y,Z in mm, got {value!r}", param_hint="'--origin'")
     if not all(POSITION_MM.contains(v) for v in vals):
-        raise click.BadParameter(f"every coordinate must be in {POSITION_MM.text} mm, got {value!r}")
+        raise click.BadParameter(f"every coordinate must be in {POSITION_MM.text} mm, got {value!r}",
+                                 param_hint="'--origin'")
     return tuple(v / 1e3 for v in vals)
 
 

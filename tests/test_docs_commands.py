@@ -54,7 +54,10 @@ def test_every_documented_command_runs(workdir, monkeypatch):
         assert "Traceback" not in r.output and "internal error" not in r.output, text
         if redirect:
             Path(redirect.strip()).write_text(r.stdout)
-    assert (workdir / "out" / "part.csv").exists() and (workdir / "out" / "part.summary.json").exists()
-    assert (workdir / "out" / "part.mat").exists() and (workdir / "out" / "part.report.pdf").exists()
+    # out/ holds the mat conversion (which replaced the csv one), and the figures plot drew of it;
+    # the last convert (no -o) writes into the working folder
+    out = {p.name for p in (workdir / "out").iterdir()}
+    assert {"part.mat", "part.summary.json", "part.report.pdf", "part.tip.png"} <= out and "part.csv" not in out
+    assert (workdir / "part.csv").exists()
     assert (workdir / "results" / "batch_summary.csv").exists()
     assert (workdir / "my.toml").read_text().startswith("# orthoglide-cam machine description")

@@ -392,17 +392,21 @@ def check_table(path: Path, fmt: str) -> int:
 
 
 def check_stderr_lines(stderr: str, prog: str, code: int, nlines: int) -> None:
-    """Every error line names the program and a line (0: the inserted approach/return moves)."""
+    """Every error line names the program and a line, or says it is the approach/return moves."""
     lines = [ln for ln in stderr.splitlines() if ln.strip()]
     if code == 2:  # FILE:LINE:COL: (reading) or FILE:LINE: (a motion too long to plan)
         assert len(lines) == 1, stderr
+        if lines[0] == f"orthoglide-cam: {prog}: no motion in the program":
+            return
         m = re.match(rf"orthoglide-cam: {re.escape(prog)}:(\d+):(?:\d+:)? \S", lines[0])
         assert m, stderr
         assert 1 <= int(m[1]) <= nlines, stderr
     elif code == 1:
         assert lines, "exit 1 without a violation on stderr"
         for ln in lines:
-            m = re.match(rf"{re.escape(prog)}:(\d+): \S", ln)
+            m = re.match(rf"{re.escape(prog)}(?::(\d+)| \(approach/return\)): \S", ln)
+            if m and m[1] is None:  # line 0: the approach from or the return to home
+                continue
             if m:
                 assert 0 <= int(m[1]) <= nlines, ln
             else:

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING, Mapping, Sequence, Union
+from typing import TYPE_CHECKING, Mapping, Union
 
 import numpy as np
 
@@ -255,8 +255,3 @@ def rapid_mask(table: TableLike, speed: np.ndarray | None = None) -> np.ndarray:
     fast = (peak > RAPID_FACTOR * ref) & (lines != 0)
     return rapid | fast[inv]
 
-
-def shared_span(values: Sequence[float]) -> tuple[float, float]:
-    """(min, max) of finite values, (0, 0) if none."""
-    a = np.asarray([v for v in values if v is not None and np.isfinite(v)], dtype=float)
-    return (float(a.min()), float(a.max())) if a.size else (0.0, 0.0)

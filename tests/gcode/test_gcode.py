@@ -127,15 +127,16 @@ def test_number_forms(num, value):
 
 
 def test_cr_only_line_ends_are_line_ends(tmp_path):
-    """Classic Mac OS files: CR alone ends each line, in a file and in text; a CR inside an LF
-    file stays a blank."""
+    """Classic Mac OS files: CR alone ends each line, in a file and in text; a lone CR inside an LF
+    file is an error at its column (it would otherwise merge two blocks)."""
     text = "G21 G90\rG0 X1 Y2\rG1 X3 F100\r\rM30\r"
     f = tmp_path / "mac.ngc"
     f.write_bytes(text.encode())
     for p in (read(text), read_program(f)):
         assert p.line.tolist() == [2, 3]
         np.testing.assert_allclose(p.end[:, :2], [[0.001, 0.002], [0.003, 0.002]])
-    assert read("G0 X1\r2\n").end[0, 0] == pytest.approx(0.012)
+    with pytest.raises(GCodeError, match=r"^t\.ngc:1:6: carriage return \(CR\) inside a line"):
+        read("G0 X1\r2\n")
 
 
 def test_crlf_and_trailing_blanks_on_exactly_lexed_lines():

@@ -12,6 +12,7 @@ import click
 
 from ..batch import BatchResult, Status
 from ..pose import PoseReport
+from ..limits import Ratio
 from ..run import Summary
 
 __all__ = ["print_result", "print_violations", "print_stats", "print_pose", "print_written", "format_batch_table",
@@ -22,6 +23,8 @@ DEG = 180.0 / math.pi
 BATCH_PROGRAM_WIDTH = 48
 #: Violations printed in full; the rest are counted.
 VIOLATIONS_SHOWN = 5
+#: Below this share of the cut at the programmed feed, the terminal says what holds the cut back.
+SLOW_FEED_SHARE = 0.9
 #: What line 0 is: no line of the program, but the moves from home to the program and back.
 APPROACH = "approach/return"
 
@@ -56,8 +59,24 @@ def print_result(s: Summary, *, verbose_peaks: bool = True) -> None:
                 continue
             click.echo(f"    {j:<8}            {v.speed * 100:6.1f} %  {v.acceleration * 100:6.1f} %"
                        f"   ({line_name(v.speed_line)}; {line_name(v.acceleration_line)})")
+    if s.binding:
+        click.echo("  what holds it back (share of the moving time): " + _bindings(s.binding))
+    if fa is not None and fa < SLOW_FEED_SHARE:
+        below = tuple(b for b in s.binding_cutting if b.limit != Ratio.FEED.value)
+        if below:
+            click.echo("  below the feed because of (share of the cutting time): " + _bindings(below))
     for w in s.warnings:
         click.echo(f"  warning: {w}")
+
+
+def _bindings(bindings, most: int = 3) -> str:
+    """``feed 52.4 % (lines 18, 19); cartesian acceleration 47.5 % (line 19)``: the first few."""
+    parts = []
+    for b in bindings[:most]:
+        names = ", ".join(APPROACH if ln == 0 else str(ln) for ln in b.lines)
+        where = f" ({'line' if len(b.lines) == 1 else 'lines'} {names})" if b.lines else ""
+        parts.append(f"{b.limit} {b.share * 100:.1f} %{where}")
+    return "; ".join(parts)
 
 
 def print_violations(s: Summary, program: str, limit: int = VIOLATIONS_SHOWN) -> None:

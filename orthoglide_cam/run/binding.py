@@ -20,8 +20,9 @@ __all__ = ["BIND_SHARE", "RAMP", "CORNER", "NAMES", "SHARES", "share_matrix", "b
 
 #: A sample is bound by a limit at or above this share of it.
 BIND_SHARE = 0.98
-#: Moving samples that no limit binds.
-RAMP = "speed ramp (no limit binds: speeding up or slowing down for what comes next)"
+#: Moving samples that no limit binds: speeding up or slowing down for what comes next, at a rate
+#: that a limit sets at another sample.
+RAMP = "speed ramp"
 #: The tip's acceleration binding inside a corner blend.
 CORNER = f"corner ({Ratio.TIP_ACCEL.value} in a blend)"
 #: The limits whose shares are compared, in the columns of :func:`share_matrix`.

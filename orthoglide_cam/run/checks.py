@@ -18,7 +18,7 @@ import numpy as np
 from ..limits import Limits
 from ..machine import JOINT_NAMES
 from .binding import I_CORNER, I_RAMP, I_REST, I_TIP_ACCEL, NAMES, SHARES, BindingTally, binding_index, share_matrix
-from .summary import PeakRatio, SlowedStretch, Violation
+from .summary import Binding, PeakRatio, SlowedStretch, Violation
 
 __all__ = ["SampleChecks", "Samples", "JointState", "MAX_VIOLATIONS", "LIMIT_SLACK"]
 
@@ -190,6 +190,12 @@ class SampleChecks:
                 self.peak_v[j], self.peak_v_line[j] = rv[iv[j], j], lines[iv[j]]
             if ra[ia[j], j] > self.peak_a[j]:
                 self.peak_a[j], self.peak_a_line[j] = ra[ia[j], j], lines[ia[j]]
+
+    def bindings(self, *, cutting: bool) -> tuple[Binding, ...]:
+        """What binds the moving samples (or the cutting ones), longest first."""
+        tally = self.binding_cut if cutting else self.binding
+        total = int(tally.counts.sum() - tally.counts[I_REST]) * self.dt
+        return tuple(Binding(limit, time_s, share, lines) for limit, time_s, share, lines in tally.top(self.dt, total))
 
     def peak_ratios(self) -> dict[str, PeakRatio]:
         return {name: PeakRatio(speed=float(self.peak_v[j]), acceleration=float(self.peak_a[j]),

@@ -442,6 +442,8 @@ class Pipeline:
             blends=self.corners.blends,
             slowed_corners=self.corners.slowed,
             feed_adherence=(c.cut_at_feed / c.cut_length) if c.cut_length > 0 else None,
+            binding=c.bindings(cutting=False),
+            binding_cutting=c.bindings(cutting=True),
             peak_ratio=c.peak_ratios(),
             slowed_stretches=tuple(c.slowed),
             slowed_stretch_count=c.slowed_count,

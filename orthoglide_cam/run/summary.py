@@ -19,7 +19,7 @@ from typing import Any
 from ..machine import JOINT_NAMES
 from .settings import Settings
 
-__all__ = ["Summary", "Violation", "PeakRatio", "SlowedStretch", "Corner", "OutputFile"]
+__all__ = ["Binding", "Summary", "Violation", "PeakRatio", "SlowedStretch", "Corner", "OutputFile"]
 
 
 @dataclass(frozen=True)
@@ -96,12 +96,26 @@ class OutputFile:
 
 
 @dataclass(frozen=True)
+class Binding:
+    """A limit that holds the motion back (``orthoglide_cam.run.binding``): how long it binds,
+    that time's share of the whole (the cycle, or the cutting time), and the G-code lines where
+    it binds most (0: the approach or the return)."""
+
+    limit: str
+    time_s: float
+    share: float
+    lines: tuple[int, ...]
+
+
+@dataclass(frozen=True)
 class Summary:
     """The summary of a run. Lengths in m, times in s; shares of limits as fractions (1 = the limit).
 
     ``cycle_time_s`` is None (and ``samples`` 0) when nothing was planned: a programmed pose is
     out of the machine's range. ``feed_adherence`` is the share of the cutting length run at the
-    programmed feed (None without cutting moves). ``machine`` is the machine in the TOML layout
+    programmed feed (None without cutting moves). ``binding`` says what holds the motion back,
+    longest first, as shares of the cycle; ``binding_cutting`` the same over the cutting samples
+    only (why the cut is not at the feed). ``machine`` is the machine in the TOML layout
     of ``orthoglide-cam machine``. At most 200 violations and slowed stretches are kept;
     ``violating_samples`` and ``slowed_stretch_count`` count them all. ``outputs`` names the
     files written with this summary (the table, the figures) with their SHA-256, as
@@ -122,6 +136,8 @@ class Summary:
     blends: int
     slowed_corners: int
     feed_adherence: float | None
+    binding: tuple[Binding, ...]
+    binding_cutting: tuple[Binding, ...]
     peak_ratio: dict[str, PeakRatio]
     slowed_stretches: tuple[SlowedStretch, ...]
     slowed_stretch_count: int

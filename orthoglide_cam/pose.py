@@ -132,6 +132,7 @@ def inspect_joints(m: Machine, q) -> PoseReport | None:
     :func:`inspect_pose` with the given joints checked against their ranges (and against the
     machine's working mode); None when they do not close the legs (:data:`NO_ASSEMBLY`).
 
+    >>> from orthoglide_cam.machine import default_machine
     >>> r = inspect_joints(default_machine(), [0.0, 0.0, -0.8, -0.8, -0.8])
     >>> r.within_limits, r.problems[0]
     (False, 'rho1 = -800.0000 mm outside [316.9873, 959.4698] mm')

@@ -92,6 +92,7 @@ def _temporaries(root: Path) -> list[str]:
 
 
 def test_a_killed_worker_fails_only_its_program_and_leaves_nothing(tmp_path):
+    before = set(_children(os.getpid()))  # (processes other tests left, e.g. a Dask cluster's)
     lib = _library(tmp_path, creep_feed=0.5, small=4)
     out = tmp_path / "out"
     out.mkdir()
@@ -115,10 +116,11 @@ def test_a_killed_worker_fails_only_its_program_and_leaves_nothing(tmp_path):
     assert _temporaries(tmp_path) == []
     assert not (out / "creep.csv").exists() and not (out / "creep.summary.json").exists()
     assert "worker killed by SIGKILL" in res.summary_csv.read_text()
-    assert _children(os.getpid()) == []
+    assert set(_children(os.getpid())) <= before  # every worker of this batch is gone
 
 
 def test_timeout_fails_the_slow_program_and_the_others_go_on(tmp_path):
+    before = set(_children(os.getpid()))  # (processes other tests left, e.g. a Dask cluster's)
     lib = _library(tmp_path, creep_feed=0.1, small=3)  # creep: over 20 s without the timeout
     out = tmp_path / "out"
     t0 = time.monotonic()
@@ -128,7 +130,7 @@ def test_timeout_fails_the_slow_program_and_the_others_go_on(tmp_path):
     assert by["creep.ngc"].status is Status.ERROR and by["creep.ngc"].message == "timed out after 1.5 s"
     assert all(by[f"p{i}.ngc"].status is Status.OK for i in range(3))
     assert _temporaries(tmp_path) == [] and not (out / "creep.csv").exists()
-    assert _children(os.getpid()) == []
+    assert set(_children(os.getpid())) <= before  # every worker of this batch is gone
     # -j 1 with a timeout: one worker process all the same (the batch's own process cannot be stopped)
     one = run_batch([lib / "creep.ngc", lib / "p0.ngc"], tmp_path / "one", default_machine(), Settings(), jobs=1,
                     timeout_s=1)

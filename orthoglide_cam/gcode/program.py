@@ -70,6 +70,7 @@ class Program:
         tool_length_m: (N,) float64, tool length from the tool table after T.. M06 (or
             G43 H..) [m]; NaN = the machine's default tool length.
         units: "mm" or "inch", the last active (G21/G20).
+        origin_m: (3,) the program zero in the machine frame it was read with [m].
     """
 
     source: str
@@ -86,6 +87,7 @@ class Program:
     dwell_s: np.ndarray
     tool_length_m: np.ndarray
     units: str
+    origin_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def __len__(self) -> int:
         return len(self.kind)

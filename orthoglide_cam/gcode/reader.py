@@ -118,7 +118,8 @@ def read_program(
                          file=file, line=st.percent_line, column=1)
     cols = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]} if parts else \
         finish_rows(RowSink().take(), start, origin)[0]
-    return Program(source=file, start=start, units="inch" if st.units == 200 else "mm", **cols)
+    return Program(source=file, start=start, units="inch" if st.units == 200 else "mm",
+                   origin_m=tuple(float(v) for v in origin), **cols)
 
 
 def _file_chunks(path: Path, chunk_bytes: int) -> Iterator[bytes]:

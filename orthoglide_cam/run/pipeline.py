@@ -59,9 +59,10 @@ _BLEND_CUT_TOLERANCES = 4.0
 def _rows(program: Program, a: int, b: int) -> Program:
     """Rows a..b of a program as a program (views: no copy), starting where row a starts."""
     cols = {f.name: getattr(program, f.name)[a:b] for f in dataclasses.fields(Program)
-            if f.name not in ("source", "start", "units")}
+            if f.name not in ("source", "start", "units", "origin_m")}
     start = program.end[a - 1] if a > 0 else program.start
-    return Program(source=program.source, start=np.asarray(start), units=program.units, **cols)
+    return Program(source=program.source, start=np.asarray(start), units=program.units, origin_m=program.origin_m,
+                   **cols)
 
 
 def min_duration_s(program: Program, machine: Machine, settings: Settings = Settings()) -> float:
@@ -454,7 +455,8 @@ class Pipeline:
             warnings=tuple(warnings),
             corners=tuple(self.corners.kept),
             machine=machine_to_dict(self.machine),
-            settings=s,
+            settings=dataclasses.replace(s, rate_hz=self.rate),
+            origin_m=tuple(self.program.origin_m),
         )
 
 

@@ -116,7 +116,9 @@ class Summary:
     programmed feed (None without cutting moves). ``binding`` says what holds the motion back,
     longest first, as shares of the cycle; ``binding_cutting`` the same over the cutting samples
     only (why the cut is not at the feed). ``machine`` is the machine in the TOML layout
-    of ``orthoglide-cam machine``. At most 200 violations and slowed stretches are kept;
+    of ``orthoglide-cam machine``; ``settings`` the settings used, resolved (``rate_hz`` the
+    rate run at, the machine's when none was asked); ``origin_m`` the program zero in the
+    machine frame the program was read with [m]. At most 200 violations and slowed stretches are kept;
     ``violating_samples`` and ``slowed_stretch_count`` count them all. ``outputs`` names the
     files written with this summary (the table, the figures) with their SHA-256, as
     :func:`orthoglide_cam.convert_files` sets it; empty otherwise (a run in memory, the summary
@@ -149,13 +151,16 @@ class Summary:
     corners: tuple[Corner, ...]
     machine: dict[str, Any] = field(repr=False)
     settings: Settings = field(default_factory=Settings)
+    origin_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     outputs: tuple[OutputFile, ...] = ()
 
     @property
     def peak(self) -> tuple[float | None, str]:
         """The largest peak share of any joint's speed or acceleration limit, and what it is of
-        ("rho3 acceleration"); (None, "") when there is none."""
+        ("rho3 acceleration"); (None, "") when there is none (nothing was planned)."""
         best, of = None, ""
+        if not self.samples:
+            return best, of
         for joint in JOINT_NAMES:
             rec = self.peak_ratio.get(joint)
             if rec is None:

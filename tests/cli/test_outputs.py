@@ -221,7 +221,7 @@ def test_the_lower_bound_is_never_above_the_table(planner):
 def test_max_rows_is_no_setting():
     """Settings is recorded in the summary: a bound on the output does not change it."""
     r = convert(api.sample("paper_linear.ngc"), max_rows=10_000)
-    assert r.summary.settings == Settings() and "max_rows" not in r.summary.to_dict()["settings"]
+    assert r.summary.settings == Settings(rate_hz=1500.0) and "max_rows" not in r.summary.to_dict()["settings"]
 
 
 # --- 4. names and messages ------------------------------------------------------------------------

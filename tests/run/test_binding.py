@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from orthoglide_cam import check, sample
+from orthoglide_cam import check, read_program, sample
 from orthoglide_cam.cli import render
 from orthoglide_cam.limits import Ratio
 from orthoglide_cam.run.binding import CORNER, NAMES, RAMP, SHARES, BindingTally, binding_index
@@ -59,3 +59,15 @@ def test_a_program_at_its_feed_is_held_back_by_the_feed(capsys):
     assert s.binding[0].limit == Ratio.FEED.value and s.binding[0].share > 0.9
     render.print_result(s)
     assert "below the feed because of" not in capsys.readouterr().out
+
+
+def test_the_summary_records_the_settings_used_and_the_origin():
+    s = check(sample("paper_linear.ngc"), origin_m=(0.001, 0.0, -0.002)).summary
+    assert s.settings.rate_hz == 1500.0 and s.origin_m == (0.001, 0.0, -0.002)
+    assert s.to_dict()["settings"]["rate_hz"] == 1500.0
+
+
+def test_a_program_never_planned_has_no_peak():
+    far = read_program("G21 G90\nG01 X500 Y0 Z-72 F600\nM30\n", name="far.ngc")
+    s = check(far).summary
+    assert s.samples == 0 and s.peak == (None, "")

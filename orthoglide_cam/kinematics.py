@@ -18,7 +18,7 @@ The wrist centre is ``c = p + l d(alpha, beta)`` with ``d = [sin b, -sin a cos b
 
 from __future__ import annotations
 
-import math  # (the doctests use it)
+import math  # noqa: F401  (the doctests use it)
 from dataclasses import dataclass
 
 import numpy as np

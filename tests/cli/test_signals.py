@@ -9,7 +9,6 @@ docs/cli.md, "Signals and pipes")."""
 
 from __future__ import annotations
 
-import os
 import random
 import signal
 import subprocess

@@ -13,7 +13,7 @@ import click
 from ..batch import BatchResult, Status
 from ..pose import PoseReport
 from ..limits import Ratio
-from ..run import Summary
+from ..run import APPROACH, Summary, line_name
 
 __all__ = ["print_result", "print_violations", "print_stats", "print_pose", "print_written", "format_batch_table",
            "print_batch_problems"]
@@ -25,15 +25,6 @@ BATCH_PROGRAM_WIDTH = 48
 VIOLATIONS_SHOWN = 5
 #: Below this share of the cut at the programmed feed, the terminal says what holds the cut back.
 SLOW_FEED_SHARE = 0.9
-#: What line 0 is: no line of the program, but the moves from home to the program and back.
-APPROACH = "approach/return"
-
-
-def line_name(line: int) -> str:
-    """A G-code line for people: "line 12", or "approach/return" for line 0."""
-    return APPROACH if line == 0 else f"line {line}"
-
-
 def _where(program: str, line: int) -> str:
     """``PROGRAM:LINE`` as editors jump to it; ``PROGRAM (approach/return)`` for line 0."""
     return f"{program} ({APPROACH})" if line == 0 else f"{program}:{line}"

@@ -16,13 +16,15 @@ from typing import Any
 
 import numpy as np
 
+from .outputs import summary_name
+
 __all__ = ["plain", "summary_to_json", "summary_path"]
 
 
 def summary_path(table_path: str | os.PathLike) -> Path:
     """The summary next to a table: ``DIR/STEM.summary.json`` for ``DIR/STEM.csv`` (or .npz/.mat)."""
     p = Path(table_path)
-    return p.with_name(p.stem + ".summary.json")
+    return p.with_name(summary_name(p.stem))
 
 
 def plain(obj: Any) -> Any:

@@ -29,6 +29,7 @@ if TYPE_CHECKING:
 
 from ..limits import Limits
 from ..machine import JOINT_NAMES, Machine, default_machine, machine_from_dict
+from ..run import line_name  # (the figures name lines as the terminal does)
 from ..table import Table
 from .digest import decimate_indices
 
@@ -120,15 +121,6 @@ def figure_title(fig: "Figure", what: str, summary: Mapping | None) -> None:
     if n:
         sub += f" — {n} violating samples"
     fig.text(0.5, 0.958, sub, ha="center", va="top", fontsize=9.5, color=RED)
-
-
-def line_name(line) -> str:
-    """A G-code line as a person reads it: "approach/return" for line 0 (the inserted moves)."""
-    try:
-        n = int(line)
-    except (TypeError, ValueError):
-        return "line ?"
-    return "approach/return" if n == 0 else f"line {n}"
 
 
 def plot_line(ax, t: np.ndarray, y: np.ndarray, label: str | None = None, **kw):

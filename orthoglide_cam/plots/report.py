@@ -19,6 +19,7 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 from ..io import atomic_path, read_summary, read_table
+from ..io.outputs import figure_name
 from ..machine import JOINT_NAMES
 from .draw import AT_REST_SHARE, JOINT_LABELS, TableLike, column, fmt_g, joint_ratios, line_name, machine_limits, new_figure
 from .figures import figure_joints, figure_tip
@@ -189,7 +190,7 @@ def write_plots(table: TableLike, summary: Mapping | None, out_dir: str | os.Pat
     if fmt == "png":
         for name, build in figures.items():
             fig = build(table, summary)
-            path = out_dir / f"{stem}.{name}.png"
+            path = out_dir / figure_name(stem, name, "png")
             with atomic_path(path) as tmp:
                 fig.savefig(tmp, format="png", dpi=PNG_DPI, metadata={"Software": None},
                             pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
@@ -197,7 +198,7 @@ def write_plots(table: TableLike, summary: Mapping | None, out_dir: str | os.Pat
         return written
     from matplotlib.backends.backend_pdf import PdfPages  # (imported when first drawn: see draw.new_figure)
 
-    path = out_dir / f"{stem}.report.pdf"
+    path = out_dir / figure_name(stem, "", "pdf")
     with atomic_path(path) as tmp:
         with PdfPages(tmp, metadata={"Creator": "orthoglide-cam", "Producer": None, "CreationDate": None}) as pdf:
             pdf.savefig(figure_summary(table, summary))

@@ -19,7 +19,25 @@ from typing import Any
 from ..machine import JOINT_NAMES
 from .settings import Settings
 
-__all__ = ["Binding", "Summary", "Violation", "PeakRatio", "SlowedStretch", "Corner", "OutputFile"]
+__all__ = ["APPROACH", "line_name", "Binding", "Summary", "Violation", "PeakRatio", "SlowedStretch", "Corner", "OutputFile"]
+
+
+#: What line 0 is: no line of the program, but the moves from home to the program and back.
+APPROACH = "approach/return"
+
+
+def line_name(line) -> str:
+    """A G-code line for people: "line 12", or "approach/return" for line 0 ("line ?" for what is
+    not a line number, as in a summary edited by hand).
+
+    >>> line_name(0), line_name(12), line_name(None)
+    ('approach/return', 'line 12', 'line ?')
+    """
+    try:
+        n = int(line)
+    except (TypeError, ValueError):
+        return "line ?"
+    return APPROACH if n == 0 else f"line {n}"
 
 
 @dataclass(frozen=True)

@@ -67,15 +67,42 @@ def _search_right(a, x):  # pragma: no cover - compiled
     return lo
 
 
+def _search_from(a, x, h):  # pragma: no cover - compiled
+    """:func:`_search_right` of x in a, found from h, the index found for an earlier x: forward by
+    galloping where x has not gone back (the samples' times increase, so it is a step or two),
+    else by the whole search; the same index either way."""
+    n = a.size
+    if x != x:
+        return n
+    if h < 0 or h > n or (h > 0 and a[h - 1] > x):
+        return _search_right(a, x)
+    lo, hi, step = h, h, 1  # every a[:lo] <= x
+    while hi < n and a[hi] <= x:
+        lo = hi + 1
+        hi = lo + step
+        step *= 2
+    if hi > n:
+        hi = n
+    while lo < hi:  # a[hi] > x, or hi == n
+        mid = (lo + hi) >> 1
+        if a[mid] <= x:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
+
+
 def _grid_law(t_nodes, u_nodes, x_nodes, k, k2, t_local, u0, u, ud, udd, idx):  # pragma: no cover - compiled
     """``GridLaw.sample`` at t_local (n,) into u, ud, udd (n,), and ``Path.locate`` of u into idx
     (n,) on a path starting its primitives at u0 (M + 1,): the same operations as numpy's."""
     N = u_nodes.size
     M = u0.size - 1
     t_end, u_end = t_nodes[t_nodes.size - 1], u_nodes[N - 1]
+    hi, hj = 0, 0
     for s in range(t_local.size):
         tt = t_local[s] / k
-        i = _search_right(t_nodes, tt) - 1
+        hi = _search_from(t_nodes, tt, hi)
+        i = hi - 1
         i = 0 if i < 0 else (N - 2 if i > N - 2 else i)
         tau = tt - t_nodes[i]
         if tau < 0.0:  # np.clip(tau, 0.0, None)
@@ -92,8 +119,82 @@ def _grid_law(t_nodes, u_nodes, x_nodes, k, k2, t_local, u0, u, ud, udd, idx):  
         if tt >= t_end:
             w, r, a = u_end, 0.0, 0.0
         u[s], ud[s], udd[s] = w, r / k, a / k2
-        j = _search_right(u0, w) - 1
+        hj = _search_from(u0, w, hj)
+        j = hj - 1
         idx[s] = 0 if j < 0 else (M - 1 if j > M - 1 else j)
+
+
+def _filtered_law(t_nodes, u_nodes, x_nodes, area, k, tf, lowest, t_local, u0, u, ud, udd,
+                  idx):  # pragma: no cover - compiled
+    """``FilteredLaw.sample`` at times t_local (n,) with t - tf >= 0 (the filter's window within
+    this segment's base, of two nodes or more) into u, ud, udd (n,), and ``Path.locate`` of u into
+    idx (n,) on a path starting its primitives at u0 (M + 1,): the same operations as numpy's
+    (``laws._grid_state`` at t and at t - tf, written out here: a called kernel per state took five
+    times as long). The node searches start from the last sample's (:func:`_search_from`)."""
+    N, M, nt = u_nodes.size, u0.size - 1, t_nodes.size
+    inv = 1.0 / tf
+    top, t_end = u_nodes[N - 1], t_nodes[nt - 1]
+    h0, h1, hj = 0, 0, 0
+    for s in range(t_local.size):
+        w0 = r0 = s0 = w1 = r1 = s1 = 0.0
+        for e in range(2):  # the base's state at t (e = 0) and at t - tf (e = 1)
+            tt = (t_local[s] if e == 0 else t_local[s] - tf) / k
+            h = _search_from(t_nodes, tt, h0 if e == 0 else h1)
+            i = h - 1
+            i = 0 if i < 0 else (N - 2 if i > N - 2 else i)
+            tau = tt - t_nodes[i]
+            if tau < 0.0:  # np.clip(tau, 0.0, None)
+                tau = 0.0
+            ui, ui1, xi = u_nodes[i], u_nodes[i + 1], x_nodes[i]
+            du = ui1 - ui
+            a = (x_nodes[i + 1] - xi) / (2.0 * du) if du > 0 else 0.0
+            v0 = np.sqrt(xi if (xi >= 0.0 or xi != xi) else 0.0)
+            tau2 = tau * tau
+            w = ui + v0 * tau + 0.5 * a * tau2
+            w = w if (w <= ui1 or w != w) else ui1  # np.minimum
+            r = v0 + a * tau
+            r = r if (r >= 0.0 or r != r) else 0.0  # np.maximum
+            inside = area[i] + ui * tau + v0 * tau2 / 2.0 + a * tau2 * tau / 6.0
+            if tt >= t_end:
+                w, r = top, 0.0
+                inside = area[area.size - 1] + top * (tt - t_end)
+            if e == 0:
+                h0, w0, r0, s0 = h, w, r / k, inside * k
+            else:
+                h1, w1, r1, s1 = h, w, r / k, inside * k
+        f = (s0 - s1) * inv
+        f = f if (f >= lowest or f != f) else lowest  # np.clip: maximum, then minimum
+        f = f if (f <= top or f != f) else top
+        u[s], ud[s], udd[s] = f, (w0 - w1) * inv, (r0 - r1) * inv
+        hj = _search_from(u0, f, hj)
+        j = hj - 1
+        idx[s] = 0 if j < 0 else (M - 1 if j > M - 1 else j)
+
+
+def _jerk(A, a_before, qdd, q_before, span, inv_tip, inv_ang, inv_joint, out):  # pragma: no cover - compiled
+    """Rows of ``out`` (k, n): the tip's jerk share, the angles', and with k = 3 (qdd (n, 5)) the
+    joints' (the largest of the five), from each sample's acceleration A (n, 5) and the one
+    before it (a_before, q_before (5,) before the first) over span (n,) [s]: the operations of
+    ``checks._jerk_rows``'s numpy."""
+    n = A.shape[0]
+    joints = out.shape[0] > 2
+    for i in range(n):
+        s = span[i]
+        if i == 0:
+            x, y, z = (A[0, 0] - a_before[0]) / s, (A[0, 1] - a_before[1]) / s, (A[0, 2] - a_before[2]) / s
+            p, q = abs((A[0, 3] - a_before[3]) / s), abs((A[0, 4] - a_before[4]) / s)
+        else:
+            x, y, z = (A[i, 0] - A[i - 1, 0]) / s, (A[i, 1] - A[i - 1, 1]) / s, (A[i, 2] - A[i - 1, 2]) / s
+            p, q = abs((A[i, 3] - A[i - 1, 3]) / s), abs((A[i, 4] - A[i - 1, 4]) / s)
+        out[0, i] = np.sqrt((x * x + z * z) + y * y) * inv_tip  # einsum's order
+        out[1, i] = (p if (p >= q or p != p) else q) * inv_ang
+        if joints:
+            m = 0.0
+            for j in range(5):
+                prev = q_before[j] if i == 0 else qdd[i - 1, j]
+                v = abs((qdd[i, j] - prev) / s) * inv_joint[j]
+                m = v if j == 0 else (m if (m >= v or m != m) else v)
+            out[2, i] = m
 
 
 #: Tiered (``_numba``): past about the samples the references do in each kernel's compile time
@@ -104,6 +205,14 @@ _KERNELS = Kernels(globals(), {
                f"{_A}, {_A}, {_M})",
     "_grid_law": f"({_A}, {_A}, {_A}, float64, float64, {_A}, {_A}, {_A}, {_A}, {_A}, int64[::1])",
     "_search_right": f"({_A}, float64)",
-}, "the sample checks' kernels", calls={"_grid_law": ("_search_right",)}, tiers={"_ratios": 3e6, "_grid_law": 9e6})
+    "_search_from": f"int64({_A}, float64, int64)",
+    "_filtered_law": f"({_A}, {_A}, {_A}, {_A}, float64, float64, float64, {_A}, {_A}, {_A}, {_A}, {_A}, int64[::1])",
+    "_jerk": f"({_M}, {_A}, {_M}, {_A}, {_A}, float64, float64, {_A}, {_M})",
+}, "the sample checks' kernels", calls={"_search_from": ("_search_right",),
+                                         "_grid_law": ("_search_right", "_search_from"),
+                                         "_filtered_law": ("_search_right", "_search_from")},
+    tiers={"_ratios": 3e6, "_grid_law": 9e6, "_filtered_law": 3e6, "_jerk": 3e6})
 ratios = _KERNELS.get("_ratios")
 grid_law = _KERNELS.get("_grid_law")
+filtered_law = _KERNELS.get("_filtered_law")
+jerk = _KERNELS.get("_jerk")

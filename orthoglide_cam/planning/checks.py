@@ -13,11 +13,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..kinematics import Kinematics
+from ..kinematics import JointMotion, Kinematics
 from ..limits import ACCEL_RATIOS, JERK_RATIOS, SPEED_RATIOS, Limits, Ratio
 from ..path import StretchKind
 from ..path.primitives import use_compiled
+from ._check_kernel import filtered_law as filtered_law_kernel
 from ._check_kernel import grid_law as grid_law_kernel
+from ._check_kernel import jerk as jerk_kernel
 from ._check_kernel import ratios as ratios_kernel
 from .grid import rowmax
 from .laws import FilteredLaw, GridLaw, PlannedStretch, QuinticLaw, sample_stretch, sample_times
@@ -45,11 +47,14 @@ def sample_motion(ps: PlannedStretch, t_local: np.ndarray, engine: str = "auto")
     if engine == "numpy" or ps.stretch.kind == StretchKind.DWELL:
         return sample_stretch(ps, t_local)
     path, law = ps.stretch.path, ps.law
-    if isinstance(law, GridLaw) and len(path) and use_compiled(engine, grid_law_kernel, t_local.shape[0]):
-        n = t_local.shape[0]
+    n = t_local.shape[0]
+    if isinstance(law, GridLaw) and len(path) and use_compiled(engine, grid_law_kernel, n):
         u, ud, udd, idx = np.empty(n), np.empty(n), np.empty(n), np.empty(n, np.int64)
         grid_law_kernel(_f(law.t), _f(law.u), _f(law.x), float(law.k), float(law.k**2), _f(t_local), _f(path.u0),
                         u, ud, udd, idx)
+    elif (isinstance(law, FilteredLaw) and len(path) and law.base.u.size >= 2
+          and use_compiled(engine, filtered_law_kernel, n)):
+        u, ud, udd, idx = _filtered_motion(law, path, np.asarray(t_local, dtype=float))
     else:
         u, ud, udd = law.sample(t_local)
         idx = path.locate(u)
@@ -59,6 +64,28 @@ def sample_motion(ps: PlannedStretch, t_local: np.ndarray, engine: str = "auto")
 
 def _f(a) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=float)
+
+
+def _filtered_motion(law: FilteredLaw, path, t: np.ndarray) -> tuple:
+    """A filtered law's u, udot, uddot at times t and the primitives holding u: the compiled
+    kernel where the filter's window lies in this segment's own base (t >= tf), the numpy
+    reference (``FilteredLaw.sample``, ``Path.locate``) before, where it reaches into the run's
+    earlier segments or its rest; the same values bit for bit."""
+    n = t.shape[0]
+    late = ~((t - law.tf) < 0.0)  # (the reference's test: nothing before this base)
+    u, ud, udd, idx = np.empty(n), np.empty(n), np.empty(n), np.empty(n, np.int64)
+    base = law.base
+    whole = bool(late.all())
+    tl = t if whole else np.ascontiguousarray(t[late])
+    out = (u, ud, udd, idx) if whole else tuple(np.empty(tl.size, dtype=a.dtype) for a in (u, ud, udd, idx))
+    filtered_law_kernel(_f(base.t), _f(base.u), _f(base.x), _f(law.area), float(base.k), float(law.tf),
+                        law.u_lowest, _f(tl), _f(path.u0), *out)
+    if not whole:
+        early = ~late
+        u[late], ud[late], udd[late], idx[late] = out
+        ue, ude, udde = law.sample(t[early])
+        u[early], ud[early], udd[early], idx[early] = ue, ude, udde, path.locate(ue)
+    return u, ud, udd, idx
 
 
 def sample_block(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, motion=None, engine: str = "auto") -> tuple:
@@ -77,21 +104,24 @@ _NONE = np.zeros((0, 5))
 
 
 def sample_ratios(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, lim: Limits, joints: bool = True,
-                  keep: list | None = None, engine: str = "auto", rate_hz: float | None = None) -> dict[Ratio, np.ndarray]:
+                  keep: list | None = None, engine: str = "auto", rate_hz: float | None = None,
+                  t_before: float | None = None) -> dict[Ratio, np.ndarray]:
     """Share of each limit at the samples at local times t_local (n,): Ratio -> (n,) (the joints'
     only with ``joints``). ``keep``, if given, receives the sampled motion (:func:`sample_block`)
     for reuse. ``engine`` (``path.ENGINES``): the compiled kernels give the values of the numpy
     references (:func:`sample_ratios_numpy`) bit for bit. With ``lim.jerk_limited`` and the
-    controller's ``rate_hz``, also the jerk shares (:func:`_jerk_rows`)."""
-    keys, rows = _ratio_rows(ps, t_local, kin, lim, joints, keep, engine, rate_hz)
+    controller's ``rate_hz``, also the jerk shares (:func:`_jerk_rows`; ``t_before``: the local
+    time of the sample before the first, if not one period before it)."""
+    keys, rows = _ratio_rows(ps, t_local, kin, lim, joints, keep, engine, rate_hz, t_before)
     return dict(zip(keys, rows))
 
 
 def _ratio_rows(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, lim: Limits, joints: bool,
-                keep: list | None, engine: str, rate_hz: float | None = None) -> tuple[tuple[Ratio, ...], np.ndarray]:
+                keep: list | None, engine: str, rate_hz: float | None = None,
+                t_before: float | None = None) -> tuple[tuple[Ratio, ...], np.ndarray]:
     """:func:`sample_ratios` as the ratios and their rows (k, n)."""
     if not use_compiled(engine, ratios_kernel, t_local.shape[0]):
-        r = sample_ratios_numpy(ps, t_local, kin, lim, joints, keep, rate_hz)
+        r = sample_ratios_numpy(ps, t_local, kin, lim, joints, keep, rate_hz, t_before)
         return tuple(r), np.array(list(r.values())).reshape(len(r), t_local.shape[0])
     motion = sample_motion(ps, t_local, engine)
     _, V, Acc, _, idx = motion
@@ -109,7 +139,7 @@ def _ratio_rows(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, lim: L
                   1.0 / lim.ang_accel, np.ascontiguousarray(1.0 / lim.joint_speed, dtype=float),
                   np.ascontiguousarray(1.0 / lim.joint_accel, dtype=float), out)
     keys = _RATIOS[:out.shape[0]]
-    jerk = _jerk_rows(ps, t_local, Acc, qdd if joints else None, kin, lim, rate_hz, engine)
+    jerk = _jerk_rows(ps, t_local, Acc, qdd if joints else None, kin, lim, rate_hz, engine, t_before)
     if jerk:
         keys = keys + tuple(jerk)
         out = np.concatenate([out, np.array(list(jerk.values()))])
@@ -128,7 +158,8 @@ def _at_rest(law) -> tuple[bool, bool]:
 
 
 def _jerk_rows(ps: PlannedStretch, t_local: np.ndarray, Acc: np.ndarray, qdd: np.ndarray | None, kin: Kinematics,
-               lim: Limits, rate_hz: float | None, engine: str = "auto") -> dict[Ratio, np.ndarray]:
+               lim: Limits, rate_hz: float | None, engine: str = "auto",
+               t_before: float | None = None) -> dict[Ratio, np.ndarray]:
     """The jerk shares at the samples (empty without ``lim.jerk_limited`` or ``rate_hz``): the
     change of the tip's, the angles' and (``qdd`` given) each joint's acceleration from the
     sample one period before to this one, over the period, against its jerk limit.
@@ -137,35 +168,47 @@ def _jerk_rows(ps: PlannedStretch, t_local: np.ndarray, Acc: np.ndarray, qdd: np
     over the time since, and the last, where it stands still after it ends, to that rest over
     the time left: the written sample before the first (or after the last) is another stretch's,
     which does the same on its side; so the change between the two, over the period, is within
-    the limit too (each is within its limit times its part of the period)."""
+    the limit too (each is within its limit times its part of the period). The sample before the
+    first is at ``t_before`` if given (a block's first sample inside a stretch: the sample before
+    it, at its own time, so that a check in blocks gives the values of a check whole), else one
+    period before."""
     if not (lim.jerk_limited and rate_hz is not None and t_local.size):
         return {}
     dt = 1.0 / rate_hz
     rest_before, rest_after = _at_rest(ps.law)
     t_first = float(t_local[0])
     from_rest = rest_before and t_first - dt < 0.0
-    before = sample_motion(ps, np.array([0.0 if from_rest else t_first - dt]), engine)
+    t_prev = t_first - dt if t_before is None else t_before
+    before = sample_motion(ps, np.array([0.0 if from_rest else t_prev]), engine)
     span = np.full(t_local.size, dt)
     if from_rest:
         span[0] = max(t_first, 1e-300)  # (a sample at the very start: no change from the rest)
-    dA = np.concatenate([before[2], Acc[:-1]])
-    np.subtract(Acc, dA, out=dA)
-    dA /= span[:, None]
+    q_before = None if qdd is None else kin.joint_motion(*before[:3], engine=engine).qddot
+    if use_compiled(engine, jerk_kernel, t_local.size):
+        rows = np.empty((2 if qdd is None else 3, t_local.size))
+        q, q0 = (_NONE, np.zeros(5)) if qdd is None else (_f(qdd), _f(q_before[0]))
+        jerk_kernel(_f(Acc), _f(before[2][0]), q, q0, span, 1.0 / lim.tip_jerk, 1.0 / lim.ang_jerk,
+                    _f(1.0 / lim.joint_jerk), rows)
+        out = dict(zip((Ratio.TIP_JERK, Ratio.ANGULAR_JERK, Ratio.JOINT_JERK), rows))
+    else:
+        dA = np.concatenate([before[2], Acc[:-1]])
+        np.subtract(Acc, dA, out=dA)
+        dA /= span[:, None]
+        out = {Ratio.TIP_JERK: _norm(dA[:, :3]) * (1.0 / lim.tip_jerk),
+               Ratio.ANGULAR_JERK: rowmax(np.abs(dA[:, 3:])) * (1.0 / lim.ang_jerk)}
+        if qdd is not None:
+            dq = np.concatenate([q_before, qdd[:-1]])
+            np.subtract(qdd, dq, out=dq)
+            dq /= span[:, None]
+            out[Ratio.JOINT_JERK] = rowmax(np.abs(dq) * (1.0 / lim.joint_jerk))
     tail = rest_after and float(t_local[-1]) + dt >= ps.duration
     if tail:  # the last sample to the rest at the end
         end = sample_motion(ps, np.array([ps.duration]), engine)
         left = max(ps.duration - float(t_local[-1]), 1e-300)
         dA_end = np.abs(end[2][0] - Acc[-1]) / left
-    out = {Ratio.TIP_JERK: _norm(dA[:, :3]) * (1.0 / lim.tip_jerk),
-           Ratio.ANGULAR_JERK: rowmax(np.abs(dA[:, 3:])) * (1.0 / lim.ang_jerk)}
-    if tail:
         out[Ratio.TIP_JERK][-1] = max(out[Ratio.TIP_JERK][-1], float(np.linalg.norm(dA_end[:3])) / lim.tip_jerk)
         out[Ratio.ANGULAR_JERK][-1] = max(out[Ratio.ANGULAR_JERK][-1], float(dA_end[3:].max()) / lim.ang_jerk)
     if qdd is not None:
-        dq = np.concatenate([kin.joint_motion(*before[:3], engine=engine).qddot, qdd[:-1]])
-        np.subtract(qdd, dq, out=dq)
-        dq /= span[:, None]
-        out[Ratio.JOINT_JERK] = rowmax(np.abs(dq) * (1.0 / lim.joint_jerk))
         if tail:
             q_end = kin.joint_motion(*end[:3], engine=engine).qddot[0]
             last = float((np.abs(q_end - qdd[-1]) / left / lim.joint_jerk).max())
@@ -174,7 +217,8 @@ def _jerk_rows(ps: PlannedStretch, t_local: np.ndarray, Acc: np.ndarray, qdd: np
 
 
 def sample_ratios_numpy(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, lim: Limits, joints: bool = True,
-                        keep: list | None = None, rate_hz: float | None = None) -> dict[Ratio, np.ndarray]:
+                        keep: list | None = None, rate_hz: float | None = None,
+                        t_before: float | None = None) -> dict[Ratio, np.ndarray]:
     """:func:`sample_ratios` by numpy alone (the reference of the compiled kernels)."""
     motion = sample_stretch(ps, t_local)
     X, V, Acc, lines, idx = motion
@@ -194,7 +238,7 @@ def sample_ratios_numpy(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics
         out[Ratio.JOINT_ACCEL] = rowmax(np.abs(jm.qddot) * (1.0 / lim.joint_accel))
         if keep is not None:
             keep.append(block)
-    out.update(_jerk_rows(ps, t_local, Acc, block[-1].qddot if joints else None, kin, lim, rate_hz, "numpy"))
+    out.update(_jerk_rows(ps, t_local, Acc, block[-1].qddot if joints else None, kin, lim, rate_hz, "numpy", t_before))
     return out
 
 
@@ -212,6 +256,8 @@ class SampleCheck:
     #: the first blocks of sampled motion (:func:`sample_block`), up to ``keep_max`` samples, when
     #: checked with the joints (None without: nothing to reuse)
     samples: list | None = None
+    #: what the check of the law repaired from this one can take over (:func:`check_samples`)
+    record: "_Record | None" = None
 
     def gamma(self, joints_only: bool = False) -> float:
         """The paper's factor max(gamma_V, sqrt(gamma_A)) over these samples, and the cube root of
@@ -224,30 +270,132 @@ class SampleCheck:
         return max(gv, math.sqrt(max(ga, 0.0)), max(gj, 0.0) ** (1.0 / 3.0))
 
 
+#: Samples per chunk of a check's record of its worst shares: the check of a repaired law starts
+#: again at the chunk where its samples begin to differ from the law's before (see check_samples).
+CHECK_CHUNK = 1024
+
+
+@dataclass
+class _Record:
+    """A check's worst shares per chunk of :data:`CHECK_CHUNK` samples (c, k) for the ratios
+    ``keys``, and what they were checked with."""
+
+    law: object
+    path: object
+    t0: float
+    rate_hz: float
+    kin: Kinematics
+    lim: Limits
+    joints: bool
+    keys: tuple
+    chunks: np.ndarray
+
+
+def _base(law):
+    """The grid law under a law whose samples a repair can leave alone (None for the others)."""
+    if isinstance(law, FilteredLaw):
+        return law.base
+    return law if isinstance(law, GridLaw) else None
+
+
+def _same_start(old, new) -> float:
+    """The local time before which two laws (the one before a repair and the one after it) take
+    the same values to the bit, 0 if none: both grid laws (or both filtered, the same filter and
+    history) on the same nodes at k = 1, whose speeds x agree up to node d - 1: at a time before
+    node d - 1 the state comes from nodes that agree, and the filter averages times before it."""
+    go, gn = _base(old), _base(new)
+    if go is None or gn is None or type(old) is not type(new) or go.k != 1.0 or gn.k != 1.0:
+        return 0.0
+    if isinstance(new, FilteredLaw) and (new.tf != old.tf or new.tail != old.tail or len(new._chain) != len(old._chain) or any(
+            a[0] is not b[0] or a[2] != b[2] for a, b in zip(new._chain, old._chain)) or new._rest_u != old._rest_u):
+        return 0.0
+    if go.u.size != gn.u.size or not np.array_equal(go.u, gn.u):
+        return 0.0
+    d = np.flatnonzero(go.x != gn.x)
+    if d.size == 0:
+        return math.inf
+    return float(go.t[d[0] - 1]) if d[0] >= 2 else 0.0
+
+
 def check_samples(ps: PlannedStretch, t0: float, rate_hz: float, kin: Kinematics, lim: Limits,
-                  joints: bool = True, keep_max: int = KEEP_SAMPLES, *, engine: str = "auto") -> SampleCheck:
-    """Every controller sample of a stretch starting at global time t0 against every limit, block
-    by block; with ``joints``, the first blocks' samples, up to ``keep_max``, are kept for the
-    output (see :func:`checked_blocks`)."""
+                  joints: bool = True, keep_max: int = KEEP_SAMPLES, *, engine: str = "auto",
+                  previous: SampleCheck | None = None) -> SampleCheck:
+    """Every controller sample of a stretch starting at global time t0 against every limit, in
+    blocks of :data:`CHECK_BLOCK`; with ``joints``, the first blocks' samples, up to ``keep_max``,
+    are kept for the output (see :func:`checked_blocks`).
+
+    ``previous``: the check of the law this one repairs (the same stretch, start, rate, models and
+    limits). A repair tightens the law where samples were over a limit; before the first node it
+    changes, the new law's samples are the old one's to the bit (:func:`_same_start`), so their
+    shares, and their kept motion, are taken from ``previous`` (whole chunks of
+    :data:`CHECK_CHUNK`), and only the rest are computed: the same check as one made whole, the
+    same blocks kept."""
     t_all = sample_times(t0, ps.duration, rate_hz)
-    peak: dict[Ratio, float] = {}
-    bad_t, bad_w = [], []
+    rec = None if previous is None else previous.record
+    start = 0
+    if (rec is not None and rec.path is ps.stretch.path and rec.t0 == t0 and rec.rate_hz == rate_hz
+            and rec.kin is kin and rec.lim is lim and rec.joints == joints):
+        same = int(np.searchsorted(t_all, _same_start(rec.law, ps.law)))
+        start = min(same // CHECK_CHUNK, rec.chunks.shape[0]) * CHECK_CHUNK
+    keys, chunks, bad_t, bad_w = (rec.keys if start else ()), [], [], []
+    old_blocks = list(previous.samples or []) if start and joints else []
+    if start:
+        chunks.append(rec.chunks[: start // CHECK_CHUNK])
+        early = previous.bad_t < t_all[start] if start < t_all.size else np.ones(previous.bad_t.size, bool)
+        bad_t.append(previous.bad_t[early])
+        bad_w.append(previous.bad_worst[early])
+    a0 = start // CHECK_BLOCK * CHECK_BLOCK
     keep: list | None = [] if joints else None
-    room = keep_max
-    for a in range(0, t_all.size, CHECK_BLOCK):
+    if keep is not None:  # the previous check's whole blocks before the one the repair begins in
+        keep.extend(old_blocks[: a0 // CHECK_BLOCK])
+    room = keep_max - a0 if keep is not None and len(keep) * CHECK_BLOCK == a0 else -1
+    for a in range(a0, t_all.size, CHECK_BLOCK):
         t = t_all[a : a + CHECK_BLOCK]
-        kept = t.size <= room  # whole blocks, and only the first ones (the rest are computed again)
+        b = max(start - a, 0)  # (the first block: its samples before `start` are the previous check's)
+        old = old_blocks[a // CHECK_BLOCK] if b and a // CHECK_BLOCK < len(old_blocks) else None
+        kept = t.size <= room and (b == 0 or old is not None)  # whole blocks, the first ones only
         room = room - t.size if kept else -1
-        keys, rows = _ratio_rows(ps, t, kin, lim, joints, keep if kept else None, engine, rate_hz)
-        for k, v in zip(keys, rows.max(axis=1).tolist()):
-            peak[k] = max(peak.get(k, 0.0), v)
+        part: list | None = [] if kept else None
+        keys, rows = _ratio_rows(ps, t[b:], kin, lim, joints, part, engine, rate_hz,
+                                 None if a + b == 0 else float(t_all[a + b - 1]))
+        if kept:
+            keep.append(part[0] if b == 0 else _joined(_prefix([old], b)[0], part[0]))
+        chunks.append(np.maximum.reduceat(rows, np.arange(0, t.size - b, CHECK_CHUNK), axis=1).T)
         worst = rows.max(axis=0)
         bad = worst > 1.0 + CHECK_SLACK
         if bad.any():
-            bad_t.append(t[bad])
+            bad_t.append(t[b:][bad])
             bad_w.append(worst[bad])
     cat = (lambda xs: np.concatenate(xs) if xs else np.zeros(0))
-    return SampleCheck(peak, cat(bad_t), cat(bad_w), keep)
+    per_chunk = np.concatenate(chunks) if chunks else np.zeros((0, len(keys)))
+    # (a chunk's NaN share, 0/0 at a standstill, is no peak: fmax passes over it)
+    peak = dict(zip(keys, np.fmax.reduce(per_chunk, axis=0, initial=0.0).tolist())) if per_chunk.size else {}
+    record = _Record(ps.law, ps.stretch.path, t0, rate_hz, kin, lim, joints, tuple(keys), per_chunk)
+    return SampleCheck(peak, cat(bad_t), cat(bad_w), keep, record)
+
+
+def _prefix(blocks: list, n: int) -> list:
+    """Kept blocks of sampled motion (:func:`sample_block`) cut to their first n samples."""
+    out, left = [], n
+    for b in blocks:
+        if left <= 0:
+            break
+        m = b[0].size
+        out.append(b if m <= left else (*(x[:left] for x in b[:-1]), _joint_slice(b[-1], slice(0, left))))
+        left -= m
+    return out
+
+
+def _joint_slice(jm: JointMotion, sl: slice) -> JointMotion:
+    return JointMotion(jm.q[sl], jm.qdot[sl], jm.qddot[sl], jm.wrist_centre[sl])
+
+
+def _joined(first: tuple, second: tuple) -> tuple:
+    """Two consecutive pieces of sampled motion (:func:`sample_block`) as one block."""
+    arrays = tuple(np.concatenate([x, y]) for x, y in zip(first[:-1], second[:-1]))
+    j1, j2 = first[-1], second[-1]
+    return (*arrays, JointMotion(*(np.concatenate([getattr(j1, f), getattr(j2, f)])
+                                   for f in ("q", "qdot", "qddot", "wrist_centre"))))
 
 
 def checked_blocks(ps: PlannedStretch, t0: float, rate_hz: float, kin: Kinematics, engine: str = "auto"):

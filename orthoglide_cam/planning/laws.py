@@ -193,6 +193,16 @@ class FilteredLaw:
     def duration(self) -> float:
         return self.base.duration + (self.tf if self.tail else 0.0)
 
+    @property
+    def area(self) -> np.ndarray:
+        """The integral of the base's u over its own time up to each node [m s] (k = 1)."""
+        return self._area
+
+    @property
+    def u_lowest(self) -> float:
+        """The lowest u the filtered law takes: where the run it belongs to starts [m]."""
+        return float(self._chain[0][0].u[0] if self._chain else self.base.u[0])
+
     def _at(self, t: np.ndarray):
         """The base chain's u, udot, uddot and integral of u from this base's start, at times t."""
         t = np.asarray(t, dtype=float)
@@ -231,8 +241,7 @@ class FilteredLaw:
         u, ud, udd, a = self._at(t)
         u1, ud1, udd1, a1 = self._at(t - self.tf)
         inv = 1.0 / self.tf
-        lowest = self._chain[0][0].u[0] if self._chain else self.base.u[0]
-        uf = np.clip((a - a1) * inv, lowest, self.base.u[-1])
+        uf = np.clip((a - a1) * inv, self.u_lowest, self.base.u[-1])
         return uf, (u - u1) * inv, (ud - ud1) * inv
 
     def scaled(self, k: float) -> "FilteredLaw":

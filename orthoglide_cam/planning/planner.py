@@ -176,7 +176,7 @@ def _checked(stretch: Stretch, prob: GridProblem, x: np.ndarray, check, engine: 
         scale = scale * repair_factors(law, u, chk)
         law = grid_law(u, topp(prob, scale=scale, engine=engine), lim)
         ps = PlannedStretch(stretch, law, law.duration, repairs=rnd + 1)
-        chk = check(ps)
+        chk = check(ps, previous=chk)
     gamma_scale(ps, check, first=chk)
     guard_duration(stretch, ps.duration)
     return ps

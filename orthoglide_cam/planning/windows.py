@@ -187,9 +187,12 @@ class RunPlanner:
             return x, x.size
         return topp(prob, x_start, scale=scale, engine=self.engine, window=True)
 
-    def _check(self, ps: PlannedStretch, t0: float) -> SampleCheck:
+    def _check(self, ps: PlannedStretch, t0: float, previous: SampleCheck | None = None) -> SampleCheck:
+        """Every sample of a segment's law from global time t0; ``previous``: the check of the law
+        it repairs (whose first samples, where the repair changed nothing, it takes over)."""
         try:  # (a segment is held while the next is planned: two keep theirs, so each half as many)
-            return check_samples(ps, t0, self.rate, self.kin, self.lim, self.joints, keep_max=KEEP_SAMPLES // 2)
+            return check_samples(ps, t0, self.rate, self.kin, self.lim, self.joints, keep_max=KEEP_SAMPLES // 2,
+                                 previous=previous)
         except UnreachableError:  # samples out of the legs' reach: infeasible, checked on the rest
             self.joints = False
             return check_samples(ps, t0, self.rate, self.kin, self.lim, False)
@@ -200,12 +203,12 @@ class RunPlanner:
         own = path.take(0, c)
         seg = self._segment_stretch(own, last)
         scale = np.ones(prob.du.size)
-        rounds = 0
+        rounds, chk = 0, None
         while True:
             law = self._law(GridLaw(prob.u[:jc + 1], x[:jc + 1]), last)
             guard_duration(seg, law.duration)
             ps = PlannedStretch(seg, law, law.duration, repairs=rounds)
-            chk = self._check(ps, self.t0)
+            chk = self._check(ps, self.t0, chk)
             if chk.bad_t.size == 0 or rounds >= REPAIR_ROUNDS + UNIFORM_ROUNDS:
                 break
             scale[:jc] *= _tightening(law, prob.u[:jc + 1], chk, rounds)
@@ -254,7 +257,7 @@ class RunPlanner:
         if seg is None:
             raise PlanningError("the planner could not slow this run enough at its start",
                                 line=int(self.path.line[0]) if self.path is not None else None)
-        rounds = 0
+        rounds, chk = 0, None
         while True:
             x = topp(seg.prob, seg.x_start, x_end, scale=seg.scale, engine=self.engine)
             if x[0] < seg.x_start * (1.0 - 1e-12):
@@ -263,7 +266,7 @@ class RunPlanner:
             law = self._law(GridLaw(seg.prob.u, x), False, pending=False)
             guard_duration(seg.stretch, law.duration)
             ps = PlannedStretch(seg.stretch, law, law.duration, repairs=seg.ps.repairs + rounds)
-            chk = self._check(ps, seg.t0)
+            chk = self._check(ps, seg.t0, chk)
             if chk.bad_t.size == 0 or rounds >= REPAIR_ROUNDS + UNIFORM_ROUNDS:
                 break
             seg.scale = seg.scale * _tightening(law, seg.prob.u, chk, rounds)

@@ -262,42 +262,61 @@ class SampleChecks:
 
     def _slowed(self, s: Samples, slow: np.ndarray, idx: np.ndarray, R: np.ndarray) -> None:
         """Group cutting samples below the feed into stretches; each is named after the limit that
-        binds most of its samples (:mod:`.binding`)."""
+        binds most of its samples (:mod:`.binding`). Whole arrays: a block can hold thousands (the
+        corners of a jerk-limited run); one stretch stays open across blocks."""
         if not slow.any() and self._open is None:
             return
         edges = np.diff(np.concatenate([[0], slow.astype(np.int8), [0]]))
         starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
         if self._open is not None and (starts.size == 0 or starts[0] != 0):
             self._close()
-        lines, t = s.lines, s.t
-        for a, b in zip(starts, ends):
-            rec = self._open if (a == 0 and self._open is not None) else None
-            if rec is None:
-                rec = dict(first_line=int(lines[a]), last_line=int(lines[b - 1]), start_s=float(t[a]),
-                           end_s=float(t[b - 1]), counts=np.zeros(len(NAMES), np.int64), peaks=np.zeros(len(SHARES)))
-            else:
-                rec["last_line"], rec["end_s"] = int(lines[b - 1]), float(t[b - 1])
-            rec["counts"] += np.bincount(idx[a:b], minlength=len(NAMES))
-            rec["peaks"] = np.maximum(rec["peaks"], R[a:b].max(axis=0))
-            rec["first_line"] = min(rec["first_line"], int(lines[a:b].min()))
-            rec["last_line"] = max(rec["last_line"], int(lines[a:b].max()))
-            self._open = rec
-            if b < slow.size:
-                self._close()
+        if starts.size == 0:
+            return
+        m, sel = starts.size, np.flatnonzero(slow)  # (the stretches' samples, in order)
+        lens = ends - starts
+        off = np.concatenate([[0], np.cumsum(lens)[:-1]])
+        run = np.repeat(np.arange(m), lens)
+        counts = np.bincount(run * len(NAMES) + idx[sel], minlength=m * len(NAMES)).reshape(m, len(NAMES))
+        peaks = np.maximum.reduceat(R[sel], off, axis=0)
+        lines = s.lines[sel]
+        first, last = np.minimum.reduceat(lines, off), np.maximum.reduceat(lines, off)
+        start_s, end_s = np.asarray(s.t, dtype=float)[starts], np.asarray(s.t, dtype=float)[ends - 1]
+        if self._open is not None:  # the stretch open at the block's start goes on
+            rec, self._open = self._open, None
+            counts[0] += rec["counts"]
+            peaks[0] = np.maximum(peaks[0], rec["peaks"])
+            first[0], last[0] = min(first[0], rec["first_line"]), max(last[0], rec["last_line"])
+            start_s[0] = rec["start_s"]
+        n = m - 1 if ends[-1] == slow.size else m  # (the last one may go on in the next block)
+        self._close_many(first[:n], last[:n], start_s[:n], end_s[:n], counts[:n], peaks[:n])
+        if n < m:
+            self._open = dict(first_line=int(first[-1]), last_line=int(last[-1]), start_s=float(start_s[-1]),
+                              end_s=float(end_s[-1]), counts=counts[-1].copy(), peaks=peaks[-1].copy())
 
     def _close(self) -> None:
         if self._open is not None:
-            rec = self._open
-            counts, peaks = rec.pop("counts"), rec.pop("peaks")
-            counts[I_REST] = 0
-            bound = counts.copy()
-            bound[I_RAMP] = 0
-            k = int(np.argmax(bound)) if bound.any() else I_RAMP
-            share = peaks[I_TIP_ACCEL] if k == I_CORNER else peaks[k] if k < len(SHARES) else peaks.max()
-            self.slowed_count += 1
-            if len(self.slowed) < MAX_VIOLATIONS:
-                self.slowed.append(SlowedStretch(**rec, limit=NAMES[k], ratio=float(share)))
-            self._open = None
+            rec, self._open = self._open, None
+            self._close_many(np.array([rec["first_line"]]), np.array([rec["last_line"]]), np.array([rec["start_s"]]),
+                             np.array([rec["end_s"]]), rec["counts"][None, :], rec["peaks"][None, :])
+
+    def _close_many(self, first, last, start_s, end_s, counts: np.ndarray, peaks: np.ndarray) -> None:
+        """Record finished slowed stretches (k,): their lines, times [s], binding counts (k,
+        len(NAMES)) and peak shares (k, len(SHARES)); the binding limit is the one counted most
+        (at rest and on a ramp do not count)."""
+        k = counts.shape[0]
+        if k == 0:
+            return
+        bound = counts.copy()
+        bound[:, I_REST] = 0
+        bound[:, I_RAMP] = 0
+        limit = np.where(bound.any(axis=1), bound.argmax(axis=1), I_RAMP)
+        own = peaks[np.arange(k), np.minimum(limit, len(SHARES) - 1)]
+        share = np.where(limit == I_CORNER, peaks[:, I_TIP_ACCEL],
+                         np.where(limit < len(SHARES), own, peaks.max(axis=1)))
+        self.slowed_count += k
+        for r in range(min(k, MAX_VIOLATIONS - len(self.slowed))):
+            self.slowed.append(SlowedStretch(int(first[r]), int(last[r]), float(start_s[r]), float(end_s[r]),
+                                             NAMES[int(limit[r])], float(share[r])))
 
     def finish(self) -> None:
         self._close()

@@ -13,7 +13,7 @@ from orthoglide_cam.limits import Ratio
 from orthoglide_cam.planning import check_samples, plan_stretch
 from orthoglide_cam.planning._check_kernel import ratios
 from orthoglide_cam.planning.checks import sample_block, sample_motion, sample_ratios, sample_ratios_numpy
-from orthoglide_cam.planning.laws import sample_stretch, sample_times
+from orthoglide_cam.planning.laws import PlannedStretch, sample_stretch, sample_times
 
 pytestmark = pytest.mark.skipif(ratios is None, reason="numba not installed: only the reference")
 
@@ -95,3 +95,71 @@ def test_the_grid_law_kernel_samples_and_locates_as_the_references(planned):
         for x, y in zip((u, ud, udd), lw.sample(t)):
             np.testing.assert_array_equal(x, y)
         np.testing.assert_array_equal(idx, path.locate(u))
+
+
+@pytest.fixture(scope="module")
+def filtered(machine, jerk_lim, run_stretch):
+    """A jerk-limited run planned whole, and its law cut into three segments planned window by
+    window (each filtered across the joins: a history)."""
+    from orthoglide_cam.planning.laws import FilteredLaw, GridLaw
+
+    st = run_stretch(60, tilt_deg=25)
+    ps = plan_stretch(st, planner="optimal", lim=jerk_lim, rate_hz=1500.0, t0=0.0, leg_length_m=machine.leg_length_m)
+    assert isinstance(ps.law, FilteredLaw)
+    base = ps.law.base
+    cuts = [0, base.u.size // 3, 2 * base.u.size // 3, base.u.size - 1]
+    segments, history = [], []
+    for i, (a, b) in enumerate(zip(cuts[:-1], cuts[1:])):
+        law = FilteredLaw(GridLaw(base.u[a:b + 1], base.x[a:b + 1]), ps.law.tf, history=list(history),
+                          tail=i == len(cuts) - 2)
+        segments.append(law)
+        history.append(law)
+    return ps, segments, Kinematics(machine.leg_length_m, st.tool_length_m)
+
+
+def test_the_filtered_law_kernel_samples_and_locates_as_the_reference(filtered):
+    """Whole, time-scaled, and as segments with a history (their first tf by the reference, the
+    rest by the kernel), at the controller's instants, at random times and at the nodes."""
+    from orthoglide_cam.planning._check_kernel import filtered_law
+
+    ps, segments, _ = filtered
+    path = ps.stretch.path
+    rng = np.random.default_rng(11)
+    for law in (ps.law, ps.law.scaled(1.37), *segments):
+        b = law.base
+        t = np.concatenate([sample_times(0.0, law.duration, 1500.0), rng.uniform(-0.01, law.duration * 1.01, 3000),
+                            b.t * b.k, b.t * b.k + law.tf, [law.duration, law.duration + 1.0]])
+        late = ~((t - law.tf) < 0.0)
+        tl = np.ascontiguousarray(t[late])
+        n = tl.size
+        u, ud, udd, idx = np.empty(n), np.empty(n), np.empty(n), np.empty(n, np.int64)
+        filtered_law(b.t, b.u, b.x, law.area, float(b.k), float(law.tf), law.u_lowest, tl, path.u0, u, ud, udd, idx)
+        for x, y in zip((u, ud, udd), law.sample(tl)):
+            np.testing.assert_array_equal(x, y)
+        np.testing.assert_array_equal(idx, path.locate(u))
+        seg = PlannedStretch(ps.stretch, law, law.duration)  # through sample_motion: both parts, in order
+        for x, y in zip(sample_motion(seg, t, "compiled"), sample_stretch(seg, t)):
+            np.testing.assert_array_equal(x, y)
+
+
+@pytest.mark.parametrize("joints", [True, False])
+def test_the_jerk_shares_are_the_reference_bit_for_bit(filtered, jerk_lim, joints):
+    """The jerk rows of the compiled check (kernel ``_jerk``) are numpy's, whole and in blocks that
+    start inside the stretch (the sample before at its own time), rest at either end included."""
+    ps, segments, kin = filtered
+    for law in (ps.law, *segments):
+        seg = PlannedStretch(ps.stretch, law, law.duration)
+        t = sample_times(0.0, law.duration, 1500.0)
+        for a, b in ((0, t.size), (0, 700), (700, t.size)):
+            tb = None if a == 0 else float(t[a - 1])
+            got = sample_ratios(seg, t[a:b], kin, jerk_lim, joints, engine="compiled", rate_hz=1500.0, t_before=tb)
+            ref = sample_ratios_numpy(seg, t[a:b], kin, jerk_lim, joints, rate_hz=1500.0, t_before=tb)
+            assert list(got) == list(ref) and (Ratio.JOINT_JERK in got) == joints and Ratio.TIP_JERK in got
+            for k in ref:
+                np.testing.assert_array_equal(got[k], ref[k], err_msg=k.value)
+        whole = sample_ratios(seg, t, kin, jerk_lim, joints, engine="compiled", rate_hz=1500.0)
+        parts = [sample_ratios(seg, t[:700], kin, jerk_lim, joints, engine="compiled", rate_hz=1500.0),
+                 sample_ratios(seg, t[700:], kin, jerk_lim, joints, engine="compiled", rate_hz=1500.0,
+                               t_before=float(t[699]))]
+        for k in whole:  # in blocks as whole
+            np.testing.assert_array_equal(whole[k], np.concatenate([p[k] for p in parts]), err_msg=k.value)

@@ -78,3 +78,26 @@ def set_lines(table: Table, lines) -> Table:
     rows = np.asarray(table).copy()
     rows[:, column_index("line")] = lines
     return Table(rows)
+
+
+@pytest.fixture(scope="session")
+def reference_pngs(tmp_path_factory):
+    """``write_plots(synthetic_table(3000), FULL_SUMMARY, ..., "p", "png", parallel=False)``: the
+    four figures drawn in one process, drawn once for the tests that compare another way of
+    drawing them with these (mark them ``xdist_group("reference_pngs")`` so that one worker draws
+    them)."""
+    from orthoglide_cam.plots import write_plots
+
+    out = tmp_path_factory.mktemp("reference_pngs")
+    return write_plots(synthetic_table(3000), copy.deepcopy(FULL_SUMMARY), out, "p", "png", parallel=False)
+
+
+@pytest.fixture(scope="session")
+def full_pdf(tmp_path_factory):
+    """``write_plots(synthetic_table(3000), FULL_SUMMARY, folder, "part", "pdf")``: (its paths, the
+    folder, which holds nothing else), drawn once for the tests that read it or compare another way
+    of drawing it with it (mark them ``xdist_group("full_pdf")``)."""
+    from orthoglide_cam.plots import write_plots
+
+    out = tmp_path_factory.mktemp("full_pdf")
+    return write_plots(synthetic_table(3000), copy.deepcopy(FULL_SUMMARY), out, "part", "pdf"), out

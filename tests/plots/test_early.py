@@ -29,10 +29,11 @@ def _gone(pid: int) -> bool:
     return False
 
 
+@pytest.mark.xdist_group("reference_pngs")
 @pytest.mark.parametrize("parallel", [True, False], ids=["two processes", "one"])
-def test_the_same_png_files_as_write_plots(tmp_path, synthetic, full_summary, parallel):
+def test_the_same_png_files_as_write_plots(tmp_path, synthetic, full_summary, reference_pngs, parallel):
     table = synthetic(3000)
-    want = write_plots(table, full_summary, tmp_path / "here", "p", "png", parallel=False)
+    want = reference_pngs  # write_plots(table, full_summary, ..., "p", "png", parallel=False)
     with start_plots("png", parallel=True) as early:
         early._fork = parallel  # (whether the drawing process forks once more)
         got = early.write(table, full_summary, tmp_path / "early", "p")
@@ -42,12 +43,13 @@ def test_the_same_png_files_as_write_plots(tmp_path, synthetic, full_summary, pa
     assert sorted(os.listdir(tmp_path / "early")) == sorted(p.name for p in want)  # no temporary
 
 
-def test_the_same_pdf_as_write_plots(tmp_path, synthetic, full_summary):
-    table = synthetic(1500)
-    (want,) = write_plots(table, full_summary, tmp_path / "here", "p", "pdf")
+@pytest.mark.xdist_group("full_pdf")
+def test_the_same_pdf_as_write_plots(tmp_path, synthetic, full_summary, full_pdf):
+    table = synthetic(3000)
+    (want,), _ = full_pdf  # write_plots(table, full_summary, ..., "part", "pdf")
     with start_plots("pdf", parallel=True) as early:
-        (got,) = early.write(table, full_summary, tmp_path / "early", "p")
-    assert got.name == want.name == "p.report.pdf"
+        (got,) = early.write(table, full_summary, tmp_path / "early", "part")
+    assert got.name == want.name == "part.report.pdf"
     assert got.read_bytes() == want.read_bytes()
 
 

@@ -37,9 +37,10 @@ def test_only_from_the_main_thread_of_a_process_of_its_own():
     assert got == [False]
 
 
-def test_the_same_files_as_one_process(tmp_path, synthetic, full_summary):
+@pytest.mark.xdist_group("reference_pngs")
+def test_the_same_files_as_one_process(tmp_path, synthetic, full_summary, reference_pngs):
     table = synthetic(3000)
-    one = write_plots(table, full_summary, tmp_path / "one", "p", "png", parallel=False)
+    one = reference_pngs  # write_plots(table, full_summary, ..., "p", "png", parallel=False)
     two = write_plots(table, full_summary, tmp_path / "two", "p", "png", parallel=True)
     assert [p.name for p in one] == [p.name for p in two] == [f"p.{n}.png" for n in FIGURE_BUILDERS]
     for a, b in zip(one, two):

@@ -27,13 +27,22 @@ def test_png_figures(tmp_path, synthetic, any_summary):
     assert sorted(os.listdir(tmp_path)) == sorted(p.name for p in paths)
 
 
-@pytest.mark.parametrize("full", [False, True], ids=["none", "full"])
-def test_pdf_report(tmp_path, synthetic, full_summary, full):
-    (path,) = write_plots(synthetic(), full_summary if full else None, tmp_path, "part", "pdf")
+def _check_pdf_report(paths, folder):
+    (path,) = paths
     assert path.name == "part.report.pdf"
     data = path.read_bytes()
     assert data.startswith(b"%PDF") and count_pdf_pages(data) == 1 + len(FIGURES)
-    assert os.listdir(tmp_path) == ["part.report.pdf"]
+    assert os.listdir(folder) == ["part.report.pdf"]
+
+
+def test_pdf_report_without_summary(tmp_path, synthetic):
+    _check_pdf_report(write_plots(synthetic(), None, tmp_path, "part", "pdf"), tmp_path)
+
+
+@pytest.mark.xdist_group("full_pdf")
+def test_pdf_report(full_pdf):
+    """write_plots(synthetic(), full_summary, folder, "part", "pdf"), drawn once (the fixture)."""
+    _check_pdf_report(*full_pdf)
 
 
 def test_none_writes_nothing_and_bad_format_is_refused(tmp_path, synthetic):

@@ -144,18 +144,29 @@ def _program(tmp_path):
     return p
 
 
-@pytest.mark.parametrize("flag", [[], ["--with-jerk"]])
-def test_the_convert_command(tmp_path, flag):
-    """--with-jerk: 42 columns in the csv (and the figures still drawn from it); without: 32."""
+def test_the_convert_command(tmp_path):
+    """--with-jerk: 42 columns in the csv (and the figures still drawn from it)."""
     prog = _program(tmp_path)
     out = tmp_path / "out"
-    r = CliRunner().invoke(cli, ["convert", str(prog), "-o", str(out), "--plots", "png", "-q", *flag],
+    r = CliRunner().invoke(cli, ["convert", str(prog), "-o", str(out), "--plots", "png", "-q", "--with-jerk"],
                            catch_exceptions=False)
+    _check_csv_figures_and_plot(r, out / "zz.csv", COLUMNS_WITH_JERK, tmp_path / "figs")
+
+
+@pytest.mark.xdist_group("converted_with_figures")
+def test_the_convert_command_without_the_flag(converted_with_figures, tmp_path):
+    """Without --with-jerk: the 32 columns (conftest's ``convert lin.ngc -o out``: csv, PNG figures)."""
+    r, out = converted_with_figures
+    _check_csv_figures_and_plot(r, out / "lin.csv", COLUMNS, tmp_path / "figs")
+
+
+def _check_csv_figures_and_plot(r, csv, columns, figs):
+    """The conversion's exit code, its csv's header, its figures, and ``plot`` of the csv."""
     assert r.exit_code == 0, r.output
-    header = (out / "zz.csv").read_text().splitlines()[0].split(",")
-    assert header == list(COLUMNS_WITH_JERK if flag else COLUMNS)
-    assert list(out.glob("*.png"))
-    r = CliRunner().invoke(cli, ["plot", str(out / "zz.csv"), "-o", str(tmp_path / "figs")], catch_exceptions=False)
+    header = csv.read_text().splitlines()[0].split(",")
+    assert header == list(columns)
+    assert list(csv.parent.glob("*.png"))
+    r = CliRunner().invoke(cli, ["plot", str(csv), "-o", str(figs)], catch_exceptions=False)
     assert r.exit_code == 0, r.output
 
 

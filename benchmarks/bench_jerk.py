@@ -24,8 +24,10 @@ Four tables, each figure next to its baseline from the same process:
    move and planner, then the moves farthest above the bound.
 3. The default planner against ``paper``: cycle time ratio, with and without the jerk limits (the
    issue's floor: <= 0.90 on the finishing sample).
-4. CPU time of a check (plan, sample, check; the program read before) with the jerk limits and
-   without, best of ``--repeat`` runs alternated (the issue's floor: at most 2x).
+4. CPU time with the jerk limits and without, best of ``--repeat`` runs alternated: of the
+   planning (the path and the time laws with their sample checks and repairs, :class:`PlannerClock`;
+   the issue's floor: at most 2x) and of the whole check (plan, sample, check; the program read
+   before).
 
 Needs ``ruckig`` (the ``bench`` extra) for table 2; without it that table is skipped.
 """
@@ -85,10 +87,62 @@ def configs() -> list[tuple[str, bool]]:
     return [(p, j) for p in PLANNERS for j in (True, False)]
 
 
+class PlannerClock:
+    """CPU time spent planning during a check: building the path (``build_stretches``'s pieces)
+    and the planners' calls (``plan_rests``, ``plan_within_reach``, the run planners' ``push``),
+    their sample checks and repairs included; not the output stage (the emission of the
+    samples, the output checks, the summary), which is the same work per sample either way."""
+
+    def __init__(self):
+        self.cpu_s = 0.0
+        self._saved: list = []
+
+    def _timed(self, fn):
+        def timed(*a, **k):
+            t = time.process_time()
+            try:
+                return fn(*a, **k)
+            finally:
+                self.cpu_s += time.process_time() - t
+        return timed
+
+    def _timed_iter(self, fn):
+        def timed(*a, **k):
+            it = iter(fn(*a, **k))
+            while True:
+                t = time.process_time()
+                try:
+                    item = next(it)
+                except StopIteration:
+                    self.cpu_s += time.process_time() - t
+                    return
+                self.cpu_s += time.process_time() - t
+                yield item
+        return timed
+
+    def __enter__(self):
+        from orthoglide_cam.planning import RunPlanner, WholeRunPlanner
+        from orthoglide_cam.run import pipeline
+
+        for owner, name, wrap in ((pipeline, "plan_rests", self._timed), (pipeline, "plan_within_reach", self._timed),
+                                  (pipeline, "build_stretches", self._timed_iter), (RunPlanner, "push", self._timed),
+                                  (WholeRunPlanner, "push", self._timed)):
+            fn = getattr(owner, name)
+            self._saved.append((owner, name, fn))
+            setattr(owner, name, wrap(fn))
+        return self
+
+    def __exit__(self, *exc):
+        for owner, name, fn in reversed(self._saved):
+            setattr(owner, name, fn)
+
+
 def measure(prog: oc.Program, planner: str, jerk_limit: bool) -> dict:
-    """One check of a program already read: cycle time, peak jerk share, largest residual, CPU s."""
+    """One check of a program already read: cycle time, peak jerk share, largest residual, CPU s
+    of the whole check and of its planning (:class:`PlannerClock`)."""
     cpu = time.process_time()
-    s = oc.check(prog, settings=oc.Settings(planner=planner, jerk_limit=jerk_limit)).summary
+    with PlannerClock() as clock:
+        s = oc.check(prog, settings=oc.Settings(planner=planner, jerk_limit=jerk_limit)).summary
     cpu = time.process_time() - cpu
     jr = s.jerk_ratio
     if not s.samples or not jr:
@@ -96,7 +150,7 @@ def measure(prog: oc.Program, planner: str, jerk_limit: bool) -> dict:
     worst = max(JERK_RATIO_NAMES, key=lambda k: jr[k].jerk)
     res = max(JERK_RATIO_NAMES, key=lambda k: jr[k].residual)
     return {"cycle_s": s.cycle_time_s, "jerk": jr[worst].jerk, "jerk_of": worst, "residual": jr[res].residual,
-            "feasible": s.feasible, "cpu_s": cpu}
+            "feasible": s.feasible, "cpu_s": cpu, "plan_cpu_s": clock.cpu_s}
 
 
 def measure_program(path: Path, kw: dict, repeat: int) -> dict:
@@ -116,6 +170,7 @@ def measure_program(path: Path, kw: dict, repeat: int) -> dict:
                 return r
             if c in rows:
                 r["cpu_s"] = min(r["cpu_s"], rows[c]["cpu_s"])
+                r["plan_cpu_s"] = min(r["plan_cpu_s"], rows[c]["plan_cpu_s"])
             rows[c] = r
     return rows
 
@@ -154,22 +209,28 @@ def table_paper(results: list[tuple[str, dict]]) -> None:
 
 
 def table_cpu(results: list[tuple[str, dict]], repeat: int) -> None:
-    print(f"\n4. CPU time of a check (plan, sample, check), best of {repeat}, with the jerk limits / without\n"
-          f"{'program':<40} {'optimal s':>10} {'free s':>8} {'ratio':>6} {'paper s':>9} {'free s':>8} {'ratio':>6}")
-    tot = {c: 0.0 for c in configs()}
+    print(f"\n4. CPU time, best of {repeat}, with the jerk limits / without: planning (path and time laws,"
+          f" their sample checks and repairs:\n   PlannerClock) and the whole check (plan, sample, check, summary)\n"
+          f"{'program':<40} {'plan jerk':>9} {'free':>7} {'ratio':>6} {'check jerk':>10} {'free':>7} {'ratio':>6}"
+          f" {'paper plan':>10} {'ratio':>6}")
+    keys = ("plan_cpu_s", "cpu_s")
+    tot = {(c, k): 0.0 for c in configs() for k in keys}
     for label, rows in results:
         if "error" in rows:
             continue
-        cells = ""
-        for p in PLANNERS:
-            j, f = rows[(p, True)]["cpu_s"], rows[(p, False)]["cpu_s"]
-            tot[(p, True)] += j
-            tot[(p, False)] += f
-            cells += f" {j:>9.3f} {f:>8.3f} {j / f:>6.2f}"
-        print(f"{label[:40]:<40}{cells}")
-    cells = "".join(f" {tot[(p, True)]:>9.3f} {tot[(p, False)]:>8.3f} {tot[(p, True)] / tot[(p, False)]:>6.2f}"
-                    for p in PLANNERS)
-    print(f"{'all of them':<40}{cells}\n(the issue's floor: a ratio of at most 2)")
+        for c in configs():
+            for k in keys:
+                tot[(c, k)] += rows[c][k]
+        o, of, p, pf = (rows[c] for c in (("optimal", True), ("optimal", False), ("paper", True), ("paper", False)))
+        print(f"{label[:40]:<40} {o['plan_cpu_s']:>9.3f} {of['plan_cpu_s']:>7.3f} {o['plan_cpu_s'] / of['plan_cpu_s']:>6.2f}"
+              f" {o['cpu_s']:>10.3f} {of['cpu_s']:>7.3f} {o['cpu_s'] / of['cpu_s']:>6.2f}"
+              f" {p['plan_cpu_s']:>10.3f} {p['plan_cpu_s'] / pf['plan_cpu_s']:>6.2f}")
+    t = (lambda c, k: tot[((c, True), k)] / tot[((c, False), k)])  # noqa: E731
+    print(f"{'all of them':<40} {tot[(('optimal', True), 'plan_cpu_s')]:>9.3f} {tot[(('optimal', False), 'plan_cpu_s')]:>7.3f}"
+          f" {t('optimal', 'plan_cpu_s'):>6.2f} {tot[(('optimal', True), 'cpu_s')]:>10.3f}"
+          f" {tot[(('optimal', False), 'cpu_s')]:>7.3f} {t('optimal', 'cpu_s'):>6.2f}"
+          f" {tot[(('paper', True), 'plan_cpu_s')]:>10.3f} {t('paper', 'plan_cpu_s'):>6.2f}\n"
+          "(the issue's floor: planning time with the jerk limits at most 2x planning without)")
 
 
 # -- 2: rest-to-rest moves against ruckig -----------------------------------------------------------

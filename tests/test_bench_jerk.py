@@ -46,3 +46,25 @@ def test_bounds_of_one_degree_of_freedom():
     assert t == pytest.approx(6.0)
     assert bench.trapezoid_duration(4.0, 1.0, 1.0) == pytest.approx(5.0)
     assert bench.trapezoid_duration(0.25, 1.0, 1.0) == pytest.approx(1.0)
+
+
+def test_the_planner_clock_times_the_planning_within_the_check():
+    """Table 4's planning time: positive, within the whole check's, and the functions it wraps
+    are the package's own again afterwards."""
+    import time
+
+    from orthoglide_cam.planning import RunPlanner
+    from orthoglide_cam.run import pipeline
+
+    bench = _bench()
+    before = (pipeline.plan_rests, pipeline.build_stretches, RunPlanner.push)
+    prog = oc.read(b"G21 G90 G64 P0.05\nG00 X0 Y0 Z-72\nG01 X20 F3000\nG01 Y20\nG01 X0\nG00 Z-60\nM30\n",
+                   name="clock.ngc")
+    cpu = time.process_time()
+    with bench.PlannerClock() as clock:
+        oc.check(prog)
+    cpu = time.process_time() - cpu
+    assert 0.0 < clock.cpu_s <= cpu
+    assert (pipeline.plan_rests, pipeline.build_stretches, RunPlanner.push) == before
+    row = bench.measure(prog, "optimal", True)
+    assert 0.0 < row["plan_cpu_s"] <= row["cpu_s"]

@@ -262,7 +262,8 @@ def _format_block(x2: np.ndarray, int_col: int | None) -> bytes:
 
 def integral(values: np.ndarray) -> bool:
     """Whether every value is a whole number below 2**62 in magnitude (so, finite)."""
-    return bool(np.all(np.abs(values) < 2.0**62)) and np.array_equal(values, np.rint(values))
+    c = np.ascontiguousarray(values)  # one pass over a strided column, then contiguous ones
+    return bool(np.array_equal(np.rint(c), c) and (c.size == 0 or (-2.0**62 < c.min() and c.max() < 2.0**62)))
 
 
 @functools.cache

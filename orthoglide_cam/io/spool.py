@@ -32,7 +32,7 @@ __all__ = ["ColumnSpool", "SPOOL_ROWS"]
 SPOOL_ROWS = 65536
 #: Rows transposed at a time into the spool buffer: the piece stays in the CPU cache (2.5x
 #: faster than transposing a 65,536-row chunk at once on the reference machine).
-_TRANSPOSE_ROWS = 1024
+TRANSPOSE_ROWS = 1024
 
 
 class ColumnSpool:
@@ -62,7 +62,7 @@ class ColumnSpool:
         while i < n:
             if self._buf is None:
                 self._buf = np.empty((self.n_columns, cap))
-            take = min(cap - self._fill, n - i, _TRANSPOSE_ROWS)
+            take = min(cap - self._fill, n - i, TRANSPOSE_ROWS)
             self._buf[:, self._fill:self._fill + take] = a[i:i + take].T
             self._fill += take
             self.rows += take

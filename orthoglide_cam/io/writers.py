@@ -30,9 +30,14 @@ from .csv_text import csv_blocks, integral
 from .formats import FORMATS, format_of
 from .mat import assemble_mat
 from .npz import assemble_npz
+from .npz_stream import NpzStream, collapse_supported, start_writeback
 from .spool import SPOOL_ROWS, ColumnSpool
 
 __all__ = ["TableWriter", "open_table_writer"]
+
+#: csv: every this many bytes written, the kernel is asked to start writing them to disk (so that
+#: the final fsync has little left to wait for).
+_KICK_BYTES = 1 << 24
 
 
 def _check_chunk(chunk: Any, width: int) -> np.ndarray:
@@ -74,11 +79,14 @@ class TableWriter:
         self._tmp = self._ctx.__enter__()
         self._closed = False
         self._f: BinaryIO | None = None
-        self._spool: ColumnSpool | None = None
+        self._spool: ColumnSpool | NpzStream | None = None
+        self._kicked = 0  # csv: bytes the kernel was asked to start writing to disk
         try:
             if fmt == "csv":
                 self._f = open(self._tmp, "wb")
                 self._f.write((",".join(self.columns) + "\n").encode())
+            elif fmt == "npz" and collapse_supported(self.path.parent):
+                self._spool = NpzStream(self._tmp, spool_rows=spool_rows, n_columns=len(self.columns))
             else:
                 self._spool = ColumnSpool(self.path, spool_rows=spool_rows, n_columns=len(self.columns))
         except BaseException as e:
@@ -103,6 +111,11 @@ class TableWriter:
         if self._f is not None:
             for block in csv_blocks(a, LINE_COLUMN):
                 self._f.write(block)
+            at = self._f.tell()
+            if at - self._kicked >= _KICK_BYTES:  # let the disk work while the next rows are computed
+                self._f.flush()
+                start_writeback(self._f.fileno(), self._kicked, at - self._kicked)
+                self._kicked = at
         else:
             self._spool.add(a)
         self.rows += a.shape[0]
@@ -115,6 +128,9 @@ class TableWriter:
             if self.fmt == "csv":
                 self._f.close()
                 self._f = None
+            elif isinstance(self._spool, NpzStream):
+                self._spool.finish(self.summary, self.columns)
+                self._spool.close()
             else:
                 with open(self._tmp, "wb") as f:
                     (assemble_npz if self.fmt == "npz" else assemble_mat)(f, self._spool, self.summary, self.columns)

@@ -190,3 +190,12 @@ def test_the_tier_does_not_change_the_bytes(monkeypatch, scale):
     group = _csv_kernel._KERNELS
     if "_format_rows" not in group._compiled:
         assert group.work["_format_rows"] >= 600
+
+
+def test_integral_line_values():
+    from orthoglide_cam.io.csv_text import integral
+
+    assert integral(np.array([0.0, -3.0, 2.0**62 - 1024, -(2.0**62) + 1024])) and integral(np.zeros(0))
+    assert integral(np.arange(12.0).reshape(4, 3)[:, 1])  # a strided column
+    for bad in (2.5, np.nan, np.inf, -np.inf, 2.0**62, -(2.0**62), 1e300):
+        assert not integral(np.array([1.0, bad, 2.0])), bad

@@ -104,7 +104,7 @@ def test_interrupted_write_leaves_nothing(tmp_path, fmt, exc, rows_of):
     with pytest.raises(exc):
         with open_table_writer(tmp_path / f"t.{fmt}", fmt, spool_rows=100) as w:  # npz/mat spool by then
             w.write(a)
-            assert len(os.listdir(tmp_path)) >= (1 if fmt == "csv" else 2)  # the temporaries exist meanwhile
+            assert len(os.listdir(tmp_path)) >= 1  # the temporaries exist meanwhile (npz: one, written in place)
             raise exc()
     assert os.listdir(tmp_path) == []
 

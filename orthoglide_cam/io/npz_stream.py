@@ -1,0 +1,268 @@
+"""The npz file written in place while the rows stream: each column straight into its own region
+of a sparse file, the gaps between them collapsed when the table is complete.
+
+An npz member holds a whole column, so a file of rows that arrive in order cannot be written
+front to back without knowing the number of rows. :class:`NpzStream` gives column j the room
+from ``HEAD_ROOM + j * REGION_BYTES`` in a sparse temporary (holes cost no disk), writes each
+full buffer of rows there column by column (once: no spool file read back and copied), asks the
+kernel to start writing them to disk meanwhile, and keeps each column's CRC-32 as it goes. At the
+end it writes the zip headers just before each column's data and removes the holes with
+``fallocate(FALLOC_FL_COLLAPSE_RANGE)`` (Linux: ext4, XFS), which moves extents, not bytes: the
+file is then byte for byte what :func:`~orthoglide_cam.io.npz.assemble_npz` writes (each member's
+data starts at a multiple of :data:`~orthoglide_cam.io.npz.ALIGN`, which is what lets the holes,
+whole blocks, go). :func:`collapse_supported` tries it once per file system; elsewhere the
+writers keep the rows in a :class:`~orthoglide_cam.io.spool.ColumnSpool`. Rows that never fill
+the buffer are written as :func:`~orthoglide_cam.io.npz.write_npz` writes them.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import ctypes.util
+import functools
+import os
+import sys
+import zlib
+from concurrent.futures import Future, ThreadPoolExecutor
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from .atomic import temp_name
+from .npz import ALIGN, NpzLayout, column_dtypes, crc32_combine, summary_npy, write_npz
+from .spool import SPOOL_ROWS, TRANSPOSE_ROWS
+
+__all__ = ["NpzStream", "collapse_supported", "start_writeback", "REGION_BYTES", "HEAD_ROOM"]
+
+#: Each column's room in the sparse file: 2**35 bytes, 4.3 billion rows (33 days at 1.5 kHz).
+REGION_BYTES = 1 << 35
+#: Room before the first column's data, for its headers.
+HEAD_ROOM = 1 << 16
+_MAX_COLUMNS = 42
+_FALLOC_FL_COLLAPSE_RANGE = 0x08
+_SYNC_FILE_RANGE_WRITE = 2
+_COPY_BYTES = 1 << 24  # blocks of the copy that replaces a collapse that failed
+
+
+@functools.cache
+def _libc():
+    """libc's fallocate and sync_file_range (Linux), or None."""
+    if not sys.platform.startswith("linux"):
+        return None
+    try:
+        lib = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+        lib.fallocate.argtypes = [ctypes.c_int, ctypes.c_int, ctypes.c_int64, ctypes.c_int64]
+        lib.sync_file_range.argtypes = [ctypes.c_int, ctypes.c_int64, ctypes.c_int64, ctypes.c_uint]
+    except (OSError, AttributeError):
+        return None
+    return lib
+
+
+def _collapse(fd: int, offset: int, length: int) -> None:
+    """Remove ``length`` bytes at ``offset`` (both multiples of the block size) from the file."""
+    lib = _libc()
+    if lib is None:
+        raise OSError(95, "fallocate(FALLOC_FL_COLLAPSE_RANGE) is not available here")
+    if lib.fallocate(fd, _FALLOC_FL_COLLAPSE_RANGE, offset, length) != 0:
+        e = ctypes.get_errno()
+        raise OSError(e, os.strerror(e))
+
+
+def start_writeback(fd: int, offset: int, length: int) -> None:
+    """Ask the kernel to start writing these bytes to disk now, without waiting (best effort)."""
+    lib = _libc()
+    if lib is not None and length > 0:
+        lib.sync_file_range(fd, offset, length, _SYNC_FILE_RANGE_WRITE)
+
+
+_SUPPORTED: dict[int, bool] = {}
+
+
+def collapse_supported(folder: Path) -> bool:
+    """Whether the file system of ``folder`` takes sparse files of the regions' size and
+    collapses ranges (tried once per device, on a small temporary file)."""
+    try:
+        dev = os.stat(folder).st_dev
+    except OSError:
+        return False
+    if dev not in _SUPPORTED:
+        _SUPPORTED[dev] = _probe(Path(folder))
+    return _SUPPORTED[dev]
+
+
+def _probe(folder: Path) -> bool:
+    if _libc() is None:
+        return False
+    p = temp_name(folder / "probe.npz")
+    far = HEAD_ROOM + _MAX_COLUMNS * REGION_BYTES
+    try:
+        fd = os.open(p, os.O_RDWR | os.O_CREAT | os.O_EXCL, 0o600)
+    except OSError:
+        return False
+    try:
+        os.pwrite(fd, b"a" * ALIGN, 0)
+        os.pwrite(fd, b"z" * ALIGN, far)
+        if os.fstat(fd).st_blocks * 512 > 1 << 20:  # not sparse
+            return False
+        _collapse(fd, ALIGN, far - ALIGN)
+        return os.fstat(fd).st_size == 2 * ALIGN and os.pread(fd, 2 * ALIGN, 0) == b"a" * ALIGN + b"z" * ALIGN
+    except OSError:
+        return False
+    finally:
+        os.close(fd)
+        with contextlib.suppress(OSError):
+            os.unlink(p)
+
+
+def _pwrite_all(fd: int, data, offset: int) -> None:
+    mv = memoryview(data).cast("B")
+    while mv.nbytes:
+        k = os.pwrite(fd, mv, offset)
+        mv, offset = mv[k:], offset + k
+
+
+class NpzStream:
+    """The npz file of rows received in chunks, written in place into ``path`` (an existing empty
+    file): :meth:`add` rows, then :meth:`finish` once, then :meth:`close`."""
+
+    def __init__(self, path: Path, *, n_columns: int, spool_rows: int = SPOOL_ROWS):
+        if spool_rows < 1:
+            raise ValueError(f"spool_rows must be at least 1, got {spool_rows}")
+        if n_columns > _MAX_COLUMNS:
+            raise ValueError(f"at most {_MAX_COLUMNS} columns, got {n_columns}")
+        self.spool_rows = int(spool_rows)
+        self.n_columns = int(n_columns)
+        self._dts = column_dtypes(self.n_columns)
+        self._fd: int | None = os.open(path, os.O_RDWR)
+        self._buf: np.ndarray | None = None  # the rows being gathered, column by column
+        self._spare: np.ndarray | None = None  # the other buffer (being written meanwhile)
+        self._pool: ThreadPoolExecutor | None = None
+        self._pending: Future | None = None  # the batch being written
+        self._fill = 0
+        self._written = 0  # rows already in the file
+        self._crcs = [0] * self.n_columns  # of each column's data written so far
+        self.rows = 0
+
+    def _at(self, j: int) -> int:
+        return HEAD_ROOM + j * REGION_BYTES  # where column j's data lies until the end
+
+    def add(self, a: np.ndarray) -> None:
+        """Take rows: a float64 array (n, n_columns)."""
+        i, n, cap = 0, a.shape[0], self.spool_rows
+        while i < n:
+            if self._buf is None:
+                self._buf = np.empty((self.n_columns, cap))
+            take = min(cap - self._fill, n - i, TRANSPOSE_ROWS)
+            self._buf[:, self._fill:self._fill + take] = a[i:i + take].T
+            self._fill += take
+            self.rows += take
+            i += take
+            if self._fill == cap:
+                self._spill()
+
+    def _segment(self, buf: np.ndarray, j: int, k: int) -> np.ndarray:
+        seg = buf[j, :k]
+        return (seg.astype(self._dts[j]) if self._dts[j] != seg.dtype else seg).view(np.uint8)
+
+    def _spill(self) -> None:
+        """Hand the full buffer to the writing thread (which waits for the disk, computes the
+        CRCs: both without the GIL) and gather the next rows in the other buffer."""
+        k, done = self._fill, self._written
+        if 8 * (done + k) + 2 * HEAD_ROOM > REGION_BYTES:
+            raise ValueError(f"a table of over {(REGION_BYTES - 2 * HEAD_ROOM) // 8:,} rows does not stream to npz")
+        self._wait()
+        buf, self._buf, self._spare = self._buf, self._spare, self._buf
+        if self._pool is None:
+            self._pool = ThreadPoolExecutor(1, thread_name_prefix="npz-writer")
+        self._pending = self._pool.submit(self._write_batch, buf, k, done)
+        self._written += k
+        self._fill = 0
+
+    def _write_batch(self, buf: np.ndarray, k: int, done: int) -> None:
+        for j in range(self.n_columns):
+            seg = self._segment(buf, j, k)
+            self._crcs[j] = zlib.crc32(seg, self._crcs[j])
+            _pwrite_all(self._fd, seg, self._at(j) + 8 * done)
+        first, last = self._at(0) + 8 * done, self._at(self.n_columns - 1) + 8 * (done + k)
+        start_writeback(self._fd, first, last - first)
+
+    def _wait(self) -> None:
+        """Wait for the batch being written (its error, if any, raised here)."""
+        if self._pending is not None:
+            f, self._pending = self._pending, None
+            f.result()
+
+    def finish(self, summary: dict | None, names: Sequence[str]) -> None:
+        """Complete the npz file of the rows added, with ``names`` (and the summary, if any)."""
+        tail = summary_npy(summary) if summary is not None else None
+        layout = NpzLayout(names, self.rows, self._dts, None if tail is None else len(tail))
+        if not self._written:  # everything still in memory: write it front to back
+            with open(self._fd, "r+b", closefd=False) as f:
+                cols = ([self._segment(self._buf, j, self._fill)] if self._buf is not None else []
+                        for j in range(self.n_columns))
+                write_npz(f, layout, cols, tail)
+            return
+        if self._fill:
+            self._spill()
+        self._wait()
+        n8 = 8 * self.rows
+        crcs = [crc32_combine(zlib.crc32(m.npy), c, n8) for m, c in zip(layout.members, self._crcs)]
+        if tail is not None:
+            crcs.append(zlib.crc32(tail))
+        cuts = []  # (offset, length) of each hole to collapse, in the sparse file
+        end = 0  # the end of the previous column's data, in the sparse file
+        for j in range(self.n_columns):
+            m = layout.members[j]
+            head = layout.local_header(j, crcs[j]) + m.npy
+            assert len(head) == m.data_at - m.header_at
+            _pwrite_all(self._fd, head, end)
+            cuts.append((end + len(head), self._at(j) - end - len(head)))
+            end = self._at(j) + n8
+        shift = end - layout.members[self.n_columns - 1].end  # sparse minus final offsets from there on
+        if tail is not None:
+            m = layout.members[-1]
+            _pwrite_all(self._fd, layout.local_header(len(crcs) - 1, crcs[-1]) + tail, m.header_at + shift)
+        _pwrite_all(self._fd, layout.central_directory(crcs), layout.cd_at + shift)
+        cd = layout.central_directory(crcs)
+        _pwrite_all(self._fd, cd, layout.cd_at + shift)
+        for i, (off, length) in enumerate(c for c in reversed(cuts) if c[1]):
+            try:
+                _collapse(self._fd, off, length)
+            except OSError:
+                if i:  # pragma: no cover - the file system collapsed the others
+                    raise
+                self._compact_by_copy(layout, crcs, tail, cd)
+                break
+        size = os.fstat(self._fd).st_size
+        if size != layout.cd_at + len(cd):  # pragma: no cover - ours
+            raise OSError(f"the npz file has {size} bytes after its holes were removed, not {layout.cd_at + len(cd)}")
+
+    def _compact_by_copy(self, layout: NpzLayout, crcs: list[int], tail: bytes | None, cd: bytes) -> None:
+        """Move every column to its final place by copying, where collapsing failed: forward, a
+        column at a time (its data only moves down, below the columns not yet moved)."""
+        n8 = 8 * self.rows
+        for j in range(self.n_columns):
+            m = layout.members[j]
+            _pwrite_all(self._fd, layout.local_header(j, crcs[j]) + m.npy, m.header_at)
+            for i in range(0, n8, _COPY_BYTES):
+                block = os.pread(self._fd, min(_COPY_BYTES, n8 - i), self._at(j) + i)
+                _pwrite_all(self._fd, block, m.data_at + i)
+        if tail is not None:
+            m = layout.members[-1]
+            _pwrite_all(self._fd, layout.local_header(len(crcs) - 1, crcs[-1]) + tail, m.header_at)
+        _pwrite_all(self._fd, cd, layout.cd_at)
+        os.ftruncate(self._fd, layout.cd_at + len(cd))
+
+    def close(self) -> None:
+        """Free the buffer and close the file (which the caller renames or removes)."""
+        with contextlib.suppress(Exception):
+            self._wait()
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None
+        self._buf = self._spare = None
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None

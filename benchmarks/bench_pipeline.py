@@ -15,7 +15,9 @@ is read + path + plan + output without a table: the issue's comparison is with p
 (read + run, no table) over a plain numpy IGM (``Kinematics.solve_inverse``) of as many samples
 (blocks of 65,536 poses), and ``convert --format npz`` and ``--format csv`` (read + run + the
 table written) over ``check``, next to the run whose rows go to a sink that drops them (no
-writer) and, with ``--csv-numpy``, the csv table by the numpy reference formatter; without
+writer), with ``--baselines`` the npz and csv tables by the previous writers (npz assembled from a
+spool file at the end, csv formatted in the caller's thread), and, with ``--csv-numpy``, the csv
+table by the numpy reference formatter; each with the process's CPU time (all threads); without
 PROGRAM, on the hour program of benchmarks/bench_memory.py (5.4 M samples).
 """
 
@@ -33,8 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from orthoglide_cam.gcode import read_program
-from orthoglide_cam.io import format_csv_rows, open_table_writer
-from orthoglide_cam.io import writers
+from orthoglide_cam.io import csv_stream, format_csv_rows, open_table_writer, writers
 from orthoglide_cam.io.csv_text import csv_blocks
 from orthoglide_cam.kinematics import Kinematics
 from orthoglide_cam.machine import default_machine
@@ -127,61 +128,86 @@ def plain_igm(n: int) -> tuple[float, float]:
 @contextlib.contextmanager
 def numpy_csv_formatter():
     """The csv writer formats with the numpy reference instead of the compiled kernel (baseline)."""
-    old = writers.csv_blocks
-    writers.csv_blocks = lambda rows, int_column: csv_blocks(rows, int_column, "numpy")
+    old = csv_stream.csv_blocks
+    csv_stream.csv_blocks = lambda rows, int_column: csv_blocks(rows, int_column, "numpy")
     try:
         yield
     finally:
-        writers.csv_blocks = old
+        csv_stream.csv_blocks = old
 
 
-def issue17(path: Path, repeat: int, csv_numpy: bool = False) -> None:
-    """Issue 17's ratios on one program, each against its baseline in the same run (best of repeat)."""
+@contextlib.contextmanager
+def previous_writers():
+    """The writers as before issue 17's: npz assembled from the spool file at the end, csv
+    formatted and written in the caller's thread (baselines; the same bytes)."""
+    old = writers.collapse_supported, csv_stream.THREADED
+    writers.collapse_supported, csv_stream.THREADED = (lambda folder: False), False
+    try:
+        yield
+    finally:
+        writers.collapse_supported, csv_stream.THREADED = old
+
+
+def issue17(path: Path, repeat: int, csv_numpy: bool = False, baselines: bool = False) -> None:
+    """Issue 17's ratios on one program, each against its baseline in the same run (best of
+    repeat; wall time, and the process's CPU time, all threads, beside it)."""
     m = default_machine()
-    best = {"check": float("inf"), "npz": float("inf"), "csv": float("inf"), "csv numpy": float("inf"),
-            "drop": float("inf"), "igm": float("inf"), "ik": float("inf")}
+    best: dict[str, list[float]] = {}
     samples = 0
     format_csv_rows(np.zeros((1, 32)), engine="compiled")  # the csv kernel compiled (or loaded from numba's cache)
+
+    def timed(key, fn):
+        t, c = time.perf_counter(), time.process_time()
+        out = fn()
+        w, c = time.perf_counter() - t, time.process_time() - c
+        if key not in best or w < best[key][0]:
+            best[key] = [w, c]
+        return out
+
+    def convert(fmt, key, context=contextlib.nullcontext):
+        def go():
+            with context(), open_table_writer(Path(d) / f"t.{fmt}", fmt) as w:
+                run(read_program(path, start_pose=m.home_pose), m, Settings(), sink=w.write)
+        timed(key, go)
+        size = (Path(d) / f"t.{fmt}").stat().st_size / 1e6
+        (Path(d) / f"t.{fmt}").unlink()
+        return size
+
     with tempfile.TemporaryDirectory() as d:
         for _ in range(repeat):
-            t = time.perf_counter()
-            res = run(read_program(path, start_pose=m.home_pose), m, Settings())
-            best["check"] = min(best["check"], time.perf_counter() - t)
+            res = timed("check", lambda: run(read_program(path, start_pose=m.home_pose), m, Settings()))
             samples = res.summary.samples
             igm, ik = plain_igm(samples)
-            best["igm"], best["ik"] = min(best["igm"], igm), min(best["ik"], ik)
-            t = time.perf_counter()  # the rows handed to a sink that drops them: no writer
-            run(read_program(path, start_pose=m.home_pose), m, Settings(), sink=lambda chunk: None)
-            best["drop"] = min(best["drop"], time.perf_counter() - t)
-            t = time.perf_counter()
-            with open_table_writer(Path(d) / "t.npz", "npz") as w:
-                run(read_program(path, start_pose=m.home_pose), m, Settings(), sink=w.write)
-            best["npz"] = min(best["npz"], time.perf_counter() - t)
-            t = time.perf_counter()
-            with open_table_writer(Path(d) / "t.csv", "csv") as w:
-                run(read_program(path, start_pose=m.home_pose), m, Settings(), sink=w.write)
-            best["csv"] = min(best["csv"], time.perf_counter() - t)
-            size_mb = (Path(d) / "t.csv").stat().st_size / 1e6
-            (Path(d) / "t.csv").unlink()
+            best["igm"] = [min(best.get("igm", [igm])[0], igm), 0.0]
+            best["ik"] = [min(best.get("ik", [ik])[0], ik), 0.0]
+            timed("drop", lambda: run(read_program(path, start_pose=m.home_pose), m, Settings(),
+                                      sink=lambda chunk: None))  # the rows handed to a sink that drops them
+            convert("npz", "npz")
+            size_mb = convert("csv", "csv")
+            if baselines:
+                convert("npz", "npz before", previous_writers)
+                convert("csv", "csv before", previous_writers)
             if csv_numpy:
-                t = time.perf_counter()
-                with numpy_csv_formatter(), open_table_writer(Path(d) / "t.csv", "csv") as w:
-                    run(read_program(path, start_pose=m.home_pose), m, Settings(), sink=w.write)
-                best["csv numpy"] = min(best["csv numpy"], time.perf_counter() - t)
-                (Path(d) / "t.csv").unlink()
+                convert("csv", "csv numpy", numpy_csv_formatter)
+    ck = best["check"][0]
+
+    def line(label, key, note=""):
+        w, c = best[key]
+        print(f"{label} {w:.2f} s (CPU {c:.2f} s) / check: ratio {w / ck:.2f}{note}")
+
     print(f"{path.name}: {samples:,} samples, best of {repeat}")
-    print(f"check {best['check']:.2f} s; plain numpy IGM with rates and accelerations of as many samples "
-          f"{best['igm']:.2f} s: ratio {best['check'] / best['igm']:.1f} (issue 17: 11.5-14.5 before, floor 3); "
-          f"positions alone {best['ik']:.2f} s: ratio {best['check'] / best['ik']:.1f}")
-    print(f"the rows handed to a sink that drops them (no writer) {best['drop']:.2f} s / check: ratio "
-          f"{best['drop'] / best['check']:.2f}")
-    print(f"convert --format npz {best['npz']:.2f} s / check: ratio {best['npz'] / best['check']:.2f} "
-          f"(issue 17: 35 s / 25 s before, floor 1.3)")
-    print(f"convert --format csv {best['csv']:.2f} s ({size_mb:,.0f} MB) / check: ratio "
-          f"{best['csv'] / best['check']:.2f} (issue 17: 38 s, doc, before; floor 2.5)")
+    print(f"check {ck:.2f} s (CPU {best['check'][1]:.2f} s); plain numpy IGM with rates and accelerations of as many "
+          f"samples {best['igm'][0]:.2f} s: ratio {ck / best['igm'][0]:.1f} (issue 17: 11.5-14.5 before, floor 3); "
+          f"positions alone {best['ik'][0]:.2f} s: ratio {ck / best['ik'][0]:.1f}")
+    line("the rows handed to a sink that drops them (no writer)", "drop")
+    line("convert --format npz", "npz", " (issue 17: 35 s / 25 s before, floor 1.3)")
+    if baselines:
+        line("  npz assembled from the spool file at the end (the previous writer)", "npz before")
+    line(f"convert --format csv ({size_mb:,.0f} MB)", "csv", " (issue 17: 38 s, doc, before; floor 2.5)")
+    if baselines:
+        line("  csv formatted and written in the caller's thread (the previous writer)", "csv before")
     if csv_numpy:
-        print(f"  the same with the numpy reference formatter {best['csv numpy']:.2f} s / check: ratio "
-              f"{best['csv numpy'] / best['check']:.2f}")
+        line("  csv with the numpy reference formatter", "csv numpy")
 
 
 def main(argv=None) -> int:
@@ -192,6 +218,8 @@ def main(argv=None) -> int:
     ap.add_argument("--planner", default="optimal", choices=["optimal", "paper"])
     ap.add_argument("--issue17", action="store_true", help="issue 17's ratios (default program: the hour program)")
     ap.add_argument("--csv-numpy", action="store_true", help="--issue17: also csv by the numpy reference formatter")
+    ap.add_argument("--baselines", action="store_true",
+                    help="--issue17: also npz and csv by the previous writers (spool file, csv in the caller's thread)")
     args = ap.parse_args(argv)
     if args.issue17:
         with tempfile.TemporaryDirectory() as d:
@@ -201,7 +229,7 @@ def main(argv=None) -> int:
                 from bench_memory import make_program  # noqa: E402 (a sibling script)
                 program = Path(d) / "hour.ngc"
                 make_program(program, 51430, 0.7, 600.0)  # 36 m of 0.7 mm moves at 10 mm/s: an hour
-            issue17(program, args.repeat, args.csv_numpy)
+            issue17(program, args.repeat, args.csv_numpy, args.baselines)
         return 0
     if args.program is None:
         args.program = Path(str(resources.files("orthoglide_cam").joinpath("samples/finishing_5axis.ngc")))

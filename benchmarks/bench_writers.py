@@ -28,7 +28,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from orthoglide_cam.io import format_csv_rows, open_table_writer, read_table, writers  # noqa: E402
+from orthoglide_cam.io import csv_stream, format_csv_rows, open_table_writer, read_table  # noqa: E402
 from orthoglide_cam.io.csv_text import csv_blocks  # noqa: E402
 from orthoglide_cam.table import COLUMNS  # noqa: E402
 
@@ -87,12 +87,12 @@ def ours(tab: np.ndarray, path: Path, fmt: str, fsync: bool) -> None:
 
 def ours_numpy_csv(tab: np.ndarray, path: Path, fsync: bool) -> None:
     """The csv writer with the numpy reference formatter (the compiled kernel's baseline)."""
-    old = writers.csv_blocks
-    writers.csv_blocks = lambda rows, int_column: csv_blocks(rows, int_column, "numpy")
+    old = csv_stream.csv_blocks
+    csv_stream.csv_blocks = lambda rows, int_column: csv_blocks(rows, int_column, "numpy")
     try:
         ours(tab, path, "csv", fsync)
     finally:
-        writers.csv_blocks = old
+        csv_stream.csv_blocks = old
 
 
 def formatters(tab: np.ndarray, repeat: int = 3) -> dict[str, float]:

@@ -20,8 +20,9 @@ from __future__ import annotations
 import io
 import struct
 import zlib
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import BinaryIO, Iterable, Sequence
+from typing import BinaryIO
 
 import numpy as np
 

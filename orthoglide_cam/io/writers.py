@@ -26,18 +26,15 @@ import numpy as np
 
 from ..table import COLUMNS, COLUMNS_WITH_JERK, LINE_COLUMN
 from .atomic import atomic_path
-from .csv_text import csv_blocks, integral
+from .csv_stream import CsvStream
+from .csv_text import integral
 from .formats import FORMATS, format_of
 from .mat import assemble_mat
 from .npz import assemble_npz
-from .npz_stream import NpzStream, collapse_supported, start_writeback
+from .npz_stream import NpzStream, collapse_supported
 from .spool import SPOOL_ROWS, ColumnSpool
 
 __all__ = ["TableWriter", "open_table_writer"]
-
-#: csv: every this many bytes written, the kernel is asked to start writing them to disk (so that
-#: the final fsync has little left to wait for).
-_KICK_BYTES = 1 << 24
 
 
 def _check_chunk(chunk: Any, width: int) -> np.ndarray:
@@ -80,11 +77,12 @@ class TableWriter:
         self._closed = False
         self._f: BinaryIO | None = None
         self._spool: ColumnSpool | NpzStream | None = None
-        self._kicked = 0  # csv: bytes the kernel was asked to start writing to disk
+        self._csv: CsvStream | None = None
         try:
             if fmt == "csv":
                 self._f = open(self._tmp, "wb")
                 self._f.write((",".join(self.columns) + "\n").encode())
+                self._csv = CsvStream(self._f, LINE_COLUMN)
             elif fmt == "npz" and collapse_supported(self.path.parent):
                 self._spool = NpzStream(self._tmp, spool_rows=spool_rows, n_columns=len(self.columns))
             else:
@@ -108,14 +106,8 @@ class TableWriter:
         if self._closed:
             raise ValueError("write to a closed TableWriter")
         a = _check_chunk(chunk, len(self.columns))
-        if self._f is not None:
-            for block in csv_blocks(a, LINE_COLUMN):
-                self._f.write(block)
-            at = self._f.tell()
-            if at - self._kicked >= _KICK_BYTES:  # let the disk work while the next rows are computed
-                self._f.flush()
-                start_writeback(self._f.fileno(), self._kicked, at - self._kicked)
-                self._kicked = at
+        if self._csv is not None:
+            self._csv.write(a)
         else:
             self._spool.add(a)
         self.rows += a.shape[0]
@@ -126,6 +118,8 @@ class TableWriter:
             return self.path
         try:
             if self.fmt == "csv":
+                self._csv.finish()
+                self._csv.close()
                 self._f.close()
                 self._f = None
             elif isinstance(self._spool, NpzStream):
@@ -155,6 +149,8 @@ class TableWriter:
         if self._closed:
             return
         self._closed = True
+        if self._csv is not None:
+            self._csv.close()
         if self._f is not None:
             self._f.close()
             self._f = None

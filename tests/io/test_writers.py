@@ -147,3 +147,29 @@ def test_abort_discards(tmp_path, rows_of):
     w.write(rows_of(10))
     del w  # dropped without close: discarded
     assert os.listdir(tmp_path) == []
+
+
+def test_csv_thread_error_is_raised_and_nothing_is_left(tmp_path, monkeypatch, rows_of):
+    from orthoglide_cam.io import csv_stream
+
+    def full_disk(rows, int_column):
+        raise OSError(28, "No space left on device")
+        yield b""
+
+    monkeypatch.setattr(csv_stream, "csv_blocks", full_disk)
+    with pytest.raises(OSError, match="No space"):
+        with open_table_writer(tmp_path / "t.csv", "csv") as w:
+            for _ in range(5):  # queued, then the first failure surfaces in a write or at the end
+                w.write(rows_of(10))
+    assert os.listdir(tmp_path) == []
+
+
+def test_csv_rows_are_copied_when_queued(tmp_path, rows_of, write):
+    a = rows_of(300, seed=8)
+    p = tmp_path / "t.csv"
+    with open_table_writer(p, "csv") as w:
+        buf = a[:150].copy()
+        w.write(buf)
+        buf[:] = a[150:]  # the caller reuses its array at once
+        w.write(buf)
+    assert p.read_bytes() == write(tmp_path / "u.csv", "csv", a).read_bytes()

@@ -31,6 +31,7 @@ from .errors import InfeasibleError, InputError
 from .gcode import Dialect, Program, read_program
 from .gcode.dialect import DEFAULT_M_REFUSED
 from .gcode.ngc import MAX_BLOCKS
+from .gcode.stream import ProgramStream
 from .io import atomic_write_text, open_table_writer, summary_to_json
 from .io.outputs import check_names, refuse_inputs, remove_outputs, sha256_of, stem_outputs, summary_name
 from .machine import Machine, default_machine, load_machine
@@ -132,6 +133,15 @@ def read(program: ProgramLike | bytes, machine: Machine | None = None, *, origin
     runs) after which a program is stopped as endless, a GCodeError at the innermost loop's
     line. Both for G-code that uses the RS274/NGC language (docs/gcode-language.md).
     """
+    return _read(program, machine, origin_m=origin_m, name=name, units=units, ignore_m=ignore_m,
+                 subroutine_path=subroutine_path, max_blocks=max_blocks, posted_for=posted_for, tcp=tcp)
+
+
+def _read(program, machine, *, origin_m, name, units, ignore_m, subroutine_path, max_blocks, posted_for, tcp,
+          stream: bool = False) -> Program | ProgramStream:
+    """:func:`read`; with ``stream``, a regular G-code file (no ``--origin auto``) is a
+    ProgramStream instead, which the run reads once to check and again into the path builder
+    (never whole: gcode.stream)."""
     if isinstance(program, Program):
         return program
     m = machine or default_machine()
@@ -155,6 +165,10 @@ def read(program: ProgramLike | bytes, machine: Machine | None = None, *, origin
         return reader(program, name=name, start_pose=m.home_pose, origin_m=o, tool_table_m=tools or None,
                       dialect=dialect, **language)
 
+    if stream and not auto and reader is read_program and (name is None or isinstance(program, os.PathLike)) \
+            and Path(program).is_file():
+        return ProgramStream(program, name=name, start_pose=m.home_pose, origin_m=origin, tool_table_m=tools or None,
+                             dialect=dialect, **language)
     if not auto:
         return at(origin)
     p0 = at((0.0, 0.0, 0.0))
@@ -184,8 +198,8 @@ def convert(program: ProgramLike, machine: Machine | None = None, settings: Sett
     """
     m = machine or default_machine()
     chunks: list[Table] = []
-    prog = read(program, m, origin_m=origin_m, units=units, ignore_m=ignore_m, subroutine_path=subroutine_path,
-                max_blocks=max_blocks, posted_for=posted_for, tcp=tcp)
+    prog = _read(program, m, origin_m=origin_m, name=None, units=units, ignore_m=ignore_m,
+                 subroutine_path=subroutine_path, max_blocks=max_blocks, posted_for=posted_for, tcp=tcp, stream=True)
     result = run(prog, m, settings or Settings(), sink=sink or chunks.append, progress=progress, max_rows=max_rows,
                  with_jerk=with_jerk)
     if sink is None:
@@ -201,8 +215,8 @@ def check(program: ProgramLike, machine: Machine | None = None, settings: Settin
     ``max_rows`` as for :func:`convert`; the reading options (``origin_m``, ``units``,
     ``ignore_m``, ``subroutine_path``, ``max_blocks``, ``posted_for``, ``tcp``) as for :func:`read`."""
     m = machine or default_machine()
-    prog = read(program, m, origin_m=origin_m, units=units, ignore_m=ignore_m, subroutine_path=subroutine_path,
-                max_blocks=max_blocks, posted_for=posted_for, tcp=tcp)
+    prog = _read(program, m, origin_m=origin_m, name=None, units=units, ignore_m=ignore_m,
+                 subroutine_path=subroutine_path, max_blocks=max_blocks, posted_for=posted_for, tcp=tcp, stream=True)
     return run(prog, m, settings or Settings(), progress=progress, max_rows=max_rows)
 
 
@@ -327,8 +341,9 @@ def convert_files(program: str | os.PathLike | bytes, outdir: str | os.PathLike,
                 digest.add(chunk.contract)  # (the figures read the 32 columns)
 
         try:
-            prog = read(program, m, origin_m=origin_m, name=name, units=units, ignore_m=ignore_m,
-                        subroutine_path=subroutine_path, max_blocks=max_blocks, posted_for=posted_for, tcp=tcp)
+            prog = _read(program, m, origin_m=origin_m, name=name, units=units, ignore_m=ignore_m,
+                         subroutine_path=subroutine_path, max_blocks=max_blocks, posted_for=posted_for, tcp=tcp,
+                         stream=True)
             pipe = Pipeline(prog, m, settings or Settings(), sink=sink, progress=progress, max_rows=max_rows,
                             with_jerk=with_jerk)
             del prog
@@ -347,7 +362,7 @@ def convert_files(program: str | os.PathLike | bytes, outdir: str | os.PathLike,
             if not isinstance(e, OSError) or reading:  # the program's fault, not the output's
                 remove_outputs(out, names)
             raise
-        del pipe  # (a million lines: 110 MB that the figures do not need)
+        del pipe  # (what the figures do not need)
         figures = ()
         try:
             sha = {}

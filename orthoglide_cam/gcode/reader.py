@@ -143,12 +143,23 @@ def _read_plain(chunks: Iterator[bytes], file: str, start: np.ndarray, origin: n
     the first line that needs the language)."""
     interp = Interpreter(file, start, origin, tool_table_m, dialect)
     parts = []
+    lines = 0
+    for cols, lines in plain_parts(chunks, interp, fast):
+        parts.append(cols)
+    return program_of(interp, parts, file, start, origin, lines=lines)
+
+
+def plain_parts(chunks: Iterator[bytes], interp: Interpreter, fast: bool) -> Iterator[tuple[dict, int]]:
+    """The plain reader chunk by chunk: (the chunk's finished columns, the lines read so far),
+    in order; LanguageNeeded at the first line that needs the language, GCodeError at the first
+    problem (after the columns of the chunks before it); the closing '%' checked at the end."""
     line_base = 0
+    file = interp.file
     try:
         for raw in _checked(chunks):
             cols, nlines = _read_chunk(raw, line_base, interp, fast)
-            parts.append(cols)
             line_base += nlines
+            yield cols, line_base
             if interp.st.ended:
                 break
     except _BadLine as e:
@@ -157,38 +168,42 @@ def _read_plain(chunks: Iterator[bytes], file: str, start: np.ndarray, origin: n
     if st.percent_line is not None and not st.ended:
         raise GCodeError("the program starts with '%' here but has no closing '%' (or M02/M30)",
                          file=file, line=st.percent_line, column=1)
-    return program_of(interp, parts, file, start, origin, lines=line_base)
 
 
 def _file_chunks(path: Path, chunk_bytes: int) -> Iterator[bytes]:
     """Whole lines of a file, about chunk_bytes at a time, each ending with a newline; read once,
     front to back (a FIFO or a device too); _BadLine at a line longer than MAX_LINE_BYTES."""
     with open(path, "rb") as fh:
-        head = _read_full(fh, CR_PROBE_BYTES + 3).removeprefix(b"\xef\xbb\xbf")  # UTF-8 byte order mark
-        cr_only = _cr_only(head[:CR_PROBE_BYTES])
-        carry: list[bytes] = []  # the start of a line longer than a block (joined once: linear)
-        carried = 0
-        block = head
-        while True:
-            if not block:
-                if carried:
-                    yield b"".join(carry) + b"\n"
-                return
-            if cr_only:
-                block = block.replace(b"\r", b"\n")
-            cut = block.rfind(b"\n")
-            if cut < 0:
-                carry.append(block)
-                carried += len(block)
-                if carried > MAX_LINE_BYTES:
-                    raise _too_long()
-            else:
-                if carried and carried + block.find(b"\n") > MAX_LINE_BYTES:
-                    raise _too_long()
-                yield b"".join(carry) + block[:cut + 1]
-                carry = [block[cut + 1:]]
-                carried = len(carry[0])
-            block = fh.read(chunk_bytes)
+        yield from file_chunks(fh, chunk_bytes)
+
+
+def file_chunks(fh, chunk_bytes: int) -> Iterator[bytes]:
+    """:func:`_file_chunks` of a file open for reading in binary, from where it is."""
+    head = _read_full(fh, CR_PROBE_BYTES + 3).removeprefix(b"\xef\xbb\xbf")  # UTF-8 byte order mark
+    cr_only = _cr_only(head[:CR_PROBE_BYTES])
+    carry: list[bytes] = []  # the start of a line longer than a block (joined once: linear)
+    carried = 0
+    block = head
+    while True:
+        if not block:
+            if carried:
+                yield b"".join(carry) + b"\n"
+            return
+        if cr_only:
+            block = block.replace(b"\r", b"\n")
+        cut = block.rfind(b"\n")
+        if cut < 0:
+            carry.append(block)
+            carried += len(block)
+            if carried > MAX_LINE_BYTES:
+                raise _too_long()
+        else:
+            if carried and carried + block.find(b"\n") > MAX_LINE_BYTES:
+                raise _too_long()
+            yield b"".join(carry) + block[:cut + 1]
+            carry = [block[cut + 1:]]
+            carried = len(carry[0])
+        block = fh.read(chunk_bytes)
 
 
 def _read_full(fh, n: int) -> bytes:

@@ -22,7 +22,8 @@ from typing import Callable
 import numpy as np
 
 from ..errors import InputError
-from ..gcode import PLANE_AXES, PROGRAM_SCALARS, MoveKind, Program, arc_sweep_rad
+from ..gcode import PLANE_AXES, MoveKind, Program, arc_sweep_rad
+from ..gcode.stream import ProgramStream, ReadWhole, program_blocks
 from ..kinematics import Kinematics, UnreachableError
 from ..limits import Limits
 from ..machine import Machine, machine_to_dict
@@ -57,14 +58,6 @@ _SPEED_MARGIN = 1.01
 _BLEND_CUT_TOLERANCES = 4.0
 
 
-def _rows(program: Program, a: int, b: int) -> Program:
-    """Rows a..b of a program as a program (views: no copy), starting where row a starts."""
-    cols = {f.name: getattr(program, f.name)[a:b] for f in dataclasses.fields(Program)
-            if f.name not in PROGRAM_SCALARS}
-    start = program.end[a - 1] if a > 0 else program.start
-    return dataclasses.replace(program, start=np.asarray(start), **cols)
-
-
 def min_duration_s(program: Program, machine: Machine, settings: Settings = Settings()) -> float:
     """A lower bound on the time the program's motion takes [s]: every dwell, plus every move's
     tip travel (arcs at their length) at its programmed feed, rapids at the machine's speed limit
@@ -76,35 +69,32 @@ def min_duration_s(program: Program, machine: Machine, settings: Settings = Sett
     >>> round(min_duration_s(p, default_machine()), 3)  # 100 s and 10 mm at 10 mm/s, less margins
     100.95
     """
-    return sum(float(times.sum()) for _, times in _min_times(program, machine, settings))
-
-
-def _min_times(program: Program, machine: Machine, settings: Settings):
-    """:func:`min_duration_s` row by row: (lines (n,), lower bounds of the rows' times (n,)) per block."""
     lim = Limits.from_machine(machine, settings.speed_scale)
-    for a in range(0, len(program), CHUNK_SAMPLES):
-        p = _rows(program, a, min(a + CHUNK_SAMPLES, len(program)))
-        k, s, e = p.kind, p.starts, p.end
-        length = np.linalg.norm(e[:, :3] - s[:, :3], axis=1)
-        sweep = arc_sweep_rad(p)
-        for plane, (i, j, nrm) in PLANE_AXES.items():
-            arc = np.flatnonzero(~np.isnan(sweep) & (p.plane == plane))
-            if arc.size:
-                c = p.centre[arc]
-                r = 0.5 * (np.hypot(s[arc, i] - c[:, i], s[arc, j] - c[:, j])
-                           + np.hypot(e[arc, i] - c[:, i], e[arc, j] - c[:, j]))
-                length[arc] = np.hypot(r * sweep[arc], e[arc, nrm] - s[arc, nrm])
-        tol = np.where(np.isfinite(p.tolerance_m), p.tolerance_m, settings.tolerance_m)
-        full = length
-        length = np.maximum(length - 2 * _BLEND_CUT_TOLERANCES * tol, 0.0)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            speed = np.where(k == MoveKind.RAPID, lim.tip_speed, np.fmin(p.feed_m_s * lim.speed_scale, lim.tip_speed))
-            # G93: the move's own length over its time (never more than the tip's limit)
-            timed = np.isfinite(p.inverse_time_s) & (k != MoveKind.RAPID)
-            speed = np.where(timed, np.fmin(full / p.inverse_time_s * lim.speed_scale, lim.tip_speed), speed)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            times = np.where(k == MoveKind.DWELL, p.dwell_s, np.where(length > 0, length / (speed * _SPEED_MARGIN), 0.0))
-        yield p.line, times
+    return sum(float(_min_times(p, lim, settings).sum()) for p in program_blocks(program, CHUNK_SAMPLES))
+
+
+def _min_times(p: Program, lim: Limits, settings: Settings) -> np.ndarray:
+    """:func:`min_duration_s` row by row: the lower bounds of a block's rows' times (n,)."""
+    k, s, e = p.kind, p.starts, p.end
+    length = np.linalg.norm(e[:, :3] - s[:, :3], axis=1)
+    sweep = arc_sweep_rad(p)
+    for plane, (i, j, nrm) in PLANE_AXES.items():
+        arc = np.flatnonzero(~np.isnan(sweep) & (p.plane == plane))
+        if arc.size:
+            c = p.centre[arc]
+            r = 0.5 * (np.hypot(s[arc, i] - c[:, i], s[arc, j] - c[:, j])
+                       + np.hypot(e[arc, i] - c[:, i], e[arc, j] - c[:, j]))
+            length[arc] = np.hypot(r * sweep[arc], e[arc, nrm] - s[arc, nrm])
+    tol = np.where(np.isfinite(p.tolerance_m), p.tolerance_m, settings.tolerance_m)
+    full = length
+    length = np.maximum(length - 2 * _BLEND_CUT_TOLERANCES * tol, 0.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        speed = np.where(k == MoveKind.RAPID, lim.tip_speed, np.fmin(p.feed_m_s * lim.speed_scale, lim.tip_speed))
+        # G93: the move's own length over its time (never more than the tip's limit)
+        timed = np.isfinite(p.inverse_time_s) & (k != MoveKind.RAPID)
+        speed = np.where(timed, np.fmin(full / p.inverse_time_s * lim.speed_scale, lim.tip_speed), speed)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(k == MoveKind.DWELL, p.dwell_s, np.where(length > 0, length / (speed * _SPEED_MARGIN), 0.0))
 
 
 def _seconds(t: float) -> str:
@@ -224,7 +214,7 @@ class Pipeline:
         self.excess: dict[str, tuple[float, int]] = {}  #: paper-literal: the Cartesian shares over 1 it keeps
         self.run_planner: RunPlanner | WholeRunPlanner | None = None
         self.done_share = 0.0
-        self.last_row_line = int(program.line[-1]) if len(program) else 1
+        self.last_row_line = 1  #: the program's last line (check_size)
         self.max_rows = max_rows
         self.rows_out = 0  #: samples made so far
         self.out_of_range: bool | None = None  #: a programmed pose out of range (None: not checked yet)
@@ -235,25 +225,56 @@ class Pipeline:
         """Before any planning: refuse a program without motion, check its programmed poses (one
         out of range makes the run infeasible, with nothing planned) and, when they are in range,
         refuse a table of more than ``max_rows`` rows by :func:`min_duration_s`. InputErrors name
-        the program, and for the size the line where the bound passes ``max_rows``."""
+        the program, and for the size the line where the bound passes ``max_rows``. A
+        ProgramStream is read here (the reader's errors), then streamed into the path builder."""
         if self.out_of_range is not None:
             return
-        if len(self.program) == 0:
+        before = self.checks.n_violating
+        while True:
+            try:
+                rows, total, line = self._first_pass()
+                break
+            except ReadWhole:  # the stream read the program whole after all: its checks again, on that
+                self.checks = SampleChecks(Limits.from_machine(self.machine), self.lim, self.rate)
+        if isinstance(self.program, ProgramStream):
+            # the builder asks for rows at most two windows behind the last it asked for
+            self.program = self.program.program(keep_rows=2 * self.window_rows + 16)
+        if rows == 0:
             raise InputError("no motion in the program", file=self.program.source)
-        self.out_of_range = self._poses_out_of_range()
-        if self.max_rows is None or self.out_of_range:
-            return
-        total, line = 0.0, None
-        for lines, times in _min_times(self.program, self.machine, self.settings):
-            if line is None:
-                cum = total + np.cumsum(times)
-                past = np.flatnonzero(np.floor(cum * self.rate) > self.max_rows)
-                line = int(lines[past[0]]) if past.size else None
-            total += float(times.sum())
-        if line is not None:
+        self.out_of_range = self.checks.n_violating > before
+        if line is not None and not self.out_of_range:
             rows = math.floor(total * self.rate)
             raise InputError(f"the table would have at least {rows:,} rows ({_seconds(total)} s at {self.rate:g} Hz); "
                              f"--max-rows is {self.max_rows:,}", file=self.program.source, line=line)
+
+    def _first_pass(self) -> tuple[int, float, int | None]:
+        """check_size's pass over the program, block by block: the programmed poses checked (each
+        move's end, the start, and where a great-circle move's beta is extreme between its ends:
+        a tool axis that leaves the wrist's range between two poses within it; the records carry
+        the move's line and no time) and, with ``max_rows``, the lower bound on its time: (rows,
+        that bound [s], the line where it passes ``max_rows`` or None)."""
+        program, machine = self.program, self.machine
+        stream = isinstance(program, ProgramStream)
+        builder = PathBuilder(accel_m_s2=machine.accel_max_m_s2, tolerance_m=self.settings.tolerance_m,
+                              speed_scale=self.settings.speed_scale, default_tool_length_m=machine.tool_length_m)
+        lim = Limits.from_machine(machine, self.settings.speed_scale)
+        self._check_poses(np.asarray(program.start, float)[None, :], np.zeros(1, np.int64), np.array([np.nan]))
+        rows, total, line = 0, 0.0, None
+        for p in program.blocks(CHUNK_SAMPLES) if stream else program_blocks(program, CHUNK_SAMPLES):
+            rows += len(p)
+            self.last_row_line = int(p.line[-1])
+            moves = np.flatnonzero(np.asarray(p.kind) != MoveKind.DWELL)
+            self._check_poses(p.end[moves], p.line[moves].astype(np.int64), p.tool_length_m[moves])
+            if np.asarray(p.great_circle)[moves].any():
+                X, lines, tool = builder.great_circle_extremes(p, moves)
+                self._check_poses(X, lines.astype(np.int64), tool)
+            if self.max_rows is not None:
+                times = _min_times(p, lim, self.settings)
+                if line is None:
+                    past = np.flatnonzero(np.floor((total + np.cumsum(times)) * self.rate) > self.max_rows)
+                    line = int(p.line[past[0]]) if past.size else None
+                total += float(times.sum())
+        return rows, total, line
 
     def run(self) -> Result:
         self.check_size()
@@ -418,26 +439,6 @@ class Pipeline:
         self.chunks.add(rows)
 
     # -- programmed poses -----------------------------------------------------------------------
-
-    def _poses_out_of_range(self) -> bool:
-        """Check every programmed pose (each move's end, and the start) as a sample, and where a
-        great-circle move's beta is extreme between its ends (a tool axis that leaves the wrist's
-        range between two poses within it); True if any is out of range. The records carry the
-        move's line and no time. Block by block."""
-        program, machine = self.program, self.machine
-        before = self.checks.n_violating
-        n = len(program)
-        great = np.asarray(program.great_circle)
-        builder = PathBuilder(accel_m_s2=machine.accel_max_m_s2, tolerance_m=self.settings.tolerance_m,
-                              speed_scale=self.settings.speed_scale, default_tool_length_m=machine.tool_length_m)
-        self._check_poses(np.asarray(program.start, float)[None, :], np.zeros(1, np.int64), np.array([np.nan]))
-        for a in range(0, n, CHUNK_SAMPLES):
-            rows = a + np.flatnonzero(np.asarray(program.kind[a:a + CHUNK_SAMPLES]) != MoveKind.DWELL)
-            self._check_poses(program.end[rows], program.line[rows].astype(np.int64), program.tool_length_m[rows])
-            if great[rows].any():
-                X, lines, tool = builder.great_circle_extremes(program, rows)
-                self._check_poses(X, lines.astype(np.int64), tool)
-        return self.checks.n_violating > before
 
     def _check_poses(self, X: np.ndarray, lines: np.ndarray, tool: np.ndarray) -> None:
         """Poses X (k, 5) with their lines and tool lengths [m] (NaN: the machine's) checked as

@@ -1,0 +1,135 @@
+"""The streaming reader (gcode.stream) against the program read whole: the same table to the last
+bit, the same summary, the same errors; bounded rows held; a file that changes is refused."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from orthoglide_cam import api
+from orthoglide_cam.errors import GCodeError, InputError
+from orthoglide_cam.gcode import read_program
+from orthoglide_cam.gcode.stream import ProgramStream, StreamedProgram
+from orthoglide_cam.machine import default_machine
+from orthoglide_cam.run import Pipeline, Settings
+
+M = default_machine()
+
+
+def _curve(n: int, f: int = 1200) -> str:
+    return "".join(f"G01 X{10 * math.sin(i / 50):.4f} Y{10 * math.cos(i / 70) - 10:.4f} "
+                   f"A{5 * math.sin(i / 90):.3f} F{f}\n" for i in range(n))
+
+
+PROGRAMS = {
+    "curve": "G21 G90 G94 G64 P0.01\nG00 X0 Y0 Z-80\n" + _curve(3000) + "M30\n",
+    "dwells": "G21 G90 G94\n" + "G04 P0.001\n" * 300 + "G02 X5 Y0 Z-80 I2.5 J0 F600\n" + _curve(900)
+              + "G04 P0.2\n" + _curve(400, 900) + "G04 P0.001\n" * 300 + "M30\n",
+    "arcs_rests": "G21 G90 G94\nG00 X0 Y0 Z-80\n" + "".join(
+        f"G01 X{i % 7} Y{i % 5} F900\nG02 X{i % 7 + 4} Y{i % 5} R2\nG61\nG01 Z-81\nG64\nG00 Z-80\n" for i in range(150))
+              + "M30\n",
+    "language_late": "G21 G90 G94\nG00 X0 Y0 Z-80\n" + _curve(2500)
+                     + "#1 = 0\no100 while [#1 LT 3]\nG01 X[#1] Y0\n#1 = [#1 + 1]\no100 endwhile\nM30\n",
+    "comp_late": "G21 G90 G94\nG00 X0 Y0 Z-80\n" + _curve(2500) + "G01 X5 Y-5 A0 F600\nG41.1 D4\nG01 X10 Y0\nX20 Y0\n"
+                 "X20 Y10\nX10 Y10\nX10 Y0\nG40\nG01 X5 Y-5\nM30\n",
+    "out_of_range_late": "G21 G90 G94\nG00 X0 Y0 Z-80\n" + _curve(2000) + "G01 X900\nM30\n",
+}
+
+
+def _run(program, **tuning):
+    chunks = []
+    res = Pipeline(program, M, Settings(), sink=chunks.append, **tuning).run()
+    return res.summary.to_dict(), (np.concatenate([c.data for c in chunks]) if chunks else None)
+
+
+def _stream(path, chunk_bytes=4096):
+    return ProgramStream(path, start_pose=M.home_pose, origin_m=(0.0, 0.0, 0.0), dialect=api.dialect_of(M),
+                         max_blocks=10**6, chunk_bytes=chunk_bytes)
+
+
+@pytest.mark.parametrize("name", sorted(PROGRAMS))
+def test_streamed_run_equals_the_whole_program_run(tmp_path, name):
+    path = tmp_path / f"{name}.ngc"
+    path.write_text(PROGRAMS[name])
+    whole = read_program(path, start_pose=M.home_pose, dialect=api.dialect_of(M))
+    for window in (64, 2048):
+        s_whole, t_whole = _run(whole, window_rows=window)
+        s_stream, t_stream = _run(_stream(path), window_rows=window)
+        assert s_stream == s_whole
+        assert (t_whole is None) == (t_stream is None)
+        if t_whole is not None:
+            assert t_stream.shape == t_whole.shape and t_stream.tobytes() == t_whole.tobytes()
+
+
+def test_the_stream_is_streamed_or_read_whole(tmp_path):
+    for name, kind in (("curve", StreamedProgram), ("language_late", type(None)), ("comp_late", type(None))):
+        path = tmp_path / f"{name}.ngc"
+        path.write_text(PROGRAMS[name])
+        pipe = Pipeline(_stream(path), M, Settings(), window_rows=64)
+        pipe.check_size()
+        assert isinstance(pipe.program, StreamedProgram) == (kind is StreamedProgram), name
+
+
+def test_rows_held_stay_bounded(tmp_path):
+    path = tmp_path / "long.ngc"
+    path.write_text("G21 G90 G94 G64 P0.01\nG00 X0 Y0 Z-80\n" + _curve(12000) + "M30\n")
+    pipe = Pipeline(_stream(path, chunk_bytes=2048), M, Settings(), window_rows=64)
+    pipe.check_size()
+    rows = pipe.program.end.rows
+    held = []
+    pull = rows._pull
+
+    def spy(top):
+        pull(top)
+        held.append(rows.hi - rows.lo)
+
+    rows._pull = spy
+    pipe.run()
+    piece = max(len(p) for p in _stream(path, chunk_bytes=2048)._pieces(check=False))
+    assert len(held) > 50 and max(held) <= 2 * 64 + 16 + piece
+    with pytest.raises(RuntimeError, match="no longer held"):
+        rows.get("end", 5)  # neither held nor pinned
+
+
+def test_reader_errors_are_the_whole_readers(tmp_path):
+    path = tmp_path / "bad.ngc"
+    path.write_text("G21 G90 G94\nG00 X0 Y0 Z-80\n" + _curve(3000) + "G01 X1 Q7\nM30\n")
+    with pytest.raises(GCodeError) as whole:
+        read_program(path, start_pose=M.home_pose, dialect=api.dialect_of(M))
+    with pytest.raises(GCodeError) as streamed:
+        Pipeline(_stream(path), M, Settings()).check_size()
+    assert str(streamed.value) == str(whole.value) and ":3003:8:" in str(whole.value)
+
+
+def test_max_rows_error_is_the_whole_programs(tmp_path):
+    path = tmp_path / "long.ngc"
+    path.write_text(PROGRAMS["curve"])
+    whole = read_program(path, start_pose=M.home_pose, dialect=api.dialect_of(M))
+    errors = []
+    for program in (whole, _stream(path)):
+        with pytest.raises(InputError) as e:
+            Pipeline(program, M, Settings(), max_rows=500).check_size()
+        errors.append(str(e.value))
+    assert errors[0] == errors[1] and "--max-rows is 500" in errors[0]
+
+
+def test_a_program_changed_between_the_readings_is_refused(tmp_path):
+    path = tmp_path / "p.ngc"
+    path.write_text(PROGRAMS["curve"])
+    pipe = Pipeline(_stream(path), M, Settings(), window_rows=64)
+    pipe.check_size()
+    path.write_text(PROGRAMS["curve"].replace("G00 X0 Y0 Z-80\n", "G00 X0 Y0 Z-80\nG04 P1\n"))
+    with pytest.raises(InputError, match="changed while it was read"):
+        pipe.run()
+
+
+def test_convert_files_streams_and_writes_what_the_whole_program_gives(tmp_path):
+    path = tmp_path / "p.ngc"
+    path.write_text(PROGRAMS["dwells"])
+    written = api.convert_files(path, tmp_path / "out", format="npz", plots="none")
+    table = np.load(written.table)
+    whole = api.convert(read_program(path, start_pose=M.home_pose, dialect=api.dialect_of(M)), M)
+    assert written.summary.samples == whole.summary.samples
+    assert table["rho1_m"].tobytes() == whole.table["rho1_m"].tobytes()

@@ -76,6 +76,32 @@ def _path_eval(kind, ref, u0, s0, lines_p, coef, length, u, idx, ud, udd, X, D1,
     return rest
 
 
+def _blend_curvature(coef, w, out):  # pragma: no cover - compiled
+    """The largest tip curvature [1/m] of each blend (monomial coefficients coef (n, 6, 5)) over
+    the points w (k,) of its parameter, into out (n,): ``blends.blend_curvature_numpy``'s
+    operations in its order (Horner's derivatives, ``np.cross``, ``np.linalg.norm``'s sum of
+    squares)."""
+    for i in range(coef.shape[0]):
+        best = 0.0
+        for j in range(w.size):
+            ww = w[j]
+            d1 = np.empty(3)
+            d2 = np.empty(3)
+            for c in range(3):
+                c1, c2, c3, c4, c5 = coef[i, 1, c], coef[i, 2, c], coef[i, 3, c], coef[i, 4, c], coef[i, 5, c]
+                d1[c] = c1 + ww * (2 * c2 + ww * (3 * c3 + ww * (4 * c4 + ww * 5 * c5)))
+                d2[c] = 2 * c2 + ww * (6 * c3 + ww * (12 * c4 + ww * 20 * c5))
+            speed = np.sqrt((d1[0] * d1[0] + d1[1] * d1[1]) + d1[2] * d1[2])
+            x = d1[1] * d2[2] - d1[2] * d2[1]
+            y = d1[2] * d2[0] - d1[0] * d2[2]
+            z = d1[0] * d2[1] - d1[1] * d2[0]
+            cross = np.sqrt((x * x + y * y) + z * z)
+            k = cross / (speed * speed * speed) if speed > 1e-9 else 0.0
+            if j == 0 or not best >= k:  # max over the points (NaN stays)
+                best = k if (j == 0 or best == best) else best
+        out[i] = best
+
+
 #: Each kernel's one signature (its arguments' types), compiled on first use (``_numba.Kernels``);
 #: ``_path_eval`` tiered: past 3 M points, about what the references do in its compile time (0.45 s
 #: at 0.16 us a point, measured together). The blends' kernel stays at first use: the numpy
@@ -84,8 +110,10 @@ def _path_eval(kind, ref, u0, s0, lines_p, coef, length, u, idx, ud, udd, X, D1,
 _A1, _A3 = "float64[::1]", "float64[:, :, ::1]"
 _KERNELS = Kernels(globals(), {
     "_blend_eval": f"({_A3}, {_A1}, int64[::1], {_A1})",
+    "_blend_curvature": f"({_A3}, {_A1}, {_A1})",
     "_path_eval": f"(int8[::1], int64[::1], {_A1}, {_A1}, {_A3}, {_A3}, {_A1}, {_A1}, int64[::1], {_A1}, {_A1}, "
                   "float64[:, ::1], float64[:, ::1], float64[:, ::1])",
 }, "the path's kernels", tiers={"_path_eval": 3e6})
 blend_eval = _KERNELS.get("_blend_eval")
 path_eval = _KERNELS.get("_path_eval")
+blend_curvature = _KERNELS.get("_blend_curvature")

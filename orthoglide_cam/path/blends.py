@@ -18,7 +18,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["BlendResult", "BLEND_PROBE", "blend_derivatives", "hermite", "size_blends", "tip_curvature"]
+from .._numba import use_compiled
+from ._kernel import blend_curvature as blend_curvature_kernel
+
+__all__ = ["BlendResult", "BLEND_PROBE", "blend_curvature", "blend_curvature_numpy", "blend_derivatives", "hermite",
+           "size_blends", "tip_curvature"]
 
 #: Blends are probed at these points of their parameter w in [0, 1] to measure their deviation,
 #: curvature and speed.
@@ -62,8 +66,25 @@ def tip_curvature(D1: np.ndarray, D2: np.ndarray) -> np.ndarray:
     speed = np.linalg.norm(p1, axis=-1)
     cross = np.linalg.norm(np.cross(p1, p2), axis=-1)
     with np.errstate(divide="ignore", invalid="ignore"):
-        k = cross / speed**3
+        k = cross / (speed * speed * speed)  # (not speed**3: numpy's SIMD pow has no scalar twin for the kernel)
     return np.where(speed > 1e-9, k, 0.0)
+
+
+def blend_curvature(coef: np.ndarray, engine: str = "auto") -> np.ndarray:
+    """The largest tip curvature [1/m] of each blend (coefficients (n, 6, 5)) over its probe
+    points :data:`BLEND_PROBE`: by the compiled kernel (``engine``, see ``path.ENGINES``), the
+    values of :func:`blend_curvature_numpy` bit for bit."""
+    coef = np.ascontiguousarray(coef, dtype=float)
+    if coef.shape[0] and use_compiled(engine, blend_curvature_kernel, coef.shape[0] * BLEND_PROBE.size):
+        out = np.empty(coef.shape[0])
+        blend_curvature_kernel(coef, BLEND_PROBE, out)
+        return out
+    return blend_curvature_numpy(coef)
+
+
+def blend_curvature_numpy(coef: np.ndarray) -> np.ndarray:
+    """:func:`blend_curvature` by numpy (the reference)."""
+    return tip_curvature(*blend_derivatives(coef, BLEND_PROBE)).max(axis=1)
 
 
 @dataclass(frozen=True)
@@ -103,7 +124,7 @@ def _size_block(ends_a, starts_b, corner_tip, v_m_s, accel_m_s2, tolerance_m, d_
         Pb, Vb, Ab = starts_b(d)
         T = (2.0 * d)[:, None]
         coef = hermite(Pa, Va * T, Aa * T**2, Pb, Vb * T, Ab * T**2)
-        kappa = tip_curvature(*blend_derivatives(coef, BLEND_PROBE)).max(axis=1)
+        kappa = blend_curvature(coef)
         mid = coef[:, 0] + 0.5 * coef[:, 1] + 0.25 * coef[:, 2] + 0.125 * coef[:, 3] + 0.0625 * coef[:, 4] + 0.03125 * coef[:, 5]
         dev = np.linalg.norm(mid[:, :3] - corner_tip, axis=1)
         return coef, kappa, dev

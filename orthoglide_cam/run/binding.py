@@ -79,9 +79,20 @@ class BindingTally:
         self.lines: list[dict[int, int]] = [{} for _ in NAMES]
 
     def add(self, idx: np.ndarray, lines: np.ndarray) -> None:
+        """Tally a block of samples: what binds each (idx (n,), into :data:`NAMES`) and its line."""
         self.counts += np.bincount(idx, minlength=len(NAMES))
-        for k in np.unique(idx):
-            ln, c = np.unique(lines[idx == k], return_counts=True)
+        if idx.size == 0:
+            return
+        order = np.argsort(np.asarray(idx, np.int8), kind="stable")  # (a radix sort: a few kinds)
+        kinds, by_kind = idx[order], lines[order]
+        cut = np.flatnonzero(kinds[1:] != kinds[:-1]) + 1
+        for a, b in zip(np.r_[0, cut].tolist(), np.r_[cut, idx.size].tolist()):
+            k, seg = int(kinds[a]), by_kind[a:b]
+            if np.all(seg[1:] >= seg[:-1]):  # the usual order of a block's lines: runs, no sort
+                new = np.flatnonzero(seg[1:] != seg[:-1]) + 1
+                ln, c = seg[np.r_[0, new]], np.diff(np.r_[0, new, seg.size])
+            else:
+                ln, c = np.unique(seg, return_counts=True)
             d = self.lines[k]
             for a, b in zip(ln.tolist(), c.tolist()):
                 d[a] = d.get(a, 0) + b

@@ -66,6 +66,35 @@ def _put(out, pos, v, n, pairs):  # pragma: no cover - compiled
         out[p] = 48 + np.int64(u % np.uint64(10))
 
 
+def _put17(out, pos, a, pairs):  # pragma: no cover - compiled
+    """The 17 decimal digits of 0 <= a < 10**17 (leading zeros included) at out[pos:pos + 17]:
+    a fixed sequence, no loop whose length depends on the value (so no branch mispredicted)."""
+    u = np.uint64(a)
+    d0 = u // np.uint64(10**16)
+    rem = u - d0 * np.uint64(10**16)
+    hi = rem // np.uint64(100000000)
+    lo = rem - hi * np.uint64(100000000)
+    out[pos] = 48 + np.int64(d0)
+    _put8(out, pos + 1, hi, pairs)
+    _put8(out, pos + 9, lo, pairs)
+
+
+def _put8(out, pos, u, pairs):  # pragma: no cover - compiled
+    """The 8 decimal digits of 0 <= u < 10**8 at out[pos:pos + 8], four independent pairs."""
+    a = u // np.uint64(10000)
+    b = u - a * np.uint64(10000)
+    a1 = a // np.uint64(100)
+    b1 = b // np.uint64(100)
+    k = np.int64(a1) * 2
+    out[pos], out[pos + 1] = pairs[k], pairs[k + 1]
+    k = np.int64(a - a1 * np.uint64(100)) * 2
+    out[pos + 2], out[pos + 3] = pairs[k], pairs[k + 1]
+    k = np.int64(b1) * 2
+    out[pos + 4], out[pos + 5] = pairs[k], pairs[k + 1]
+    k = np.int64(b - b1 * np.uint64(100)) * 2
+    out[pos + 6], out[pos + 7] = pairs[k], pairs[k + 1]
+
+
 def _digits17(a, ph, pl, phh, phl):  # pragma: no cover - compiled
     """a * 10**s = D + r (10**s = ph + pl, ph = phh + phl): D an integer, |r| <= 1/2 (the
     reference's _digits17)."""
@@ -198,18 +227,16 @@ def _format_rows(x2, xb, int_col, ph, pl, phh, phl, p10, out, odd_field, odd_at)
                 odd_at[nodd] = pos
                 nodd += 1
             else:
-                if xb[i, j] >> np.uint64(63) and kj != _NAN:
-                    if kj != _INT or dig[j] != 0:
-                        out[pos] = 45
-                        pos += 1
+                # the sign: '-' written always, kept only where the value is negative (no branch)
+                out[pos] = 45
+                pos += np.int64(xb[i, j] >> np.uint64(63)) & np.int64(kj != _NAN) & np.int64((kj != _INT) | (dig[j] != 0))
                 if kj == _DIGITS:
                     ds, nd, X = dig[j], ndig[j], expo[j]
+                    a17 = ds * p10i[17 - nd]  # the digits left-aligned on 17 (zeros after them)
                     if 0 <= X <= 15:  # ddd.ddd, at least one digit after the point
                         nint = X + 1
                         nall = nd if nd > nint + 1 else nint + 1
-                        _put(out, pos + 1, ds, nd, pairs)  # the digits, one place right
-                        for q in range(pos + 1 + nd, pos + 1 + nall):
-                            out[q] = 48
+                        _put17(out, pos + 1, a17, pairs)  # the digits, one place right
                         for q in range(pos, pos + nint):  # the integer part one place left
                             out[q] = out[q + 1]
                         out[pos + nint] = 46
@@ -220,16 +247,13 @@ def _format_rows(x2, xb, int_col, ph, pl, phh, phl, p10, out, odd_field, odd_at)
                         for _ in range(-X - 1):
                             out[pos] = 48
                             pos += 1
-                        _put(out, pos, ds, nd, pairs)
+                        _put17(out, pos, a17, pairs)
                         pos += nd
                     else:  # d.ddde+XX
-                        _put(out, pos + 1, ds, nd, pairs)
+                        _put17(out, pos + 1, a17, pairs)
                         out[pos] = out[pos + 1]
-                        if nd > 1:
-                            out[pos + 1] = 46
-                            pos += nd + 1
-                        else:
-                            pos += 1
+                        out[pos + 1] = 46  # overwritten by the 'e' when there is one digit only
+                        pos += nd + np.int64(nd > 1)
                         out[pos] = 101
                         out[pos + 1] = 45 if X < 0 else 43
                         ax = -X if X < 0 else X
@@ -256,10 +280,12 @@ def _format_rows(x2, xb, int_col, ph, pl, phh, phl, p10, out, odd_field, odd_at)
 _A = "float64[::1]"
 _KERNELS = Kernels(globals(), {
     "_put": "(uint8[::1], int64, int64, int64, uint8[::1])",
+    "_put8": "(uint8[::1], int64, uint64, uint8[::1])",
+    "_put17": "(uint8[::1], int64, int64, uint8[::1])",
     "_digits17": "(float64, float64, float64, float64, float64)",
     "_shortest": "(int64, float64, float64, boolean)",
     "_format_rows": f"(float64[:, ::1], uint64[:, ::1], int64, {_A}, {_A}, {_A}, {_A}, {_A}, "
                     "uint8[::1], int64[::1], int64[::1])",
-}, "the csv formatter's kernel", calls={"_format_rows": ("_put", "_digits17", "_shortest")},
+}, "the csv formatter's kernel", calls={"_put17": ("_put8",), "_format_rows": ("_put8", "_put17", "_put", "_digits17", "_shortest")},
     tiers={"_format_rows": 4e5})  # table rows: the reference formats about as many while it compiles
 format_rows = _KERNELS.get("_format_rows")

@@ -10,6 +10,15 @@ slice, so that the fast reader is not fast by being wrong.
     .venv/bin/python benchmarks/bench_reader.py            # 200,000 lines, pygcode on 10,000
     .venv/bin/python benchmarks/bench_reader.py --lines 50000 --pygcode-lines 50000
     .venv/bin/python benchmarks/bench_reader.py --variants   # also other shapes of program
+    .venv/bin/python benchmarks/bench_reader.py --check-spiral 50000 --repeat 3
+
+``--check-spiral N`` measures issue 17's "check of a 50,000-line 5-axis program / pygcode's
+parse of it" instead: N lines of a 5-axis spiral (:func:`make_spiral`: the tool tilting towards
+the centre of a dome, 0.4 mm steps at F2400), checked as ``orthoglide-cam check`` checks it (read
+whole, then planned, sampled and checked without a table: ``api.check(api.read(path))``) and as
+``api.check(path)`` does (the program streamed), alternated with pygcode's ``Line`` + ``Machine``
+(axes XYZAB) parsing the same file, all pinned to one core, after a warm-up run; best of
+--repeat each, and the ratios.
 """
 
 from __future__ import annotations
@@ -83,6 +92,57 @@ def regex_reader(path: Path) -> np.ndarray:
     return np.array(ends)
 
 
+def make_spiral(path: Path, n: int) -> None:
+    """n lines of a 5-axis finishing spiral: an Archimedean spiral in x, y from r = 5 to 55 mm about
+    (-40, -30) mm, on a dome z = -130 + 12 (1 - (r / 60)^2) mm, 0.4 mm steps at F2400, the tool
+    tilted towards the centre by up to 20 deg (A, B), as a CAM system posts a 5-axis finish."""
+    step, r0, r1 = 0.4, 5.0, 55.0
+    pitch = (math.pi * (r1 ** 2 - r0 ** 2)) * 1.0 / (step * (n - 1))  # radial advance per turn [mm]
+    # arc length of r = r0 + pitch theta / 2 pi, sampled densely, then resampled at equal steps
+    theta = np.linspace(0.0, 2 * math.pi * (r1 - r0) / pitch, 8 * n)
+    r = r0 + pitch * theta / (2 * math.pi)
+    x, y = -40 + r * np.cos(theta), -30 + r * np.sin(theta)
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(y)))])
+    sk = np.linspace(0.0, s[-1], n)
+    x, y, r, theta = (np.interp(sk, s, c) for c in (x, y, r, theta))
+    z = -130 + 12 * (1 - (r / 60) ** 2)
+    tilt = 20 * r / r1
+    a, b = tilt * np.sin(theta), -tilt * np.cos(theta)
+    with open(path, "w") as f:
+        f.write(f"G21 G90 G94 G64 P0.01\nG00 X{x[0]:.3f} Y{y[0]:.3f} Z{z[0] + 5:.3f} A{a[0]:.3f} B{b[0]:.3f}\n")
+        f.write(f"G01 Z{z[0]:.4f} F2400\n")
+        f.writelines(f"X{x[i]:.4f} Y{y[i]:.4f} Z{z[i]:.4f} A{a[i]:.3f} B{b[i]:.3f}\n" for i in range(1, n - 3))
+        f.write("M30\n")
+
+
+def check_spiral(n: int, repeat: int) -> int:
+    """Issue 17's ratio: check of an n-line 5-axis spiral over pygcode's parse of it (one core)."""
+    from orthoglide_cam import api
+    from orthoglide_cam.machine import default_machine
+
+    m = default_machine()
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "spiral.ngc"
+        make_spiral(path, n)
+        res = api.check(api.read(path, m), m)  # warm-up: numba's kernels loaded (or compiled)
+        print(f"program: {n:,} lines, 5-axis spiral, {res.summary.samples:,} samples "
+              f"({res.summary.cycle_time_s:.1f} s), feasible {res.feasible}; pinned to one core")
+        runs = {"check (read whole, as the CLI)": lambda: api.check(api.read(path, m), m),
+                "check (program streamed)": lambda: api.check(path, m),
+                "pygcode parse (baseline)": lambda: pygcode_reader(path, n)}
+        best = {k: (math.inf, math.inf) for k in runs}
+        for _ in range(repeat):  # alternated
+            for k, fn in runs.items():
+                w, c = best_of(fn, 1)
+                best[k] = (min(best[k][0], w), min(best[k][1], c))
+    base = best["pygcode parse (baseline)"]
+    head = f"run (best of {repeat})"
+    print(f"{head:34s} {'wall s':>8s} {'CPU s':>8s} {'wall / pygcode':>15s} {'CPU / pygcode':>14s}")
+    for k, (w, c) in best.items():
+        print(f"{k:34s} {w:8.3f} {c:8.3f} {w / base[0]:15.3f} {c / base[1]:14.3f}")
+    return 0
+
+
 # --- pygcode ----------------------------------------------------------------------------------
 def pygcode_reader(path: Path, nlines: int) -> np.ndarray:
     """(N, 5) end poses [mm, deg] of the first nlines lines, by pygcode Line + Machine (XYZAB)."""
@@ -152,9 +212,12 @@ def main(argv=None) -> int:
                     help="lines pygcode reads (its rate is extrapolated to --lines)")
     ap.add_argument("--repeat", type=int, default=5, help="runs of the fast reader (best counts)")
     ap.add_argument("--variants", action="store_true", help="also time other shapes of program")
+    ap.add_argument("--check-spiral", type=int, metavar="N", help="issue 17's check / pygcode ratio on N lines")
     args = ap.parse_args(argv)
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
+    if args.check_spiral:
+        return check_spiral(args.check_spiral, args.repeat)
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else "?"
 
     with tempfile.TemporaryDirectory() as tmp:

@@ -90,6 +90,9 @@ def test_corpus_outcome(name):
 #: (the impeller's first move, A-71.841: acos(cos 71.841) = 71.8 deg; the boat's finishing, A-46.614
 #: C17.681: 46.6 deg, alpha 45.2 deg)
 POSTED = {"lcnc_impeller-7bl-xyzac.ngc": (8, "tilts 71.8 deg"), "boat-xyzac.ngc": (691, "tilts 46.6 deg")}
+#: the impeller's 4,500 lines take seconds to read: checked in the slow tier (the boat, a quarter of
+#: its size, in the fast one)
+POSTED_NAMES = [pytest.param(n, marks=pytest.mark.slow) if n.startswith("lcnc_impeller") else n for n in sorted(POSTED)]
 
 
 @functools.cache
@@ -105,7 +108,7 @@ def _posted(name):
 
 
 @pytest.mark.xdist_group("corpus_posted")  # one worker reads each program once (_posted_outcome)
-@pytest.mark.parametrize("name", sorted(POSTED))
+@pytest.mark.parametrize("name", POSTED_NAMES)
 def test_posted_for_xyzac_is_judged_infeasible_naming_the_line_and_the_tilt(name):
     line, tilt = POSTED[name]
     got = _posted(name)
@@ -118,7 +121,7 @@ def test_posted_for_xyzac_is_judged_infeasible_naming_the_line_and_the_tilt(name
 
 
 @pytest.mark.xdist_group("corpus_posted")  # one worker reads each program once (_posted_outcome)
-@pytest.mark.parametrize("name", sorted(POSTED))
+@pytest.mark.parametrize("name", POSTED_NAMES)
 def test_posted_for_xyzac_first_violation_is_the_first_line_beyond(name):
     # more than MAX_VIOLATIONS (200) (line, quantity) records: the earliest are the ones kept
     got = _posted(name)

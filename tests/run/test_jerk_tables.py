@@ -19,8 +19,8 @@ from .test_jerk import independent
 
 SAMPLES = sorted(p.name for p in Path(str(resources.files("orthoglide_cam").joinpath("samples"))).iterdir()
                  if p.suffix in (".ngc", ".apt"))
-#: corpus programs converted in the fast tier (the rest, longer, in the slow one)
-QUICK = {"3dtest.ngc", "daisy.ngc", "freecad_grbl_SergeyPopov_External_gear_pin.nc"}
+#: corpus programs converted in the fast tier (the rest, longer, in the slow one: the gear's 2 s too)
+QUICK = {"3dtest.ngc", "daisy.ngc"}
 
 
 def _assert_smooth(table, what):

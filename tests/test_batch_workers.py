@@ -186,9 +186,11 @@ def test_max_rows_reaches_every_program(tmp_path):
 # --- signals to the command -----------------------------------------------------------------
 
 
-@pytest.mark.parametrize("signame, to_group", [("SIGTERM", False), ("SIGHUP", False), ("SIGINT", True)])
+# (SIGHUP takes SIGTERM's way out, cli.app.SIGNALS: its exit code and message are tested on convert,
+# tests/cli/test_signals.py, and on the entry point, tests/cli/test_app.py)
+@pytest.mark.parametrize("signame, to_group", [("SIGTERM", False), ("SIGINT", True)])
 def test_a_signal_stops_every_worker_and_leaves_nothing(tmp_path, signame, to_group):
-    """SIGTERM, SIGHUP to the command; SIGINT to its process group, as a terminal's Ctrl-C."""
+    """SIGTERM to the command; SIGINT to its process group, as a terminal's Ctrl-C."""
     lib = _library(tmp_path, creep_feed=0.3, small=0)
     (lib / "creep2.ngc").write_text(CREEP.format(f=0.3))
     out = tmp_path / "out"

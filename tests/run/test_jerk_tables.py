@@ -16,6 +16,7 @@ from orthoglide_cam.run.checks import RESIDUAL_SHARE
 
 from .test_corpus_outcomes import CORPUS, EXPECTED, FILES
 from .test_jerk import independent
+from .test_pipeline import converted_sample
 
 SAMPLES = sorted(p.name for p in Path(str(resources.files("orthoglide_cam").joinpath("samples"))).iterdir()
                  if p.suffix in (".ngc", ".apt"))
@@ -30,9 +31,11 @@ def _assert_smooth(table, what):
         assert residual <= RESIDUAL_SHARE and over == 0.0, (what, name, residual)
 
 
+@pytest.mark.xdist_group("pipeline_samples")  # the G-code samples' tables: test_pipeline's, converted once
 @pytest.mark.parametrize("name", SAMPLES)
 def test_every_sample_table_keeps_the_jerk_limits_and_is_consistent(name):
-    r = oc.convert(oc.sample(name))
+    # (converted_sample: convert_text with the default settings, bit for bit oc.convert(oc.sample(name)))
+    r = converted_sample(name, "optimal")[0] if name.endswith(".ngc") else oc.convert(oc.sample(name))
     assert r.feasible
     _assert_smooth(r.table, name)
 

@@ -1,4 +1,4 @@
-"""Corner blends, and the lines and blends of a path, evaluated in compiled loops (numba), for speed.
+"""Corner blends, and the lines, arcs and blends of a path, evaluated in compiled loops (numba), for speed.
 
 The same polynomials as :func:`orthoglide_cam.path.primitives.blend_eval_numpy` (the reference,
 used where numba is missing, with ``engine="numpy"`` and in the test that compares the two), by
@@ -33,15 +33,16 @@ def _blend_eval(coef, length, rows, s):  # pragma: no cover - compiled
     return X, D1, D2
 
 
-def _path_eval(kind, ref, u0, s0, lines_p, coef, length, u, idx, ud, udd, X, D1, D2):  # pragma: no cover
-    """``Path.evaluate`` of the lines (orientation linear in alpha, beta) and blends at u (n,) on
-    primitives idx (n,), into X, D1, D2 (n, 5), the same operations as the references
-    (``line_eval``, ``_blend_eval``); with ``ud`` and ``udd`` (n,) not empty, D1 and D2 receive
-    the time derivatives ``V = X' ud`` and ``A = X' udd + X'' ud^2`` instead. Returns whether each
-    point was left to the caller (arcs, great circles): (n,) bool."""
+def _path_eval(kind, ref, u0, s0, lines_p, coef, length, arcs, u, idx, ud, udd, X, D1, D2):  # pragma: no cover
+    """``Path.evaluate`` of the lines and arcs (orientation linear in alpha, beta) and blends at u
+    (n,) on primitives idx (n,), into X, D1, D2 (n, 5), the same operations as the references
+    (``line_eval``, ``arc_eval``, ``_blend_eval``); with ``ud`` and ``udd`` (n,) not empty, D1 and
+    D2 receive the time derivatives ``V = X' ud`` and ``A = X' udd + X'' ud^2`` instead. Returns
+    whether each point was left to the caller (great circles): (n,) bool."""
     n = u.size
     rest = np.zeros(n, np.bool_)
     motion = ud.size > 0
+    g5, h5 = np.empty(5), np.empty(5)
     for i in range(n):
         p = idx[i]
         r = ref[p]
@@ -71,6 +72,36 @@ def _path_eval(kind, ref, u0, s0, lines_p, coef, length, u, idx, ud, udd, X, D1,
                 else:
                     D1[i, d] = g
                     D2[i, d] = h
+        elif k == 1 and not arcs[r, 17] > 0:
+            a = arcs[r]
+            ii, jj, kk = int(a[3]), int(a[4]), int(a[5])
+            r0, dr, phi0, dphi, h0, dh, ln = a[6], a[7], a[8], a[9], a[10], a[11], a[16]
+            sig = s / ln
+            rr = r0 + dr * sig
+            phi = phi0 + dphi * sig
+            c, sn = np.cos(phi), np.sin(phi)
+            inv = 1.0 / ln
+            inv2 = inv * inv
+            X[i, 0], X[i, 1], X[i, 2] = a[0], a[1], a[2]
+            X[i, ii] = a[ii] + rr * c
+            X[i, jj] = a[jj] + rr * sn
+            X[i, kk] = h0 + dh * sig
+            X[i, 3], X[i, 4] = a[12] + a[14] * sig, a[13] + a[15] * sig
+            g5[ii] = (dr * c - rr * dphi * sn) * inv
+            g5[jj] = (dr * sn + rr * dphi * c) * inv
+            g5[kk] = dh * inv
+            g5[3], g5[4] = a[14] * inv, a[15] * inv
+            dphi2 = dphi * dphi
+            h5[ii] = (-2 * dr * dphi * sn - rr * dphi2 * c) * inv2
+            h5[jj] = (2 * dr * dphi * c - rr * dphi2 * sn) * inv2
+            h5[kk], h5[3], h5[4] = 0.0, 0.0, 0.0
+            for d in range(5):
+                if motion:
+                    D1[i, d] = g5[d] * ud[i]
+                    D2[i, d] = g5[d] * udd[i] + h5[d] * (ud[i] * ud[i])
+                else:
+                    D1[i, d] = g5[d]
+                    D2[i, d] = h5[d]
         else:
             rest[i] = True
     return rest
@@ -111,8 +142,8 @@ _A1, _A3 = "float64[::1]", "float64[:, :, ::1]"
 _KERNELS = Kernels(globals(), {
     "_blend_eval": f"({_A3}, {_A1}, int64[::1], {_A1})",
     "_blend_curvature": f"({_A3}, {_A1}, {_A1})",
-    "_path_eval": f"(int8[::1], int64[::1], {_A1}, {_A1}, {_A3}, {_A3}, {_A1}, {_A1}, int64[::1], {_A1}, {_A1}, "
-                  "float64[:, ::1], float64[:, ::1], float64[:, ::1])",
+    "_path_eval": f"(int8[::1], int64[::1], {_A1}, {_A1}, {_A3}, {_A3}, {_A1}, float64[:, ::1], {_A1}, int64[::1], "
+                  f"{_A1}, {_A1}, float64[:, ::1], float64[:, ::1], float64[:, ::1])",
 }, "the path's kernels", tiers={"_path_eval": 3e6})
 blend_eval = _KERNELS.get("_blend_eval")
 path_eval = _KERNELS.get("_path_eval")

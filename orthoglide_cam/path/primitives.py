@@ -172,8 +172,8 @@ class Path:
         return X, D1 * ud[:, None], D1 * udd[:, None] + D2 * (ud * ud)[:, None]
 
     def _evaluate_compiled(self, u, idx, ud, udd):
-        """:meth:`evaluate` (ud None) or :meth:`motion` by the compiled kernel; the arcs and great
-        circles it leaves by the numpy references, on those points only."""
+        """:meth:`evaluate` (ud None) or :meth:`motion` by the compiled kernel; the great circles
+        it leaves by the numpy references, on those points only."""
         n = u.shape[0]
         X, D1, D2 = np.empty((n, 5)), np.empty((n, 5)), np.empty((n, 5))
         u = np.ascontiguousarray(u, dtype=float)
@@ -182,7 +182,8 @@ class Path:
         rest = path_eval(np.ascontiguousarray(self.kind, dtype=np.int8), np.ascontiguousarray(self.ref, dtype=np.int64),
                          np.ascontiguousarray(self.u0, dtype=float), np.ascontiguousarray(self.s0, dtype=float),
                          np.ascontiguousarray(self.lines_p, dtype=float), np.ascontiguousarray(self.blends, dtype=float),
-                         np.ascontiguousarray(self.blend_len, dtype=float), u, idx,
+                         np.ascontiguousarray(self.blend_len, dtype=float),
+                         np.ascontiguousarray(self.arcs, dtype=float).reshape(-1, 24), u, idx,
                          ud if none is None else none, udd if none is None else none, X, D1, D2)
         if rest.any():
             m = np.flatnonzero(rest)

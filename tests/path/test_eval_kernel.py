@@ -1,5 +1,5 @@
-"""The compiled evaluation of a path (``path._kernel.path_eval``: lines and blends in one loop,
-arcs and great circles left to the numpy references) against the references: bit for bit."""
+"""The compiled evaluation of a path (``path._kernel.path_eval``: lines, arcs and blends in one
+loop, great circles left to the numpy references) against the references: bit for bit."""
 
 from __future__ import annotations
 
@@ -76,14 +76,16 @@ def test_the_motion_is_the_chain_rule_of_the_references(paths, name):
         np.testing.assert_allclose(x, y, rtol=1e-12, atol=1e-12 * np.abs(y).max())
 
 
-def test_the_kernel_leaves_arcs_and_great_circles_to_the_references(paths):
-    for name, kinds in (("arcs", {PrimKind.ARC}), ("great circles", {PrimKind.LINE})):
+def test_the_kernel_leaves_only_great_circles_to_the_references(paths):
+    """Lines, arcs and blends in the kernel (the arcs' orientation linear); the moves whose tool
+    axis turns on a great circle (lines here) left to the numpy references."""
+    for name, left in (("arcs", set()), ("great circles", {PrimKind.LINE})):
         p = paths[name]
         u = 0.5 * (p.u0[:-1] + p.u0[1:])
         idx = np.arange(len(p))
         e = np.zeros((0,))
-        rest = path_eval(p.kind, p.ref, p.u0, p.s0, p.lines_p, p.blends, p.blend_len, u, idx, e, e,
-                         np.empty((u.size, 5)), np.empty((u.size, 5)), np.empty((u.size, 5)))
-        assert rest.any()
-        assert set(p.kind[rest].tolist()) <= kinds
+        rest = path_eval(p.kind, p.ref, p.u0, p.s0, p.lines_p, p.blends, p.blend_len, p.arcs.reshape(-1, 24), u, idx,
+                         e, e, np.empty((u.size, 5)), np.empty((u.size, 5)), np.empty((u.size, 5)))
+        assert set(p.kind[rest].tolist()) == left
         assert not rest[p.kind == PrimKind.BLEND].any()
+    assert (paths["arcs"].kind == PrimKind.ARC).sum() >= 2

@@ -146,10 +146,10 @@ class _Chunks:
             self.flush()
 
     def flush(self) -> None:
-        if self.parts and self.sink is not None:
-            self.sink(Table(np.concatenate(self.parts)))
-        self.parts.clear()
-        self.rows = 0
+        chunk, self.rows = (np.concatenate(self.parts) if self.parts and self.sink is not None else None), 0
+        self.parts.clear()  # (before the sink: the blocks and their chunk are not held at once)
+        if chunk is not None:
+            self.sink(Table(chunk))
 
 
 class _Corners:

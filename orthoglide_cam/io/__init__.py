@@ -8,8 +8,10 @@ only when complete. This package imports neither click nor matplotlib.
 
 - :mod:`.atomic`: safe writes (:func:`atomic_path`, :func:`atomic_write_text`, ...);
 - :mod:`.csv_text`: the csv formatter (shortest round-trip digits, vectorized);
-- :mod:`.writers`: :class:`TableWriter`, :func:`open_table_writer`, with :mod:`.spool` (rows kept
-  column by column), :mod:`.npz` and :mod:`.mat` (the files assembled from the spool);
+- :mod:`.writers`: :class:`TableWriter`, :func:`open_table_writer`, with :mod:`.csv_stream` (csv
+  formatted and written in a thread of its own), :mod:`.npz_stream` (npz written in place as the
+  rows stream, where the file system collapses ranges), :mod:`.spool` (rows kept column by
+  column), :mod:`.npz` (the npz layout) and :mod:`.mat` (files assembled from the spool);
 - :mod:`.readers`: :func:`read_table`, :func:`read_summary`;
 - :mod:`.summary_json`: :func:`summary_to_json`, :func:`summary_path`.
 

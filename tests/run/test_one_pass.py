@@ -65,20 +65,6 @@ CASES = [
 ]
 
 
-@pytest.mark.parametrize("name,settings,tuning", CASES, ids=[f"{c[0]}-{c[1].planner}-{c[2]}" for c in CASES])
-def test_table_does_not_depend_on_what_the_check_kept(monkeypatch, name, settings, tuning):
-    ref, seen, s_ref = table(sample(name), settings, **tuning)
-    assert all(kept for _, _, kept in seen)  # every law was checked with the joints
-    if tuning.get("window_rows") == 64:
-        assert any(rep > 0 for rep, _, _ in seen)  # a repaired law is among them
-    for keep_max in (0, pchecks.CHECK_BLOCK):  # nothing kept; one block kept (the rest computed again)
-        set_keep(monkeypatch, keep_max)
-        got, _, s_got = table(sample(name), settings, **tuning)
-        assert got.shape == ref.shape
-        assert got.tobytes() == ref.tobytes()  # bit for bit
-        assert s_got == s_ref
-
-
 def test_the_table_is_the_motion_at_the_controller_clock():
     """Independently of the planner's blocks: the time column is the controller's clock k / rate
     (to an ulp of the time: the check works in local times from each stretch's start), the poses
@@ -137,6 +123,19 @@ class Counter:
         monkeypatch.setattr(P.Pipeline, "_emit_planned", emit)
 
 
+#: the finishing sample's runs of test_each_sample_is_projected_once (rows, segments, summary), by
+#: (tuning, keep bound: None for the default), which test_table_does_not_depend_on_what_the_check_kept
+#: (below it, in the same xdist group) compares instead of running them again
+_SHARED: dict = {}
+
+
+def _shared(name, settings, tuning, keep_max):
+    if name == "finishing_5axis.ngc" and settings == Settings():
+        return _SHARED.get((tuple(sorted(tuning.items())), keep_max))
+    return None
+
+
+@pytest.mark.xdist_group("one_pass_finishing")
 @pytest.mark.parametrize("tuning", [{}, {"window_rows": 64}])
 def test_each_sample_is_projected_once(monkeypatch, tuning):
     """All kept: emitting the planned segments projects no sample again (every projection of a
@@ -145,6 +144,8 @@ def test_each_sample_is_projected_once(monkeypatch, tuning):
     c = Counter(monkeypatch)
     rows, seen, s = table(sample("finishing_5axis.ngc"), **tuning)
     assert c.rows == {"joint_motion": 0, "solve_inverse": 0}
+    key = tuple(sorted(tuning.items()))
+    _SHARED[key, None] = rows, seen, s
     # one block per stretch: the two runs of the whole-run case have 120,605 samples in all, less
     # the rests' few; a window's segment has fewer than a block, so nothing is projected again
     set_keep(monkeypatch, pchecks.CHECK_BLOCK // (2 if tuning else 1))
@@ -158,14 +159,30 @@ def test_each_sample_is_projected_once(monkeypatch, tuning):
         return t
 
     monkeypatch.setattr(pchecks, "sample_times", times)
-    rows2, _, _ = table(sample("finishing_5axis.ngc"), **tuning)
+    rows2, seen2, s2 = table(sample("finishing_5axis.ngc"), **tuning)
     assert rows2.tobytes() == rows.tobytes()
     keep = pchecks.CHECK_BLOCK // (2 if tuning else 1)
+    _SHARED[key, keep] = rows2, seen2, s2
     beyond = sum(n - kept(n, keep) for n in sizes)
     assert c.rows["joint_motion"] == beyond
     assert c.rows["solve_inverse"] == 0
     if not tuning:
         assert beyond > 0  # the case does compute some samples again
+
+
+@pytest.mark.xdist_group("one_pass_finishing")  # after test_each_sample_is_projected_once: its runs
+@pytest.mark.parametrize("name,settings,tuning", CASES, ids=[f"{c[0]}-{c[1].planner}-{c[2]}" for c in CASES])
+def test_table_does_not_depend_on_what_the_check_kept(monkeypatch, name, settings, tuning):
+    ref, seen, s_ref = _shared(name, settings, tuning, None) or table(sample(name), settings, **tuning)
+    assert all(kept for _, _, kept in seen)  # every law was checked with the joints
+    if tuning.get("window_rows") == 64:
+        assert any(rep > 0 for rep, _, _ in seen)  # a repaired law is among them
+    for keep_max in (0, pchecks.CHECK_BLOCK):  # nothing kept; one block kept (the rest computed again)
+        set_keep(monkeypatch, keep_max)
+        got, _, s_got = _shared(name, settings, tuning, keep_max) or table(sample(name), settings, **tuning)
+        assert got.shape == ref.shape
+        assert got.tobytes() == ref.tobytes()  # bit for bit
+        assert s_got == s_ref
 
 
 def test_kept_blocks_are_released_once_written(monkeypatch):

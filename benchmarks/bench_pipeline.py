@@ -139,13 +139,15 @@ def numpy_csv_formatter():
 @contextlib.contextmanager
 def previous_writers():
     """The writers as before issue 17's: npz assembled from the spool file at the end, csv
-    formatted and written in the caller's thread (baselines; the same bytes)."""
-    old = writers.collapse_supported, csv_stream.THREADED
+    formatted and written in the caller's thread, its pages left to the kernel (baselines; the
+    same bytes)."""
+    old = writers.collapse_supported, csv_stream.THREADED, csv_stream.start_writeback, csv_stream.drop_cached
     writers.collapse_supported, csv_stream.THREADED = (lambda folder: False), False
+    csv_stream.start_writeback = csv_stream.drop_cached = lambda fd, offset, length: None
     try:
         yield
     finally:
-        writers.collapse_supported, csv_stream.THREADED = old
+        writers.collapse_supported, csv_stream.THREADED, csv_stream.start_writeback, csv_stream.drop_cached = old
 
 
 def issue17(path: Path, repeat: int, csv_numpy: bool = False, baselines: bool = False) -> None:

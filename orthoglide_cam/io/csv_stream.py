@@ -20,7 +20,7 @@ from typing import BinaryIO
 import numpy as np
 
 from .csv_text import csv_blocks
-from .npz_stream import start_writeback
+from .npz_stream import drop_cached, start_writeback
 
 __all__ = ["CsvStream", "PENDING_CHUNKS", "KICK_BYTES", "THREADED"]
 
@@ -30,7 +30,7 @@ PENDING_CHUNKS = 2
 #: (the same bytes; benchmarks/bench_pipeline.py --baselines compares the two).
 THREADED = True
 #: Every this many bytes written, the kernel is asked to start writing them to disk (so that the
-#: final fsync has little left to wait for).
+#: final fsync has little left to wait for), and to drop the pages of those it was asked before.
 KICK_BYTES = 1 << 24
 
 
@@ -42,7 +42,7 @@ class CsvStream:
         self._int_column = int_column
         self._pool: ThreadPoolExecutor | None = None
         self._pending: collections.deque[Future] = collections.deque()
-        self._kicked = f.tell()
+        self._kicked = self._dropped = f.tell()
 
     def write(self, rows: np.ndarray) -> None:
         """Queue float64 rows (n, ncol) (checked by the caller) for formatting and writing."""
@@ -67,7 +67,8 @@ class CsvStream:
         if at - self._kicked >= KICK_BYTES:
             f.flush()
             start_writeback(f.fileno(), self._kicked, at - self._kicked)
-            self._kicked = at
+            drop_cached(f.fileno(), self._dropped, self._kicked - self._dropped)  # on disk by now
+            self._dropped, self._kicked = self._kicked, at
 
     def finish(self) -> None:
         """Wait until every queued chunk is written (the thread's error, if any, raised here)."""

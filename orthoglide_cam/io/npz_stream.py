@@ -5,7 +5,8 @@ An npz member holds a whole column, so a file of rows that arrive in order canno
 front to back without knowing the number of rows. :class:`NpzStream` gives column j the room
 from ``HEAD_ROOM + j * REGION_BYTES`` in a sparse temporary (holes cost no disk), writes each
 full buffer of rows there column by column (once: no spool file read back and copied), asks the
-kernel to start writing them to disk meanwhile, and keeps each column's CRC-32 as it goes. At the
+kernel to start writing them to disk meanwhile (and to drop the previous buffer's pages from its
+cache), and keeps each column's CRC-32 as it goes. At the
 end it writes the zip headers just before each column's data and removes the holes with
 ``fallocate(FALLOC_FL_COLLAPSE_RANGE)`` (Linux: ext4, XFS), which moves extents, not bytes: the
 file is then byte for byte what :func:`~orthoglide_cam.io.npz.assemble_npz` writes (each member's
@@ -34,7 +35,7 @@ from .atomic import temp_name
 from .npz import ALIGN, NpzLayout, column_dtypes, crc32_combine, summary_npy, write_npz
 from .spool import SPOOL_ROWS, TRANSPOSE_ROWS
 
-__all__ = ["NpzStream", "collapse_supported", "start_writeback", "REGION_BYTES", "HEAD_ROOM"]
+__all__ = ["NpzStream", "collapse_supported", "start_writeback", "drop_cached", "REGION_BYTES", "HEAD_ROOM"]
 
 #: Each column's room in the sparse file: 2**35 bytes, 4.3 billion rows (33 days at 1.5 kHz).
 REGION_BYTES = 1 << 35
@@ -75,6 +76,15 @@ def start_writeback(fd: int, offset: int, length: int) -> None:
     lib = _libc()
     if lib is not None and length > 0:
         lib.sync_file_range(fd, offset, length, _SYNC_FILE_RANGE_WRITE)
+
+
+def drop_cached(fd: int, offset: int, length: int) -> None:
+    """Let the kernel forget these bytes' pages once they are on disk (best effort: they are read
+    back from the disk if needed). Writing a long file through a few recycled pages costs a
+    fraction of the CPU time of taking fresh ones all along (``POSIX_FADV_DONTNEED``)."""
+    if length > 0 and hasattr(os, "posix_fadvise"):
+        with contextlib.suppress(OSError):
+            os.posix_fadvise(fd, offset, length, os.POSIX_FADV_DONTNEED)
 
 
 _SUPPORTED: dict[int, bool] = {}
@@ -143,6 +153,7 @@ class NpzStream:
         self._fill = 0
         self._written = 0  # rows already in the file
         self._crcs = [0] * self.n_columns  # of each column's data written so far
+        self._last_batch: tuple[int, int] | None = None  # (offset, length) the last batch spans
         self.rows = 0
 
     def _at(self, j: int) -> int:
@@ -187,6 +198,9 @@ class NpzStream:
             _pwrite_all(self._fd, seg, self._at(j) + 8 * done)
         first, last = self._at(0) + 8 * done, self._at(self.n_columns - 1) + 8 * (done + k)
         start_writeback(self._fd, first, last - first)
+        if self._last_batch is not None:  # the batch before, on disk by now
+            drop_cached(self._fd, *self._last_batch)
+        self._last_batch = (first, last - first)
 
     def _wait(self) -> None:
         """Wait for the batch being written (its error, if any, raised here)."""

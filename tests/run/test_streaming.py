@@ -133,3 +133,18 @@ def test_convert_files_streams_and_writes_what_the_whole_program_gives(tmp_path)
     whole = api.convert(read_program(path, start_pose=M.home_pose, dialect=api.dialect_of(M)), M)
     assert written.summary.samples == whole.summary.samples
     assert table["rho1_m"].tobytes() == whole.table["rho1_m"].tobytes()
+
+
+def test_a_reposted_program_streams_as_it_reads_whole(tmp_path):
+    path = tmp_path / "ac.ngc"
+    path.write_text("G21 G90 G94 G64 P0.01\nG00 X0 Y0 Z-80 A0 C0\n" + "".join(
+        f"G01 X{10 * math.sin(i / 50):.4f} Y{5 * math.cos(i / 70):.4f} A{8 * math.sin(i / 90):.3f} "
+        f"C{(i * 0.7) % 360:.3f} F1200\n" for i in range(2500)) + "M30\n")
+    dialect = api.dialect_of(M, posted_for="xyzac")
+    whole = read_program(path, start_pose=M.home_pose, dialect=dialect)
+    stream = ProgramStream(path, start_pose=M.home_pose, origin_m=(0.0, 0.0, 0.0), dialect=dialect,
+                           max_blocks=10**6, chunk_bytes=4096)
+    assert whole.great_circle.all()
+    s_whole, t_whole = _run(whole, window_rows=64)
+    s_stream, t_stream = _run(stream, window_rows=64)
+    assert s_stream == s_whole and t_stream.tobytes() == t_whole.tobytes()

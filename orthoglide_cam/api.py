@@ -31,7 +31,8 @@ from .errors import InfeasibleError, InputError
 from .gcode import Dialect, Program, read_program
 from .gcode.dialect import DEFAULT_M_REFUSED
 from .gcode.ngc import MAX_BLOCKS
-from .gcode.stream import ProgramStream
+from .gcode.lexer import LanguageNeeded
+from .gcode.stream import ProgramStream, ReadWhole
 from .io import atomic_write_text, open_table_writer, summary_to_json
 from .io.outputs import check_names, refuse_inputs, remove_outputs, sha256_of, stem_outputs, summary_name
 from .machine import Machine, default_machine, load_machine
@@ -39,7 +40,7 @@ from .machine.posted_keys import POSTED_KINDS
 from .plots import FIGURES, TableDigest, start_plots, write_plots
 from .run import Pipeline, Result, Settings, Summary, run
 from .run.pipeline import Sink
-from .run.placement import DELTA_M, PlacementError, moved_share, place
+from .run.placement import DELTA_M, PlacementError, moved_share, place, place_blocks
 from .run.summary import OutputFile
 from .table import Table
 
@@ -53,6 +54,8 @@ Progress = Callable[[float], None]
 ProgramLike = str | os.PathLike | Program
 #: ``origin_m=AUTO``: the origin that places the program in the workspace (run.placement).
 AUTO = "auto"
+#: ``--origin auto`` of a streamed program: rows of its placement's blocks.
+PLACEMENT_ROWS = 65536
 #: ``posted_for=`` (``--posted-for``): the kinematics a program may have been posted for, which
 #: the reader re-posts for this machine: rotary tables A+C, B+C, A+B, or a B/C or A/B head
 #: (:data:`~orthoglide_cam.machine.posted_keys.POSTED_KINDS`).
@@ -139,9 +142,9 @@ def read(program: ProgramLike | bytes, machine: Machine | None = None, *, origin
 
 def _read(program, machine, *, origin_m, name, units, ignore_m, subroutine_path, max_blocks, posted_for, tcp,
           stream: bool = False) -> Program | ProgramStream:
-    """:func:`read`; with ``stream``, a regular G-code file (no ``--origin auto``) is a
-    ProgramStream instead, which the run reads once to check and again into the path builder
-    (never whole: gcode.stream)."""
+    """:func:`read`; with ``stream``, a regular G-code file is a ProgramStream instead, which the
+    run reads once to check and again into the path builder (never whole: gcode.stream); with
+    ``--origin auto`` too, placed by one reading at origin 0 and ``DELTA_M`` side by side."""
     if isinstance(program, Program):
         return program
     m = machine or default_machine()
@@ -165,12 +168,22 @@ def _read(program, machine, *, origin_m, name, units, ignore_m, subroutine_path,
         return reader(program, name=name, start_pose=m.home_pose, origin_m=o, tool_table_m=tools or None,
                       dialect=dialect, **language)
 
-    if stream and not auto and reader is read_program and (name is None or isinstance(program, os.PathLike)) \
-            and Path(program).is_file():
-        return ProgramStream(program, name=name, start_pose=m.home_pose, origin_m=origin, tool_table_m=tools or None,
-                             dialect=dialect, **language)
+    def streamed(o, note: str | None = None) -> ProgramStream:
+        return ProgramStream(program, name=name, start_pose=m.home_pose, origin_m=o, tool_table_m=tools or None,
+                             dialect=dialect, note=note, **language)
+
+    stream = stream and reader is read_program and (name is None or isinstance(program, os.PathLike)) \
+        and Path(program).is_file()
     if not auto:
-        return at(origin)
+        return streamed(origin) if stream else at(origin)
+    if stream:  # one reading of the text for the placement (two interpreters in step), then the run's
+        s0 = streamed((0.0, 0.0, 0.0))
+        try:
+            placement = place_blocks(s0.paired_blocks(DELTA_M, PLACEMENT_ROWS), m, s0.source)
+        except (LanguageNeeded, ReadWhole):  # the language or cutter compensation: read whole, as below
+            pass
+        else:
+            return streamed(placement.origin_m, placement.note())
     p0 = at((0.0, 0.0, 0.0))
     placement = place(p0, moved_share(p0, at(DELTA_M), DELTA_M), m)
     p = at(placement.origin_m)

@@ -21,6 +21,7 @@ Program. A file that changes between the two readings is an InputError naming it
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import os
 from pathlib import Path
 from typing import Iterator
@@ -77,7 +78,8 @@ class ProgramStream:
     arguments are :func:`~.reader.read_program`'s."""
 
     def __init__(self, path, *, name: str | None = None, start_pose, origin_m, tool_table_m=None,
-                 dialect, subroutine_path=(), max_blocks: int, chunk_bytes: int = CHUNK_BYTES):
+                 dialect, subroutine_path=(), max_blocks: int, chunk_bytes: int = CHUNK_BYTES, note: str | None = None):
+        self.note = () if note is None else (note,)  #: a warning added to the program's (--origin auto's)
         self.path = Path(path)
         self.source = os.fspath(path) if name is None else str(name)
         self.start, self.origin = poses(start_pose, origin_m)
@@ -112,6 +114,7 @@ class ProgramStream:
             self.whole = read_program(self.path, name=self.source, start_pose=self.start, origin_m=self.origin,
                                       tool_table_m=self.tools, dialect=self.dialect, chunk_bytes=self.chunk_bytes,
                                       **self.language)
+            self.whole = dataclasses.replace(self.whole, warnings=(*self.whole.warnings, *self.note))
             raise ReadWhole from None
         if held:
             yield _joined(pending)
@@ -129,8 +132,33 @@ class ProgramStream:
     def _pieces(self, check: bool) -> Iterator[Program]:
         """The program's rows, a chunk of text at a time (a Program each, none empty); with
         ``check``, the file must be the one first read (an InputError if it changed)."""
-        interp = Interpreter(self.source, self.start, self.origin, self.tools, self.dialect)
-        prev = self.start
+        return (p for (p,) in self._read(check, (self.origin,)))
+
+    def paired_blocks(self, other_origin_m, rows: int) -> Iterator[tuple[Program, Program]]:
+        """One reading of the text, two interpreters: the program's blocks of ``rows`` rows at
+        its origin and at ``other_origin_m``, side by side (``--origin auto``'s two readings).
+        LanguageNeeded, or ReadWhole for cutter compensation, when it cannot be read so."""
+        pending: list[tuple[Program, Program]] = []
+        held = 0
+        try:
+            for pair in self._read(False, (self.origin, poses(self.start, other_origin_m)[1])):
+                pending.append(pair)
+                held += len(pair[0])
+                while held >= rows:
+                    joined = [_joined([pr[i] for pr in pending]) for i in (0, 1)]
+                    yield tuple(program_rows(j, 0, rows) for j in joined)
+                    held -= rows
+                    pending = [tuple(program_rows(j, rows, rows + held) for j in joined)] if held else []
+        except _NeedsWhole:
+            raise ReadWhole from None
+        if held:
+            yield tuple(_joined([pr[i] for pr in pending]) for i in (0, 1))
+
+    def _read(self, check: bool, origins) -> Iterator[tuple[Program, ...]]:
+        """One reading of the file, an interpreter for each origin: their pieces, chunk by chunk."""
+        interps = [Interpreter(self.source, self.start, o, self.tools, self.dialect) for o in origins]
+        prev = [self.start] * len(origins)
+        fast = self.dialect.posted_for is None
         with open(self.path, "rb") as fh:
             st = os.fstat(fh.fileno())
             stat = (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns)
@@ -138,15 +166,19 @@ class ProgramStream:
                 raise self.changed()
             self._stat = stat
             lines = 0
-            for cols, lines in plain_parts(file_chunks(fh, self.chunk_bytes), interp, self.dialect.posted_for is None):
-                if "comp_side" in cols and cols["comp_side"].any():
+            texts = itertools.tee(file_chunks(fh, self.chunk_bytes), len(origins))  # (in step: a chunk held)
+            for parts in zip(*(plain_parts(t, i, fast) for t, i in zip(texts, interps))):
+                lines = parts[0][1]
+                if any("comp_side" in cols and cols["comp_side"].any() for cols, _ in parts):
                     raise _NeedsWhole
-                if len(cols["kind"]):
-                    piece = program_of(interp, [cols], self.source, prev, self.origin, lines=lines)
-                    prev = piece.end[-1]
-                    yield piece
+                if len(parts[0][0]["kind"]):
+                    pieces = tuple(program_of(i, [cols], self.source, p, o, lines=lines)
+                                   for i, (cols, _), p, o in zip(interps, parts, prev, origins))
+                    prev = [p.end[-1] for p in pieces]
+                    yield pieces
         if not check:
-            self.tail = program_of(interp, [], self.source, self.start, self.origin, lines=lines)
+            tail = program_of(interps[0], [], self.source, self.start, self.origin, lines=lines)
+            self.tail = dataclasses.replace(tail, warnings=(*tail.warnings, *self.note))
 
     def changed(self) -> InputError:
         return InputError("the program changed while it was read (read twice: once to check it, then to plan it)",

@@ -48,7 +48,8 @@ from ..errors import InfeasibleError
 from ..gcode import PLANE_AXES, MoveKind, Program, arc_sweep_rad
 from ..machine import Machine
 
-__all__ = ["DELTA_M", "Placement", "PlacementError", "moved_share", "placement_poses", "place", "HULL_MIN_POINTS"]
+__all__ = ["DELTA_M", "Placement", "PlacementError", "moved_share", "placement_poses", "place", "place_blocks",
+           "HULL_MIN_POINTS"]
 
 #: The second reading's origin [m]: far enough for the difference to be exact in floats.
 DELTA_M = (1.0, 1.0, 1.0)
@@ -96,9 +97,17 @@ def _tool(program: Program, machine: Machine, rows: np.ndarray) -> np.ndarray:
 def placement_poses(program: Program, machine: Machine, share: np.ndarray):
     """(poses (K, 5) [m, rad], their tool lengths (K,) [m], moved shares (K, 3)): every move's end
     and every arc's in-plane extremes, at origin 0."""
+    parts = _pose_parts(program, machine, share)
+    return tuple(np.concatenate([part[i] for part in parts.values()]) for i in range(3))
+
+
+def _pose_parts(program: Program, machine: Machine, share: np.ndarray) -> dict:
+    """placement_poses's (poses, tools, shares) by kind, in its order: the ends, then each plane's
+    arcs' extremes at 0, 90, 180 and 270 degrees (the parts of blocks concatenated kind by kind
+    are those of the program they make)."""
     kind = np.asarray(program.kind)
     rows = np.flatnonzero(kind != MoveKind.DWELL)
-    poses, tools, shares = [program.end[rows]], [_tool(program, machine, rows)], [share[rows]]
+    parts = {"ends": (program.end[rows], _tool(program, machine, rows), share[rows])}
     sweep = arc_sweep_rad(program)
     starts = program.starts
     for plane, (p, q, nrm) in PLANE_AXES.items():
@@ -122,10 +131,21 @@ def placement_poses(program: Program, machine: Machine, share: np.ndarray):
             r = r0[hit] + f * (r1[hit] - r0[hit])
             pose[:, p] = c[hit, p] + r * math.cos(theta)
             pose[:, q] = c[hit, q] + r * math.sin(theta)
-            poses.append(pose)
-            tools.append(_tool(program, machine, a))
-            shares.append(share[a])
-    return np.vstack(poses), np.concatenate(tools), np.vstack(shares)
+            parts[plane, k] = (pose, _tool(program, machine, a), share[a])
+    return parts
+
+
+def place_blocks(pairs, machine: Machine, source: str, delta_m=DELTA_M) -> Placement:
+    """:func:`place` of a program given as pairs of blocks (the same rows read at origin 0 and at
+    ``delta_m``: ``gcode.stream.ProgramStream.paired_blocks``), never whole: the same placement."""
+    parts: dict = {}
+    for p0, p1 in pairs:
+        for key, part in _pose_parts(p0, machine, moved_share(p0, p1, delta_m)).items():
+            parts.setdefault(key, []).append(part)
+    keys = ["ends", *(k for k in ((pl, k) for pl in PLANE_AXES for k in range(4)) if k in parts)]
+    if "ends" not in parts:
+        parts["ends"] = [(np.zeros((0, 5)), np.zeros(0), np.zeros((0, 3)))]
+    return _place(*(np.concatenate([part[i] for k in keys for part in parts[k]]) for i in range(3)), source, machine)
 
 
 def _wrist_centres(poses: np.ndarray, tool: np.ndarray) -> np.ndarray:
@@ -198,7 +218,10 @@ def place(program: Program, share: np.ndarray, machine: Machine) -> Placement:
     Raises :class:`PlacementError` for a program too large for the workspace, or one that no
     origin keeps within the strokes and the singularity margin.
     """
-    poses, tool, sh = placement_poses(program, machine, np.asarray(share, float))
+    return _place(*placement_poses(program, machine, np.asarray(share, float)), program.source, machine)
+
+
+def _place(poses: np.ndarray, tool: np.ndarray, sh: np.ndarray, source: str, machine: Machine) -> Placement:
     c0 = _wrist_centres(poses, tool)
     lo, hi = np.array(machine.wrist_centre_min_m), np.array(machine.wrist_centre_max_m)
     moving = sh > 0
@@ -216,7 +239,7 @@ def place(program: Program, share: np.ndarray, machine: Machine) -> Placement:
         too = ", ".join("xyz"[a] for a in range(3) if lo_t[a] > hi_t[a])
         mm = " x ".join
         raise PlacementError(
-            f"{program.source}: --origin auto: the program is too large for the workspace: its wrist-centre extent "
+            f"{source}: --origin auto: the program is too large for the workspace: its wrist-centre extent "
             f"is {mm(f'{v * 1e3:.1f}' for v in extent)} mm (tip {mm(f'{v * 1e3:.1f}' for v in tip)} mm), the "
             f"workspace's {mm(f'{v * 1e3:.1f}' for v in hi - lo)} mm (too large along {too})")
     free = ~np.isfinite(lo_t)  # no pose moves along that axis
@@ -235,7 +258,7 @@ def place(program: Program, share: np.ndarray, machine: Machine) -> Placement:
         best = all_best
     if best < 0:
         raise PlacementError(
-            f"{program.source}: --origin auto: no origin keeps every programmed pose within the sliders' strokes "
+            f"{source}: --origin auto: no origin keeps every programmed pose within the sliders' strokes "
             f"and the singularity margin (the best leaves one {-best * 1e3:.1f} mm beyond); wrist-centre extent "
             f"{' x '.join(f'{v * 1e3:.1f}' for v in extent)} mm")
     return Placement(tuple(float(v) for v in t), best, tuple(float(v) for v in extent))

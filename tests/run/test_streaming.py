@@ -148,3 +148,29 @@ def test_a_reposted_program_streams_as_it_reads_whole(tmp_path):
     s_whole, t_whole = _run(whole, window_rows=64)
     s_stream, t_stream = _run(stream, window_rows=64)
     assert s_stream == s_whole and t_stream.tobytes() == t_whole.tobytes()
+
+
+@pytest.mark.parametrize("name", ["curve", "arcs_rests", "language_late", "comp_late"])
+def test_origin_auto_streamed_places_and_runs_as_read_whole(tmp_path, name, monkeypatch):
+    path = tmp_path / f"{name}.ngc"
+    path.write_text(PROGRAMS[name].replace("G00 X0 Y0 Z-80", "G00 X0 Y0 Z0"))
+    whole = api.read(path, M, origin_m="auto")
+    readings = []
+    real = ProgramStream._read
+
+    def counted(self, check, origins):
+        readings.append(len(origins))
+        return real(self, check, origins)
+
+    monkeypatch.setattr(ProgramStream, "_read", counted)
+    prog = api._read(path, M, origin_m="auto", name=None, units=None, ignore_m=(), subroutine_path=(),
+                     max_blocks=10**6, posted_for=None, tcp=True, stream=True)
+    streamed = name in ("curve", "arcs_rests")
+    assert isinstance(prog, ProgramStream) == streamed
+    if streamed:
+        assert readings == [2]  # one reading of the text for the placement, two interpreters
+        assert prog.origin.tolist() == list(whole.origin_m)
+    s_whole, t_whole = _run(whole, window_rows=64)
+    s_stream, t_stream = _run(prog, window_rows=64)
+    assert s_stream == s_whole and t_stream.tobytes() == t_whole.tobytes()
+    assert s_stream["warnings"][-1].startswith("--origin auto: program zero at")

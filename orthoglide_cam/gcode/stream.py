@@ -159,7 +159,13 @@ class ProgramStream:
         interps = [Interpreter(self.source, self.start, o, self.tools, self.dialect) for o in origins]
         prev = [self.start] * len(origins)
         fast = self.dialect.posted_for is None
-        with open(self.path, "rb") as fh:
+        try:
+            fh = open(self.path, "rb")
+        except OSError:
+            if check:  # gone since the first reading
+                raise self.changed() from None
+            raise
+        with fh:
             st = os.fstat(fh.fileno())
             stat = (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns)
             if check and stat != self._stat:

@@ -174,3 +174,13 @@ def test_origin_auto_streamed_places_and_runs_as_read_whole(tmp_path, name, monk
     s_stream, t_stream = _run(prog, window_rows=64)
     assert s_stream == s_whole and t_stream.tobytes() == t_whole.tobytes()
     assert s_stream["warnings"][-1].startswith("--origin auto: program zero at")
+
+
+def test_a_program_removed_between_the_readings_is_refused(tmp_path):
+    path = tmp_path / "p.ngc"
+    path.write_text(PROGRAMS["curve"])
+    pipe = Pipeline(_stream(path), M, Settings(), window_rows=64)
+    pipe.check_size()
+    path.unlink()
+    with pytest.raises(InputError, match="changed while it was read"):
+        pipe.run()

@@ -65,12 +65,6 @@ def full_summary():
     return copy.deepcopy(FULL_SUMMARY)
 
 
-@pytest.fixture(params=["none", "empty", "full"])
-def any_summary(request, full_summary):
-    """No summary, an empty one, and the full one."""
-    return {"none": None, "empty": {}, "full": full_summary}[request.param]
-
-
 def set_lines(table: Table, lines) -> Table:
     """A copy of the table with its ``line`` column set (the Table's int64 line column is a copy)."""
     from orthoglide_cam.table import column_index

@@ -18,13 +18,25 @@ def count_pdf_pages(data: bytes) -> int:
     return len(re.findall(rb"/Type\s*/Page\b", data))
 
 
-def test_png_figures(tmp_path, synthetic, any_summary):
-    paths = write_plots(synthetic(), any_summary, tmp_path, "part", "png")
-    assert [p.name for p in paths] == [f"part.{f}.png" for f in FIGURES]
+def _check_png_figures(paths, folder, stem):
+    assert [p.name for p in paths] == [f"{stem}.{f}.png" for f in FIGURES]
     for p in paths:
         data = p.read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000
-    assert sorted(os.listdir(tmp_path)) == sorted(p.name for p in paths)
+    assert sorted(os.listdir(folder)) == sorted(p.name for p in paths)
+
+
+@pytest.mark.parametrize("summary", ["none", "empty"])
+def test_png_figures(tmp_path, synthetic, summary):
+    _check_png_figures(write_plots(synthetic(), None if summary == "none" else {}, tmp_path, "part", "png"),
+                       tmp_path, "part")
+
+
+@pytest.mark.xdist_group("reference_pngs")
+def test_png_figures_with_a_full_summary(reference_pngs):
+    """write_plots(synthetic(), full_summary, folder, "p", "png", parallel=False), drawn once (the
+    fixture; test_parallel: the same bytes drawn in two processes)."""
+    _check_png_figures(reference_pngs, reference_pngs[0].parent, "p")
 
 
 def _check_pdf_report(paths, folder):

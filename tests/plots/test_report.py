@@ -96,8 +96,10 @@ def test_a_chosen_figure_only(tmp_path, synthetic):
     assert [p.name for p in paths] == ["p.limits.png"]
 
 
-def test_long_table_files_stay_small(tmp_path, synthetic):
-    for p in write_plots(synthetic(400_000), None, tmp_path, "long", "png"):
+# 40,000 rows: ten times the points a curve keeps (plots.digest.MAX_POINTS), decimated as 400,000 are
+@pytest.mark.parametrize("n", [40_000, pytest.param(400_000, marks=pytest.mark.slow)])
+def test_long_table_files_stay_small(tmp_path, synthetic, n):
+    for p in write_plots(synthetic(n), None, tmp_path, "long", "png"):
         assert p.stat().st_size < 1_000_000
 
 

@@ -21,6 +21,7 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import ctypes.util
+import errno
 import functools
 import os
 import sys
@@ -45,6 +46,7 @@ _MAX_COLUMNS = 42
 _FALLOC_FL_COLLAPSE_RANGE = 0x08
 _SYNC_FILE_RANGE_WRITE = 2
 _COPY_BYTES = 1 << 24  # blocks of the copy that replaces a collapse that failed
+_DIRECT_ALIGN = 4096  # O_DIRECT: buffers, offsets and lengths on this boundary
 
 
 @functools.cache
@@ -126,6 +128,14 @@ def _probe(folder: Path) -> bool:
             os.unlink(p)
 
 
+def _aligned(shape: tuple[int, ...], dtype) -> np.ndarray:
+    """An empty array whose data starts on a page (for O_DIRECT writes)."""
+    nbytes = int(np.prod(shape)) * np.dtype(dtype).itemsize
+    raw = np.empty(nbytes + _DIRECT_ALIGN, dtype=np.uint8)
+    skip = -raw.ctypes.data % _DIRECT_ALIGN
+    return raw[skip:skip + nbytes].view(dtype).reshape(shape)
+
+
 def _pwrite_all(fd: int, data, offset: int) -> None:
     mv = memoryview(data).cast("B")
     while mv.nbytes:
@@ -155,6 +165,13 @@ class NpzStream:
         self._crcs = [0] * self.n_columns  # of each column's data written so far
         self._last_batch: tuple[int, int] | None = None  # (offset, length) the last batch spans
         self.rows = 0
+        # Full batches go straight from the buffer to the disk (O_DIRECT: no page cache, hardly
+        # any CPU time) where the file system takes it and the buffer's rows are whole blocks.
+        self._direct: int | None = None
+        self._int_scratch: np.ndarray | None = None
+        if hasattr(os, "O_DIRECT") and (8 * self.spool_rows) % _DIRECT_ALIGN == 0:
+            with contextlib.suppress(OSError):
+                self._direct = os.open(path, os.O_WRONLY | os.O_DIRECT)
 
     def _at(self, j: int) -> int:
         return HEAD_ROOM + j * REGION_BYTES  # where column j's data lies until the end
@@ -164,7 +181,7 @@ class NpzStream:
         i, n, cap = 0, a.shape[0], self.spool_rows
         while i < n:
             if self._buf is None:
-                self._buf = np.empty((self.n_columns, cap))
+                self._buf = _aligned((self.n_columns, cap), np.float64)
             take = min(cap - self._fill, n - i, TRANSPOSE_ROWS)
             self._buf[:, self._fill:self._fill + take] = a[i:i + take].T
             self._fill += take
@@ -192,10 +209,28 @@ class NpzStream:
         self._fill = 0
 
     def _write_batch(self, buf: np.ndarray, k: int, done: int) -> None:
+        direct = self._direct is not None and k == self.spool_rows
         for j in range(self.n_columns):
-            seg = self._segment(buf, j, k)
+            if direct and self._dts[j] != buf.dtype:  # line: int64, into an aligned scratch
+                if self._int_scratch is None:
+                    self._int_scratch = _aligned((self.spool_rows,), np.int64)
+                np.copyto(self._int_scratch, buf[j], casting="unsafe")
+                seg = self._int_scratch.view(np.uint8)
+            else:
+                seg = self._segment(buf, j, k)
             self._crcs[j] = zlib.crc32(seg, self._crcs[j])
+            if direct:
+                try:
+                    _pwrite_all(self._direct, seg, self._at(j) + 8 * done)
+                    continue
+                except OSError as e:  # pragma: no cover - the file system refused it after all
+                    if e.errno != errno.EINVAL:
+                        raise
+                    os.close(self._direct)
+                    self._direct, direct = None, False
             _pwrite_all(self._fd, seg, self._at(j) + 8 * done)
+        if direct:
+            return
         first, last = self._at(0) + 8 * done, self._at(self.n_columns - 1) + 8 * (done + k)
         start_writeback(self._fd, first, last - first)
         if self._last_batch is not None:  # the batch before, on disk by now
@@ -276,7 +311,10 @@ class NpzStream:
         if self._pool is not None:
             self._pool.shutdown()
             self._pool = None
-        self._buf = self._spare = None
+        self._buf = self._spare = self._int_scratch = None
+        if self._direct is not None:
+            os.close(self._direct)
+            self._direct = None
         if self._fd is not None:
             os.close(self._fd)
             self._fd = None

@@ -44,7 +44,8 @@ def check_archive(p, rows, columns=COLUMNS):
             assert z[c].dtype == want.dtype and np.array_equal(z[c].view(np.uint64), want.view(np.uint64)), c
 
 
-@pytest.mark.parametrize("n, chunk, spool_rows", [(1000, 170, 300), (900, 900, 300), (600, 250, 300), (5, 2, 1)])
+@pytest.mark.parametrize("n, chunk, spool_rows", [(1000, 170, 300), (900, 900, 300), (600, 250, 300), (5, 2, 1),
+                                                  (2000, 700, 512), (1536, 512, 512)])  # 512: O_DIRECT batches
 def test_in_place_is_the_spooled_file(tmp_path, monkeypatch, rows_of, write, n, chunk, spool_rows):
     a = rows_of(n, seed=n)
     a[3, 5:9] = [-0.0, 5e-324, np.inf, np.nan]
@@ -106,3 +107,12 @@ def test_crc32_combine():
     for n1, n2 in [(0, 0), (0, 5), (7, 0), (1, 1), (100, 3000), (4096, 65536)]:
         x, y = rng.bytes(n1), rng.bytes(n2)
         assert crc32_combine(zlib.crc32(x), zlib.crc32(y), n2) == zlib.crc32(x + y)
+
+
+def test_full_batches_go_around_the_page_cache(tmp_path, rows_of):
+    a = rows_of(1100, seed=4)
+    w = writers.open_table_writer(tmp_path / "t.npz", "npz", spool_rows=512)
+    assert w._spool._direct is not None  # this file system takes O_DIRECT: the test above used it
+    with w:
+        w.write(a)
+    assert np.array_equal(read_table(tmp_path / "t.npz").data, a)

@@ -28,7 +28,7 @@ from ..kinematics import Kinematics, UnreachableError
 from ..limits import Limits
 from ..machine import Machine, machine_to_dict
 from ..path import PathBuilder, PrimKind, Stretch
-from ..planning.grid import MAX_GRID_INTERVALS
+from ..planning.grid import MAX_GRID_INTERVALS, rowmin
 from ..planning import (PlannedStretch, PlanningError, RunPlanner, WholeRunPlanner, groupable, joins_group,
                         plan_rests, plan_within_reach, sample_index, sample_stretch)
 from ..planning.checks import checked_blocks
@@ -386,7 +386,7 @@ class Pipeline:
         path = ps.stretch.path
         if ps.samples is not None:  # checked with the joints: the check's samples, and the rest alike
             for t_local, X, V, A, lines, idx, jm in checked_blocks(ps, self.t0, self.rate, kin):
-                margin = (jm.q[:, 2:] - jm.wrist_centre).min(axis=1) / kin.leg_length_m
+                margin = rowmin(jm.q[:, 2:] - jm.wrist_centre) / kin.leg_length_m
                 joints = JointState(jm.q, jm.wrist_centre, np.ones(t_local.size, bool), margin, jm.qdot, jm.qddot)
                 self._emit(t_local + self.t0, lines, X, V, A, joints, path.feed_tip_m_s[idx], path.cutting[idx],
                            path.kind[idx] == PrimKind.BLEND)

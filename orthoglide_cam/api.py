@@ -56,6 +56,9 @@ ProgramLike = str | os.PathLike | Program
 AUTO = "auto"
 #: ``--origin auto`` of a streamed program: rows of its placement's blocks.
 PLACEMENT_ROWS = 65536
+#: Rows of a table chunk handed to the figures' digest at a time (its temporaries scale with
+#: them: 19 MB less at the peak of a converted million-line program with its figures).
+DIGEST_SLICE = 8192
 #: ``posted_for=`` (``--posted-for``): the kinematics a program may have been posted for, which
 #: the reader re-posts for this machine: rotary tables A+C, B+C, A+B, or a B/C or A/B head
 #: (:data:`~orthoglide_cam.machine.posted_keys.POSTED_KINDS`).
@@ -350,8 +353,10 @@ def convert_files(program: str | os.PathLike | bytes, outdir: str | os.PathLike,
 
         def sink(chunk: Table) -> None:
             writer.write(chunk)
-            if digest is not None:
-                digest.add(chunk.contract)  # (the figures read the 32 columns)
+            if digest is not None:  # (the figures read the 32 columns; in slices: smaller temporaries,
+                rows = chunk.contract.data  # the same bins whatever the slices, see TableDigest.add)
+                for a in range(0, rows.shape[0], DIGEST_SLICE):
+                    digest.add(rows[a:a + DIGEST_SLICE])
 
         try:
             prog = _read(program, m, origin_m=origin_m, name=name, units=units, ignore_m=ignore_m,

@@ -1,7 +1,7 @@
 """--posted-for and --tcp/--no-tcp on convert, check and batch: what reaches the reader's Dialect
 (posted_for, posted_tcp, the machine file's [posted_for] geometry), the usage errors, and
 api.dialect_of. The re-posting itself is the reader's (tests/gcode/); here the reader is watched
-(``api.read_program`` wrapped) to see the dialect each command gives it."""
+(``api.read_program`` and ``api.ProgramStream`` wrapped) to see the dialect each command gives it."""
 
 from __future__ import annotations
 
@@ -33,7 +33,8 @@ def usage_errors(r) -> list[str]:
 
 @pytest.fixture
 def seen(monkeypatch):
-    """The dialects api.read gives the G-code reader, in order."""
+    """The dialects api.read gives the G-code reader, in order: to read_program (a program read
+    whole) or to the ProgramStream of a file read as it is planned."""
     dialects = []
     real = api.read_program
 
@@ -41,7 +42,13 @@ def seen(monkeypatch):
         dialects.append(kw["dialect"])
         return real(*args, **kw)
 
+    class Watched(api.ProgramStream):
+        def __init__(self, *args, **kw):
+            dialects.append(kw["dialect"])
+            super().__init__(*args, **kw)
+
     monkeypatch.setattr(api, "read_program", watch)
+    monkeypatch.setattr(api, "ProgramStream", Watched)
     return dialects
 
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._numba import Kernels
+from ..table import JOINTS, JOINTS_DDOT, JOINTS_DOT, POSE, POSE_DDOT, POSE_DOT
 
 
 def _block(X, V, A, qd, qdd, q, wc, margin, ok, feed, in_blend, lines, lim_f, speed, idx,
@@ -143,6 +144,21 @@ def _jerk(ln, V, A, qd, qdd, ok, scale_j, scale_r, half_dt, share, peak_j, line_
             peak_r[j], line_r[j] = br[j], ln[ir[j] + 1]
 
 
+def _rows(t, lines, X, V, A, q, qd, qdd, out):  # pragma: no cover - compiled
+    """A block's table rows into out (n, 32): time, line, then the pose, its rates, the joints
+    and theirs (n, 5 each), row by row (``checks.table_rows``' copies, one pass)."""
+    for i in range(t.size):
+        out[i, 0] = t[i]
+        out[i, 1] = lines[i]
+        for d in range(5):
+            out[i, POSE + d] = X[i, d]
+            out[i, POSE_DOT + d] = V[i, d]
+            out[i, POSE_DDOT + d] = A[i, d]
+            out[i, JOINTS + d] = q[i, d]
+            out[i, JOINTS_DOT + d] = qd[i, d]
+            out[i, JOINTS_DDOT + d] = qdd[i, d]
+
+
 #: Tiered (``_numba``): past about the samples the numpy code checks in each kernel's compile
 #: time (1.8 s and 0.85 s of CPU at 0.69 and 0.32 us a sample, measured together).
 _A, _M, _I, _B = "float64[::1]", "float64[:, ::1]", "int64[::1]", "boolean[::1]"
@@ -150,6 +166,8 @@ _KERNELS = Kernels(globals(), {
     "_block": f"({_M}, {_M}, {_M}, {_M}, {_M}, {_M}, {_M}, {_A}, {_B}, {_A}, {_B}, {_I}, {_A}, {_A}, {_I}, "
               f"{_A}, {_A}, {_I}, {_I})",
     "_jerk": f"({_I}, {_M}, {_M}, {_M}, {_M}, {_B}, {_A}, {_A}, float64, float64, {_A}, {_I}, {_A}, {_I}, {_I}, {_I})",
-}, "the output checks' kernels", tiers={"_block": 2.7e6, "_jerk": 2.7e6})
+    "_rows": f"({_A}, {_I}, {_M}, {_M}, {_M}, {_M}, {_M}, {_M}, {_M})",
+}, "the output checks' kernels", tiers={"_block": 2.7e6, "_jerk": 2.7e6, "_rows": 2.7e6})
 block = _KERNELS.get("_block")
 jerk = _KERNELS.get("_jerk")
+rows = _KERNELS.get("_rows")

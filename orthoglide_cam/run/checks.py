@@ -20,8 +20,10 @@ import numpy as np
 from ..limits import Limits
 from ..machine import JOINT_NAMES
 from ..path.primitives import use_compiled
+from ..table import JOINTS, JOINTS_DDOT, JOINTS_DOT, N_COLUMNS, POSE, POSE_DDOT, POSE_DOT
 from ._checks_kernel import block as block_kernel
 from ._checks_kernel import jerk as jerk_kernel
+from ._checks_kernel import rows as rows_kernel
 from .binding import (BIND_SHARE, I_CORNER, I_RAMP, I_REST, I_TIP_ACCEL, NAMES, SHARES, BindingTally, binding_index,
                       share_matrix)
 from .summary import JERK_RATIO_NAMES, Binding, JerkRatio, PeakRatio, SlowedStretch, Violation
@@ -428,3 +430,18 @@ class JerkMeter:
                                 residual=float(self.peak_r[k]), residual_line=int(self.line_r[k]),
                                 residual_over=float(over[k]))
                 for k, name in enumerate(JERK_RATIO_NAMES)}
+
+
+def table_rows(t, lines, X, V, A, q, qd, qdd, engine: str = "auto") -> np.ndarray:
+    """A block's rows of the table (n, 32, docs/formats.md): time [s], line, the pose, its rates,
+    the joints and theirs (n, 5 each); by the compiled kernel row by row (``engine``), or numpy's
+    column copies: the same values."""
+    n = np.shape(t)[0]
+    out = np.empty((n, N_COLUMNS))
+    if use_compiled(engine, rows_kernel, n):
+        rows_kernel(_c(t), _c(lines, np.int64), *(_c(a) for a in (X, V, A, q, qd, qdd)), out)
+        return out
+    out[:, 0], out[:, 1] = t, lines
+    for col, a in ((POSE, X), (POSE_DOT, V), (POSE_DDOT, A), (JOINTS, q), (JOINTS_DOT, qd), (JOINTS_DDOT, qdd)):
+        out[:, col:col + 5] = a
+    return out

@@ -32,8 +32,8 @@ from ..planning.grid import MAX_GRID_INTERVALS, rowmin
 from ..planning import (PlannedStretch, PlanningError, RunPlanner, WholeRunPlanner, groupable, joins_group,
                         plan_rests, plan_within_reach, sample_index, sample_stretch)
 from ..planning.checks import checked_blocks
-from ..table import JOINTS, JOINTS_DDOT, JOINTS_DOT, N_COLUMNS, POSE, POSE_DDOT, POSE_DOT, Table, add_jerk
-from .checks import JointState, SampleChecks, Samples
+from ..table import Table, add_jerk
+from .checks import JointState, SampleChecks, Samples, table_rows
 from .settings import Settings
 from .summary import Corner, Summary, plan_warnings
 
@@ -135,9 +135,8 @@ class _Chunks:
     """Rows gathered into chunks of about CHUNK_SAMPLES for the sink."""
 
     def __init__(self, sink: Sink | None):
-        self.sink = sink
+        self.sink, self.rows = sink, 0
         self.parts: list[np.ndarray] = []
-        self.rows = 0
 
     def add(self, rows: np.ndarray) -> None:
         self.parts.append(rows)
@@ -146,9 +145,10 @@ class _Chunks:
             self.flush()
 
     def flush(self) -> None:
-        chunk, self.rows = (np.concatenate(self.parts) if self.parts and self.sink is not None else None), 0
-        self.parts.clear()  # (before the sink: the blocks and their chunk are not held at once)
-        if chunk is not None:
+        parts, self.parts, self.rows = self.parts, [], 0
+        if parts and self.sink is not None:  # (a lone block, a chunk's size or more: as it is, no copy)
+            chunk = parts[0] if len(parts) == 1 else np.concatenate(parts)
+            del parts  # (before the sink: the blocks and their chunk are not held at once)
             self.sink(Table(chunk))
 
 
@@ -425,15 +425,7 @@ class Pipeline:
         self.checks.add(Samples(t, lines, X, V, A, joints, feed, cutting, in_blend))
         if not self.emitting:
             return
-        rows = np.empty((t.size, N_COLUMNS))
-        rows[:, 0] = t
-        rows[:, 1] = lines
-        rows[:, POSE:POSE + 5] = X
-        rows[:, POSE_DOT:POSE_DOT + 5] = V
-        rows[:, POSE_DDOT:POSE_DDOT + 5] = A
-        rows[:, JOINTS:JOINTS + 5] = joints.q
-        rows[:, JOINTS_DOT:JOINTS_DOT + 5] = joints.qdot
-        rows[:, JOINTS_DDOT:JOINTS_DDOT + 5] = joints.qddot
+        rows = table_rows(t, lines, X, V, A, joints.q, joints.qdot, joints.qddot)
         if self.with_jerk:
             rows, self.last_accel = add_jerk(rows, self.last_accel, self.rate)
         self.chunks.add(rows)

@@ -17,11 +17,12 @@ from __future__ import annotations
 import contextlib
 import os
 import secrets
+import signal
 from pathlib import Path
 from typing import Iterator
 
 __all__ = ["atomic_path", "atomic_write_bytes", "atomic_write_text", "temp_name", "is_temp_name", "name_target",
-           "TEMP_EXTRA_BYTES"]
+           "signals_held", "worker_ignores_signals", "TEMP_EXTRA_BYTES"]
 
 
 #: How many bytes longer than its target's name a temporary's name is: ``.`` + ``.XXXXXXXX.tmp``.
@@ -53,6 +54,35 @@ def name_target(e: BaseException, path: str | os.PathLike) -> None:
             e.filename2 = None
 
 
+#: The signals a user stops a run with (those that exist here); held back while a temporary is
+#: made and its removal set up (:func:`signals_held`).
+_HELD = tuple(getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n))
+
+
+@contextlib.contextmanager
+def signals_held() -> Iterator[None]:
+    """Hold back Ctrl-C, SIGTERM and SIGHUP (in this thread, where the platform can) for the
+    duration of the block: one that arrives meanwhile is raised just after it. So a temporary
+    and what removes it come into being together: an interrupt between a file's creation and
+    the code that owns it (a ``try``, an ``ExitStack`` entry) would leave it behind."""
+    if not _HELD or not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, _HELD)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def worker_ignores_signals() -> None:
+    """A worker thread's first call (a ``ThreadPoolExecutor`` initializer): Ctrl-C, SIGTERM and
+    SIGHUP blocked in it, so that the kernel gives them to the main thread, which handles them and
+    holds them back where it must (:func:`signals_held`)."""
+    if _HELD and hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_BLOCK, _HELD)
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike, *, fsync: bool = True) -> Iterator[Path]:
     """Yield an empty temporary path next to ``path``; rename it onto ``path`` on success.
@@ -63,18 +93,10 @@ def atomic_path(path: str | os.PathLike, *, fsync: bool = True) -> Iterator[Path
     ``path`` is left untouched.
     """
     path = Path(path)
-    while True:
-        tmp = temp_name(path)
-        try:
-            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
-            break
-        except FileExistsError:  # pragma: no cover - 32 random bits collided
-            continue
-        except OSError as e:
-            name_target(e, path)
-            raise
-    os.close(fd)
+    tmp = None
     try:
+        with signals_held():  # (the temporary made and owned by this try at once)
+            tmp = _create(path)
         yield tmp
         if fsync:
             fd = os.open(tmp, os.O_RDONLY)
@@ -84,10 +106,25 @@ def atomic_path(path: str | os.PathLike, *, fsync: bool = True) -> Iterator[Path
                 os.close(fd)
         os.replace(tmp, path)
     except BaseException as e:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
+        if tmp is not None:
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(tmp)
         name_target(e, path)
         raise
+
+
+def _create(path: Path) -> Path:
+    """A new empty temporary beside ``path`` (:func:`temp_name`; its OSError names ``path``)."""
+    while True:
+        tmp = temp_name(path)
+        try:
+            os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+            return tmp
+        except FileExistsError:  # pragma: no cover - 32 random bits collided
+            continue
+        except OSError as e:
+            name_target(e, path)
+            raise
 
 
 def atomic_write_bytes(path: str | os.PathLike, data: bytes, *, fsync: bool = True) -> Path:

@@ -19,6 +19,7 @@ from typing import BinaryIO
 
 import numpy as np
 
+from .atomic import worker_ignores_signals
 from .csv_text import csv_blocks
 from .npz_stream import drop_cached, start_writeback
 
@@ -56,7 +57,7 @@ class CsvStream:
         while len(self._pending) >= PENDING_CHUNKS:
             self._pending.popleft().result()
         if self._pool is None:
-            self._pool = ThreadPoolExecutor(1, thread_name_prefix="csv-writer")
+            self._pool = ThreadPoolExecutor(1, thread_name_prefix="csv-writer", initializer=worker_ignores_signals)
         self._pending.append(self._pool.submit(self._format_and_write, copy))
 
     def _format_and_write(self, rows: np.ndarray) -> None:

@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .atomic import temp_name
+from .atomic import temp_name, worker_ignores_signals
 from .npz import ALIGN, NpzLayout, column_dtypes, crc32_combine, summary_npy, write_npz
 from .spool import SPOOL_ROWS, TRANSPOSE_ROWS
 
@@ -203,7 +203,7 @@ class NpzStream:
         self._wait()
         buf, self._buf, self._spare = self._buf, self._spare, self._buf
         if self._pool is None:
-            self._pool = ThreadPoolExecutor(1, thread_name_prefix="npz-writer")
+            self._pool = ThreadPoolExecutor(1, thread_name_prefix="npz-writer", initializer=worker_ignores_signals)
         self._pending = self._pool.submit(self._write_batch, buf, k, done)
         self._written += k
         self._fill = 0

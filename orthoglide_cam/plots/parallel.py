@@ -36,6 +36,7 @@ from pathlib import Path
 from typing import Callable, Mapping
 
 from ..io import atomic_path
+from ..io.atomic import signals_held
 
 __all__ = ["write_figures", "render_split", "Drawer", "can_fork", "split", "COST"]
 
@@ -85,7 +86,8 @@ def write_figures(names: list[str], targets: Mapping[str, Path], draw: Callable[
     """
     fork = len(names) >= 2 and (can_fork() if parallel is None else (parallel and hasattr(os, "fork")))
     with contextlib.ExitStack() as stack:  # (on error: every temporary removed, no file renamed)
-        temps = {n: stack.enter_context(atomic_path(targets[n])) for n in names}
+        with signals_held():  # (each temporary in the stack as it is made: an interrupt leaves none)
+            temps = {n: stack.enter_context(atomic_path(targets[n])) for n in names}
         if not fork:
             for n in names:
                 draw(n, temps[n])

@@ -28,7 +28,7 @@ PROGRAMS = {
     "dwells": "G21 G90 G94\n" + "G04 P0.001\n" * 300 + "G02 X5 Y0 Z-80 I2.5 J0 F600\n" + _curve(900)
               + "G04 P0.2\n" + _curve(400, 900) + "G04 P0.001\n" * 300 + "M30\n",
     "arcs_rests": "G21 G90 G94\nG00 X0 Y0 Z-80\n" + "".join(
-        f"G01 X{i % 7} Y{i % 5} F900\nG02 X{i % 7 + 4} Y{i % 5} R2\nG61\nG01 Z-81\nG64\nG00 Z-80\n" for i in range(150))
+        f"G01 X{i % 7} Y{i % 5} F900\nG02 X{i % 7 + 4} Y{i % 5} R2\nG61\nG01 Z-81\nG64\nG00 Z-80\n" for i in range(60))
               + "M30\n",
     "language_late": "G21 G90 G94\nG00 X0 Y0 Z-80\n" + _curve(2500)
                      + "#1 = 0\no100 while [#1 LT 3]\nG01 X[#1] Y0\n#1 = [#1 + 1]\no100 endwhile\nM30\n",

@@ -34,7 +34,7 @@ import numpy as np
 
 from .atomic import temp_name, worker_ignores_signals
 from .npz import ALIGN, NpzLayout, column_dtypes, crc32_combine, summary_npy, write_npz
-from .spool import SPOOL_ROWS, TRANSPOSE_ROWS
+from .spool import SPOOL_ROWS, ColumnGather
 
 __all__ = ["NpzStream", "collapse_supported", "start_writeback", "drop_cached", "REGION_BYTES", "HEAD_ROOM"]
 
@@ -143,7 +143,7 @@ def _pwrite_all(fd: int, data, offset: int) -> None:
         mv, offset = mv[k:], offset + k
 
 
-class NpzStream:
+class NpzStream(ColumnGather):
     """The npz file of rows received in chunks, written in place into ``path`` (an existing empty
     file): :meth:`add` rows, then :meth:`finish` once, then :meth:`close`."""
 
@@ -176,19 +176,8 @@ class NpzStream:
     def _at(self, j: int) -> int:
         return HEAD_ROOM + j * REGION_BYTES  # where column j's data lies until the end
 
-    def add(self, a: np.ndarray) -> None:
-        """Take rows: a float64 array (n, n_columns)."""
-        i, n, cap = 0, a.shape[0], self.spool_rows
-        while i < n:
-            if self._buf is None:
-                self._buf = _aligned((self.n_columns, cap), np.float64)
-            take = min(cap - self._fill, n - i, TRANSPOSE_ROWS)
-            self._buf[:, self._fill:self._fill + take] = a[i:i + take].T
-            self._fill += take
-            self.rows += take
-            i += take
-            if self._fill == cap:
-                self._spill()
+    def _new_buffer(self) -> np.ndarray:
+        return _aligned((self.n_columns, self.spool_rows), np.float64)  # (page-aligned: O_DIRECT)
 
     def _segment(self, buf: np.ndarray, j: int, k: int) -> np.ndarray:
         seg = buf[j, :k]

@@ -25,7 +25,7 @@ import numpy as np
 from ..table import N_COLUMNS
 from .atomic import temp_name
 
-__all__ = ["ColumnSpool", "SPOOL_ROWS"]
+__all__ = ["ColumnGather", "ColumnSpool", "SPOOL_ROWS"]
 
 #: npz/mat writers keep up to this many rows in memory, then spool them to a temporary file in the
 #: target folder (memory stays bounded: 65536 rows x 32 columns x 8 bytes = 16 MiB).
@@ -35,7 +35,30 @@ SPOOL_ROWS = 65536
 TRANSPOSE_ROWS = 1024
 
 
-class ColumnSpool:
+class ColumnGather:
+    """Rows received in chunks gathered column by column into a (n_columns, spool_rows) buffer
+    (``_buf``, ``_fill`` rows in it, ``rows`` in all), a piece of TRANSPOSE_ROWS at a time; a full
+    buffer is handed to ``_spill`` (the subclass's: to a spool file, to the npz file in place)."""
+
+    def _new_buffer(self) -> np.ndarray:
+        return np.empty((self.n_columns, self.spool_rows))
+
+    def add(self, a: np.ndarray) -> None:
+        """Take rows: a float64 array (n, n_columns)."""
+        i, n, cap = 0, a.shape[0], self.spool_rows
+        while i < n:
+            if self._buf is None:
+                self._buf = self._new_buffer()
+            take = min(cap - self._fill, n - i, TRANSPOSE_ROWS)
+            self._buf[:, self._fill:self._fill + take] = a[i:i + take].T
+            self._fill += take
+            self.rows += take
+            i += take
+            if self._fill == cap:
+                self._spill()
+
+
+class ColumnSpool(ColumnGather):
     """Rows received in chunks, kept column by column: in memory up to ``spool_rows``, then on disk.
 
     Rows are copied into a (32, spool_rows) buffer; a full buffer is appended to a temporary
@@ -56,19 +79,6 @@ class ColumnSpool:
         self._offset = 0
         self.rows = 0
 
-    def add(self, a: np.ndarray) -> None:
-        """Take rows: a float64 array (n, n_columns)."""
-        i, n, cap = 0, a.shape[0], self.spool_rows
-        while i < n:
-            if self._buf is None:
-                self._buf = np.empty((self.n_columns, cap))
-            take = min(cap - self._fill, n - i, TRANSPOSE_ROWS)
-            self._buf[:, self._fill:self._fill + take] = a[i:i + take].T
-            self._fill += take
-            self.rows += take
-            i += take
-            if self._fill == cap:
-                self._spill()
 
     def _spill(self) -> None:
         if self._f is None:

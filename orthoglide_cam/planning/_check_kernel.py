@@ -52,37 +52,24 @@ def _ratios(V, A, qd, qdd, feed_tip, feed_ang, idx, speed_scale, tip_speed, inv_
 
 
 
-def _search_right(a, x):  # pragma: no cover - compiled
-    """``np.searchsorted(a, x, side="right")`` for one x: the index after the last a[i] <= x
-    (a.size for NaN, which numpy sorts last)."""
-    lo, hi = 0, a.size
-    if x != x:
-        return hi
-    while lo < hi:
-        mid = (lo + hi) >> 1
-        if a[mid] <= x:
-            lo = mid + 1
-        else:
-            hi = mid
-    return lo
-
-
 def _search_from(a, x, h):  # pragma: no cover - compiled
-    """:func:`_search_right` of x in a, found from h, the index found for an earlier x: forward by
+    """``np.searchsorted(a, x, side="right")`` for one x (the index after the last a[i] <= x; a.size
+    for NaN, which numpy sorts last), found from h, the index found for an earlier x: forward by
     galloping where x has not gone back (the samples' times increase, so it is a step or two),
-    else by the whole search; the same index either way."""
+    else over the whole array; the same index either way."""
     n = a.size
     if x != x:
         return n
     if h < 0 or h > n or (h > 0 and a[h - 1] > x):
-        return _search_right(a, x)
-    lo, hi, step = h, h, 1  # every a[:lo] <= x
-    while hi < n and a[hi] <= x:
-        lo = hi + 1
-        hi = lo + step
-        step *= 2
-    if hi > n:
-        hi = n
+        lo, hi = 0, n
+    else:
+        lo, hi, step = h, h, 1  # every a[:lo] <= x
+        while hi < n and a[hi] <= x:
+            lo = hi + 1
+            hi = lo + step
+            step *= 2
+        if hi > n:
+            hi = n
     while lo < hi:  # a[hi] > x, or hi == n
         mid = (lo + hi) >> 1
         if a[mid] <= x:
@@ -180,12 +167,9 @@ def _jerk(A, a_before, qdd, q_before, span, inv_tip, inv_ang, inv_joint, out):  
     joints = out.shape[0] > 2
     for i in range(n):
         s = span[i]
-        if i == 0:
-            x, y, z = (A[0, 0] - a_before[0]) / s, (A[0, 1] - a_before[1]) / s, (A[0, 2] - a_before[2]) / s
-            p, q = abs((A[0, 3] - a_before[3]) / s), abs((A[0, 4] - a_before[4]) / s)
-        else:
-            x, y, z = (A[i, 0] - A[i - 1, 0]) / s, (A[i, 1] - A[i - 1, 1]) / s, (A[i, 2] - A[i - 1, 2]) / s
-            p, q = abs((A[i, 3] - A[i - 1, 3]) / s), abs((A[i, 4] - A[i - 1, 4]) / s)
+        b = a_before if i == 0 else A[i - 1]
+        x, y, z = (A[i, 0] - b[0]) / s, (A[i, 1] - b[1]) / s, (A[i, 2] - b[2]) / s
+        p, q = abs((A[i, 3] - b[3]) / s), abs((A[i, 4] - b[4]) / s)
         out[0, i] = np.sqrt((x * x + z * z) + y * y) * inv_tip  # einsum's order
         out[1, i] = (p if (p >= q or p != p) else q) * inv_ang
         if joints:
@@ -204,13 +188,11 @@ _KERNELS = Kernels(globals(), {
     "_ratios": f"({_M}, {_M}, {_M}, {_M}, {_A}, {_A}, int64[::1], float64, float64, float64, float64, float64, "
                f"{_A}, {_A}, {_M})",
     "_grid_law": f"({_A}, {_A}, {_A}, float64, float64, {_A}, {_A}, {_A}, {_A}, {_A}, int64[::1])",
-    "_search_right": f"({_A}, float64)",
     "_search_from": f"int64({_A}, float64, int64)",
     "_filtered_law": f"({_A}, {_A}, {_A}, {_A}, float64, float64, float64, {_A}, {_A}, {_A}, {_A}, {_A}, int64[::1])",
     "_jerk": f"({_M}, {_A}, {_M}, {_A}, {_A}, float64, float64, {_A}, {_M})",
-}, "the sample checks' kernels", calls={"_search_from": ("_search_right",),
-                                         "_grid_law": ("_search_right", "_search_from"),
-                                         "_filtered_law": ("_search_right", "_search_from")},
+}, "the sample checks' kernels", calls={"_grid_law": ("_search_from",),
+                                         "_filtered_law": ("_search_from",)},
     tiers={"_ratios": 3e6, "_grid_law": 9e6, "_filtered_law": 3e6, "_jerk": 3e6})
 ratios = _KERNELS.get("_ratios")
 grid_law = _KERNELS.get("_grid_law")

@@ -133,6 +133,113 @@ def _blend_curvature(coef, w, out):  # pragma: no cover - compiled
         out[i] = best
 
 
+#: blends._HERMITE (rows P0, V0, A0, P1, V1, A1; columns w^0..w^5), a constant of the kernel.
+_HERMITE = np.array([[1, 0, 0, -10, 15, -6], [0, 1, 0, -6, 8, -3], [0, 0, 0.5, -1.5, 1.5, -0.5],
+                     [0, 0, 0, 10, -15, 6], [0, 0, 0, -4, 7, -3], [0, 0, 0, 0.5, -1, 0.5]], dtype=float)
+
+
+def _size_corners(kind, ref, length, lines_p, arcs, c, corner, v, accel, tol, d_max, d_min, w,
+                  coef, half, dev, kappa):  # pragma: no cover - compiled
+    """``blends.size_blends`` of the corners after moves c (n,) (into moves c + 1) of a window's
+    moves (``kind``, ``ref``, ``length`` (M,), ``lines_p``, ``arcs``: ``moves.Prims``; lines and
+    arcs whose orientation is linear in alpha, beta only), the tip's corners ``corner`` (n, 3),
+    feeds v, tolerances ``tol`` and bounds ``d_max``, ``d_min`` (n,), into coef (n, 6, 5), half,
+    dev and kappa (n,). The reference's operations in its order: the ends by ``line_eval``'s and
+    ``arc_eval``'s arithmetic, ``hermite``'s einsum as a sum from 0 over its six rows in order,
+    the curvature of ``_blend_curvature`` over the points w, the deviation by
+    ``np.linalg.norm``'s sum of squares; corner by corner instead of block by block (the
+    reference rebuilds a corner within the tolerance with the same d, to the same values)."""
+    ends = np.empty((6, 5))  # Pa, Va, Aa, Pb, Vb, Ab
+    for i in range(c.size):
+        d = d_max[i]
+        lim = tol[i] * (1.0 + 1e-9)
+        for it in range(5):  # built at d_max, then sized, then up to three passes for the tolerance
+            for side in range(2):
+                p = c[i] + side
+                s = length[p] - d if side == 0 else d
+                r, o = ref[p], 3 * side
+                if kind[p] == 0:  # line_eval
+                    for k in range(5):
+                        g = lines_p[r, 1, k]
+                        ends[o, k] = lines_p[r, 0, k] + g * s
+                        ends[o + 1, k] = g
+                        ends[o + 2, k] = 0.0
+                else:  # arc_eval
+                    a = arcs[r]
+                    ii, jj, kk = int(a[3]), int(a[4]), int(a[5])
+                    r0, dr, phi0, dphi, h0, dh, ln = a[6], a[7], a[8], a[9], a[10], a[11], a[16]
+                    sig = s / ln
+                    rr = r0 + dr * sig
+                    phi = phi0 + dphi * sig
+                    cs, sn = np.cos(phi), np.sin(phi)
+                    inv = 1.0 / ln
+                    inv2 = inv * inv
+                    dphi2 = dphi * dphi
+                    ends[o, 0], ends[o, 1], ends[o, 2] = a[0], a[1], a[2]
+                    ends[o, ii] = a[ii] + rr * cs
+                    ends[o, jj] = a[jj] + rr * sn
+                    ends[o, kk] = h0 + dh * sig
+                    ends[o, 3], ends[o, 4] = a[12] + a[14] * sig, a[13] + a[15] * sig
+                    ends[o + 1, ii] = (dr * cs - rr * dphi * sn) * inv
+                    ends[o + 1, jj] = (dr * sn + rr * dphi * cs) * inv
+                    ends[o + 1, kk] = dh * inv
+                    ends[o + 1, 3], ends[o + 1, 4] = a[14] * inv, a[15] * inv
+                    ends[o + 2, ii] = (-2 * dr * dphi * sn - rr * dphi2 * cs) * inv2
+                    ends[o + 2, jj] = (2 * dr * dphi * cs - rr * dphi2 * sn) * inv2
+                    ends[o + 2, kk], ends[o + 2, 3], ends[o + 2, 4] = 0.0, 0.0, 0.0
+            T = 2.0 * d
+            for k in range(5):  # (Va T, Aa T^2, Pb, Vb T, Ab T^2)
+                ends[1, k] = ends[1, k] * T
+                ends[2, k] = ends[2, k] * (T * T)
+                ends[4, k] = ends[4, k] * T
+                ends[5, k] = ends[5, k] * (T * T)
+            for j in range(6):
+                for k in range(5):
+                    acc = 0.0
+                    for q in range(6):
+                        acc += _HERMITE[q, j] * ends[q, k]
+                    coef[i, j, k] = acc
+            kap = 0.0
+            for j in range(w.size):  # _blend_curvature
+                ww = w[j]
+                c1, c2, c3, c4, c5 = coef[i, 1, 0], coef[i, 2, 0], coef[i, 3, 0], coef[i, 4, 0], coef[i, 5, 0]
+                x1 = c1 + ww * (2 * c2 + ww * (3 * c3 + ww * (4 * c4 + ww * 5 * c5)))
+                x2 = 2 * c2 + ww * (6 * c3 + ww * (12 * c4 + ww * 20 * c5))
+                c1, c2, c3, c4, c5 = coef[i, 1, 1], coef[i, 2, 1], coef[i, 3, 1], coef[i, 4, 1], coef[i, 5, 1]
+                y1 = c1 + ww * (2 * c2 + ww * (3 * c3 + ww * (4 * c4 + ww * 5 * c5)))
+                y2 = 2 * c2 + ww * (6 * c3 + ww * (12 * c4 + ww * 20 * c5))
+                c1, c2, c3, c4, c5 = coef[i, 1, 2], coef[i, 2, 2], coef[i, 3, 2], coef[i, 4, 2], coef[i, 5, 2]
+                z1 = c1 + ww * (2 * c2 + ww * (3 * c3 + ww * (4 * c4 + ww * 5 * c5)))
+                z2 = 2 * c2 + ww * (6 * c3 + ww * (12 * c4 + ww * 20 * c5))
+                speed = np.sqrt((x1 * x1 + y1 * y1) + z1 * z1)
+                x = y1 * z2 - z1 * y2
+                y = z1 * x2 - x1 * z2
+                z = x1 * y2 - y1 * x2
+                cross = np.sqrt((x * x + y * y) + z * z)
+                kj = cross / (speed * speed * speed) if speed > 1e-9 else 0.0
+                if j == 0 or not kap >= kj:  # max over the points (NaN stays)
+                    kap = kj if (j == 0 or kap == kap) else kap
+            e2 = 0.0
+            for k in range(3):
+                mid = coef[i, 0, k] + 0.5 * coef[i, 1, k] + 0.25 * coef[i, 2, k] + 0.125 * coef[i, 3, k] \
+                    + 0.0625 * coef[i, 4, k] + 0.03125 * coef[i, 5, k]
+                x = mid - corner[i, k]
+                e2 = x * x if k == 0 else e2 + x * x
+            e = np.sqrt(e2)
+            if it == 0:  # d = min(d, d_tol, max(d_feed, d_min, 1e-12)), as np.minimum, np.maximum (NaN wins)
+                d_tol = d * tol[i] / e if e > 0 else np.inf
+                d_feed = d * kap * (v[i] * v[i]) / accel if kap > 0 else 0.0
+                lo = d if (d <= d_tol or d != d) else d_tol
+                hi = d_feed if (d_feed >= d_min[i] or d_feed != d_feed) else d_min[i]
+                hi = hi if (hi >= 1e-12 or hi != hi) else 1e-12
+                d = lo if (lo <= hi or lo != lo) else hi
+            elif not e > lim:
+                break
+            else:
+                d = d * tol[i] / e * 0.98  # (after the fourth pass, as the reference: d not built)
+        half[i], dev[i], kappa[i] = d, e, kap
+
+
 #: Each kernel's one signature (its arguments' types), compiled on first use (``_numba.Kernels``);
 #: ``_path_eval`` tiered: past 3 M points, about what the references do in its compile time (0.45 s
 #: at 0.16 us a point, measured together). The blends' kernel stays at first use: the numpy
@@ -142,9 +249,12 @@ _A1, _A3 = "float64[::1]", "float64[:, :, ::1]"
 _KERNELS = Kernels(globals(), {
     "_blend_eval": f"({_A3}, {_A1}, int64[::1], {_A1})",
     "_blend_curvature": f"({_A3}, {_A1}, {_A1})",
+    "_size_corners": f"(int8[::1], int64[::1], {_A1}, {_A3}, float64[:, ::1], int64[::1], float64[:, ::1], {_A1}, "
+                     f"float64, {_A1}, {_A1}, {_A1}, {_A1}, {_A3}, {_A1}, {_A1}, {_A1})",
     "_path_eval": f"(int8[::1], int64[::1], {_A1}, {_A1}, {_A3}, {_A3}, {_A1}, float64[:, ::1], {_A1}, int64[::1], "
                   f"{_A1}, {_A1}, float64[:, ::1], float64[:, ::1], float64[:, ::1])",
 }, "the path's kernels", tiers={"_path_eval": 3e6})
 blend_eval = _KERNELS.get("_blend_eval")
 path_eval = _KERNELS.get("_path_eval")
 blend_curvature = _KERNELS.get("_blend_curvature")
+size_corners = _KERNELS.get("_size_corners")

@@ -20,9 +20,10 @@ import numpy as np
 
 from .._numba import use_compiled
 from ._kernel import blend_curvature as blend_curvature_kernel
+from ._kernel import size_corners as size_corners_kernel
 
 __all__ = ["BlendResult", "BLEND_PROBE", "blend_curvature", "blend_curvature_numpy", "blend_derivatives", "hermite",
-           "size_blends", "tip_curvature"]
+           "size_blends", "size_corners", "tip_curvature"]
 
 #: Blends are probed at these points of their parameter w in [0, 1] to measure their deviation,
 #: curvature and speed.
@@ -143,3 +144,44 @@ def _size_block(ends_a, starts_b, corner_tip, v_m_s, accel_m_s2, tolerance_m, d_
             break
         d = np.where(over, d * tolerance_m / dev * 0.98, d)
     return BlendResult(coef=coef, half=d, deviation_m=dev, curvature=kappa)
+
+
+def size_corners(pr, c: np.ndarray, corner_tip, v_m_s, accel_m_s2: float, tolerance_m, d_max, d_min,
+                 engine: str = "auto") -> BlendResult:
+    """:func:`size_blends` of the corners after moves c (n,) of ``pr`` (``moves.Prims``; each
+    corner between move c and move c + 1, its blend reaching d back along the one and forward
+    along the other; the other arguments (n,) or (n, 3) as there): by the compiled kernel
+    (``engine``, see ``path.ENGINES``), the corners next to a great-circle move by the reference,
+    the values of :func:`size_blends` bit for bit (each corner's blend depends only on its own
+    data)."""
+    c = np.asarray(c, np.int64)
+    n = c.size
+    corner_tip, v_m_s, tolerance_m, d_max, d_min = (np.ascontiguousarray(a, dtype=float) for a in
+                                                     (corner_tip, v_m_s, tolerance_m, d_max, d_min))
+    if n == 0 or not use_compiled(engine, size_corners_kernel, n):
+        return size_blends(lambda d, sl: pr.evaluate(c[sl], pr.length[c[sl]] - d),
+                           lambda d, sl: pr.evaluate(c[sl] + 1, d), corner_tip, v_m_s, accel_m_s2, tolerance_m,
+                           d_max, d_min)
+    great = pr.great_circle
+    left = great[c] | great[c + 1]
+    res = BlendResult(np.empty((n, 6, 5)), np.empty(n), np.empty(n), np.empty(n))
+    if left.any():
+        ref = np.flatnonzero(left)
+        sub = size_corners(pr, c[ref], corner_tip[ref], v_m_s[ref], accel_m_s2, tolerance_m[ref], d_max[ref],
+                           d_min[ref], engine="numpy")
+        for f in _RESULT_FIELDS:
+            getattr(res, f)[ref] = getattr(sub, f)
+    k = np.flatnonzero(~left)
+    if k.size:
+        out = (np.empty((k.size, 6, 5)), np.empty(k.size), np.empty(k.size), np.empty(k.size))
+        size_corners_kernel(np.ascontiguousarray(pr.kind, dtype=np.int8), np.ascontiguousarray(pr.ref, dtype=np.int64),
+                            np.ascontiguousarray(pr.length, dtype=float),
+                            np.ascontiguousarray(pr.lines_p, dtype=float).reshape(-1, 4, 5),
+                            np.ascontiguousarray(pr.arcs, dtype=float).reshape(-1, 24), c[k], corner_tip[k], v_m_s[k],
+                            float(accel_m_s2), tolerance_m[k], d_max[k], d_min[k], BLEND_PROBE, *out)
+        for f, a in zip(_RESULT_FIELDS, out):
+            getattr(res, f)[k] = a
+    return res
+
+
+_RESULT_FIELDS = ("coef", "half", "deviation_m", "curvature")

@@ -18,7 +18,7 @@ from enum import IntEnum
 import numpy as np
 
 from ..gcode import PLANE_AXES, MoveKind
-from .blends import BlendResult, size_blends
+from .blends import BlendResult, size_corners
 from .moves import MIN_MOVE_M, Prims, build_prims, great_circle_extremes, great_circle_feed_ratios
 from .primitives import Path, PrimKind
 
@@ -192,8 +192,9 @@ class PathBuilder:
     def __init__(self, *, accel_m_s2: float, tolerance_m: float, speed_scale: float, default_tool_length_m: float,
                  accel_prismatic_m_s2: float = math.inf, accel_wrist_rad_s2: float = math.inf,
                  jerk_m_s3: float = math.inf, jerk_prismatic_m_s3: float = math.inf,
-                 jerk_wrist_rad_s3: float = math.inf):
+                 jerk_wrist_rad_s3: float = math.inf, engine: str = "auto"):
         self.accel = accel_m_s2
+        self.engine = engine  #: what sizes the blends (``path.ENGINES``): how, never what
         self.jerk_tip, self.jerk_prismatic, self.jerk_wrist = jerk_m_s3, jerk_prismatic_m_s3, jerk_wrist_rad_s3
         self.accel_prismatic = accel_prismatic_m_s2
         self.accel_wrist = accel_wrist_rad_s2
@@ -346,7 +347,7 @@ class PathBuilder:
         c = np.flatnonzero(joinable[1:])  # corner between move c and c + 1
         if c.size == 0:
             return None, None, None, blend_after, split
-        _, t_out, _ = pr.evaluate(c, pr.length[c])
+        x_out, t_out, _ = pr.evaluate(c, pr.length[c])
         _, t_in, _ = pr.evaluate(c + 1, np.zeros(c.size))
         cosang = (t_out * t_in).sum(axis=1) / (np.linalg.norm(t_out, axis=1) * np.linalg.norm(t_in, axis=1))
         ang = np.arccos(np.clip(cosang, -1.0, 1.0))
@@ -359,15 +360,7 @@ class PathBuilder:
         d_max = 0.5 * np.minimum(pr.length[c], pr.length[c + 1])
         v = np.minimum(pr.feed_tip[c], pr.feed_tip[c + 1]) * self.scale
         v = np.where(np.isfinite(v), v, 0.0)
-        corner = pr.evaluate(c, pr.length[c])[0]
-
-        def ends_a(d, sl):
-            cc = c[sl]
-            return pr.evaluate(cc, pr.length[cc] - d)
-
-        def starts_b(d, sl):
-            return pr.evaluate(c[sl] + 1, d)
-
+        corner = x_out[keep]
         # The tool's orientation and the wrist centre turn at the corner too: reach far enough
         # that their rates change within the wrist's and the sliders' acceleration (a quintic
         # blend changes a rate dX' over 2 d with a peak acceleration 15/8 dX' v^2 / (2 d)).
@@ -389,7 +382,7 @@ class PathBuilder:
                 np.linalg.norm(tb[:, :3] - ta[:, :3], axis=1) / self.jerk_tip,
                 np.linalg.norm(dc, axis=1) / self.jerk_prismatic, np.abs(dth).max(axis=1) / self.jerk_wrist]))
             d_joint = np.maximum(d_joint, d_jerk)
-        res = size_blends(ends_a, starts_b, corner[:, :3], v, self.accel, tol[c + 1], d_max, d_joint)
+        res = size_corners(pr, c, corner[:, :3], v, self.accel, tol[c + 1], d_max, d_joint, engine=self.engine)
         slowed = res.curvature * v**2 > self.accel * (1.0 + 1e-6)
         pr.s1[c] = pr.length[c] - res.half
         pr.s0[c + 1] = res.half

@@ -162,28 +162,11 @@ def _kernel_window(A, B, C, ptr, du, xmax_in, x_start):  # pragma: no cover - co
     return _forward(A, B, C, ptr, du, K0, x_start), same
 
 
-def _compact_one(ar, br, cr, R, xs_i, xe_i, du_i, c, b, kind, v, G, H, outA, outB, outC, pos):
+def _compact_one(ar, br, cr, R, xflat, xs_i, xe_i, du_i, c, b, kind, v, G, H, outA, outB, outC, pos):  # pragma: no cover
     """Keep the rows of one interval that can bind (the rules of
-    :func:`orthoglide_cam.planning.compaction.compact_rows`, in three passes over the rows), appending them
-    to outA/outB/outC at ``pos``; returns (the acceleration's speed limit, rows kept)."""
-    # 1: kinds, rows divided by their w coefficient, the bound of the rows without w
-    xflat = np.inf
-    for r in range(R):
-        a = ar[r]
-        if a > TINY:
-            kind[r] = 1
-            c[r] = cr[r] / a
-            b[r] = br[r] / a
-        elif a < -TINY:
-            kind[r] = -1
-            c[r] = cr[r] / a
-            b[r] = br[r] / a
-        else:
-            kind[r] = 0
-            if br[r] > 0.0:
-                q = cr[r] / br[r]
-                if q < xflat:
-                    xflat = q
+    :func:`orthoglide_cam.planning.compaction.compact_rows`), appending them to outA/outB/outC at
+    ``pos``; the rows' kinds, c and b and the flat rows' bound ``xflat`` are given
+    (:func:`_put_row`); returns (the acceleration's speed limit, rows kept)."""
     xhi = xs_i
     if xflat < xhi:
         xhi = xflat
@@ -256,13 +239,51 @@ def _compact_one(ar, br, cr, R, xs_i, xe_i, du_i, c, b, kind, v, G, H, outA, out
     return mvc, m
 
 
-def _compact_scalars(S, xv, n, src, q1, q3, du, xs, xe, cps, sps, c_poly, c_ang, c_joint):  # pragma: no cover
-    """The compacted rows of n intervals, made here from the quantities of the evaluated points
-    (:func:`orthoglide_cam.planning.grid._point_scalars`: start point i, middle n + i, end src[i]),
-    the same rows as :func:`orthoglide_cam.planning.grid._point_rows`, in the same order; at the
-    middle and the end, ``x = x_i + du w`` and ``x_i + 2 du w`` are substituted; then the speed
-    bounds at the middle and the quarters. Returns the kept rows end to end, the speed limit and
-    the count of rows kept per interval."""
+def _compact_points(D1, D2, QD, QDD, ft, fa, pidx, n, src, qrow, du, xs_out, xe_out, speed_scale, tip_speed,
+                    feed_margin, ang_fm, jsm, cps, sps, c_poly, c_ang, c_joint):  # pragma: no cover - compiled
+    """The compacted rows of n intervals, made here from the path's derivatives at the evaluated
+    points: D1, D2 (m, 5), X' and X'' of the points (start of interval i at i, its middle at
+    n + i, its end at src[i], the quarters of the blends' intervals at qrow[i] and qrow[i] +
+    nq, nq = count of qrow >= 0; -1 elsewhere), the joints' q', q'' (QD, QDD: rows of the first
+    points, none without joints); ft, fa, pidx: the primitives' feeds and each point's primitive.
+    First, per point, what :func:`orthoglide_cam.planning.grid._point_scalars` computes (the same
+    operations in the same order, so the same values) and its speed bound (the quarters' without
+    the joints, as ``grid._feed_bound``); then the rows of :func:`~.grid._point_rows`, in the same
+    order, compacted as :func:`~.compaction.compact_rows` does. Fills xs_out, xe_out (n,): the
+    speed bounds at each interval's start and end; returns the kept rows end to end, the
+    acceleration's speed limit and the count of rows kept per interval."""
+    m = D1.shape[0]
+    mj = QD.shape[0]
+    nq = 0
+    for i in range(n):
+        if qrow[i] >= 0:
+            nq += 1
+    S = np.empty((m, 7))
+    xv = np.empty(m)
+    for p in range(m):
+        a0, a1, a2 = D1[p, 0], D1[p, 1], D1[p, 2]
+        sp = np.sqrt((a0 * a0 + a2 * a2) + a1 * a1)
+        tv = ft[pidx[p]] * speed_scale
+        tv = (tv if tv < tip_speed else tip_speed) * feed_margin
+        x = _vel_bound(sp, tv)
+        inv = 1.0 / sp if sp > 0.0 else 0.0
+        b0, b1, b2 = D2[p, 0], D2[p, 1], D2[p, 2]
+        g = ((a0 * b0 + a2 * b2) + a1 * b1) * inv
+        gi = g * inv
+        e0, e1, e2 = b0 - gi * a0, b1 - gi * a1, b2 - gi * a2
+        t0, t1 = D1[p, 3], D1[p, 4]
+        S[p, 0], S[p, 1], S[p, 2] = sp, g, np.sqrt((e0 * e0 + e2 * e2) + e1 * e1)
+        S[p, 3], S[p, 4], S[p, 5], S[p, 6] = t0, t1, D2[p, 3], D2[p, 4]
+        x = _min(x, _vel_bound(np.sqrt(t0 * t0 + t1 * t1), fa[pidx[p]] * speed_scale * feed_margin))
+        x = _min(x, _vel_bound(_max(abs(t0), abs(t1)), ang_fm))
+        if p < mj:
+            rm = abs(QD[p, 0]) / jsm[0]
+            for j in range(1, jsm.size):
+                rm = _max(rm, abs(QD[p, j]) / jsm[j])
+            if rm > 0.0:
+                rr = rm if rm > 1e-300 else 1e-300
+                x = _min(x, 1.0 / (rr * rr))
+        xv[p] = x
     K = cps.size
     nj = c_joint.size
     P = K + 4 + 2 * nj
@@ -276,6 +297,7 @@ def _compact_scalars(S, xv, n, src, q1, q3, du, xs, xe, cps, sps, c_poly, c_ang,
     pos = 0
     for i in range(n):
         d = du[i]
+        xflat = np.inf
         for w in range(3):
             p = i if w == 0 else (n + i if w == 1 else src[i])
             sh = w * d  # x at this point is x_i + sh w (at the start, the rows as they are)
@@ -284,45 +306,117 @@ def _compact_scalars(S, xv, n, src, q1, q3, du, xs, xe, cps, sps, c_poly, c_ang,
             for k in range(K):
                 aa = sp * cps[k]
                 bb = g * cps[k] + nrm * sps[k]
-                ar[o + k], br[o + k], cr[o + k] = (aa + sh * bb) if w else aa, bb, c_poly
+                xflat = _put_row(ar, br, cr, c, b, kind, o + k, (aa + sh * bb) if w else aa, bb, c_poly, xflat)
             o += K
-            for j in range(2 + nj):
-                aa = S[p, 3 + j] if j < 2 else S[p, 5 + j]
-                bb = S[p, 5 + j] if j < 2 else S[p, 10 + j]
+            for j in range(2 + nj):  # rows +, - of each angle, then of each joint
+                aa = S[p, 3 + j] if j < 2 else QD[p, j - 2]
+                bb = S[p, 5 + j] if j < 2 else QDD[p, j - 2]
                 cc = c_ang if j < 2 else c_joint[j - 2]
-                r = o + 2 * j
-                ar[r], br[r], cr[r] = (aa + sh * bb) if w else aa, bb, cc
-                ar[r + 1], br[r + 1], cr[r + 1] = (-aa + sh * -bb) if w else -aa, -bb, cc
+                xflat = _put_pair(ar, br, cr, c, b, kind, o + 2 * j, (aa + sh * bb) if w else aa, bb, cc, xflat)
         o = 3 * P
-        ar[o], br[o], cr[o] = d, 1.0, xv[n + i]
-        ar[o + 1], br[o + 1], cr[o + 1] = 0.5 * d, 1.0, q1[i]
-        ar[o + 2], br[o + 2], cr[o + 2] = 1.5 * d, 1.0, q3[i]
-        mvc[i], count[i] = _compact_one(ar, br, cr, R, xs[i], xe[i], d, c, b, kind, v, G, H, outA, outB, outC, pos)
+        q1 = xv[qrow[i]] if qrow[i] >= 0 else np.inf
+        q3 = xv[qrow[i] + nq] if qrow[i] >= 0 else np.inf
+        xflat = _put_row(ar, br, cr, c, b, kind, o, d, 1.0, xv[n + i], xflat)
+        xflat = _put_row(ar, br, cr, c, b, kind, o + 1, 0.5 * d, 1.0, q1, xflat)
+        xflat = _put_row(ar, br, cr, c, b, kind, o + 2, 1.5 * d, 1.0, q3, xflat)
+        xs_out[i], xe_out[i] = xv[i], xv[src[i]]
+        mvc[i], count[i] = _compact_one(ar, br, cr, R, xflat, xs_out[i], xe_out[i], d, c, b, kind, v, G, H,
+                                        outA, outB, outC, pos)
         pos += count[i]
     return outA[:pos].copy(), outB[:pos].copy(), outC[:pos].copy(), mvc, count
 
 
+def _vel_bound(rate, vmax):  # pragma: no cover - compiled
+    """grid's ``vel_bound`` of one point: ``(vmax / rate)^2``, inf where rate is not > 0."""
+    if rate > 0.0:
+        q = vmax / (rate if rate > 1e-300 else 1e-300)
+        return q * q
+    return np.inf
+
+
+def _min(a, b):  # pragma: no cover - compiled
+    """``np.minimum`` of two floats (NaN wins)."""
+    return a if (a < b or a != a) else b
+
+
+def _max(a, b):  # pragma: no cover - compiled
+    """``np.maximum`` of two floats (NaN wins)."""
+    return a if (a > b or a != a) else b
+
+
+def _put_row(ar, br, cr, c, b, kind, r, aa, bb, cc, xflat):  # pragma: no cover - compiled
+    """Row r is ``aa w + bb x <= cc``: stored, its kind (1 upper, -1 lower, 0 flat) and, divided
+    by its w coefficient, c and b; returns the bound of the flat rows so far, lowered by it."""
+    ar[r], br[r], cr[r] = aa, bb, cc
+    if aa > TINY:
+        kind[r] = 1
+        c[r] = cc / aa
+        b[r] = bb / aa
+    elif aa < -TINY:
+        kind[r] = -1
+        c[r] = cc / aa
+        b[r] = bb / aa
+    else:
+        kind[r] = 0
+        if bb > 0.0:
+            q = cc / bb
+            if q < xflat:
+                xflat = q
+    return xflat
+
+
+def _put_pair(ar, br, cr, c, b, kind, r, aa, bb, cc, xflat):  # pragma: no cover - compiled
+    """Rows r and r + 1, ``aa w + bb x <= cc`` and ``-aa w - bb x <= cc`` (:func:`_put_row`
+    twice): the second's c and b are the first's negated and the same (IEEE division is exact
+    under a sign change), one division each for both."""
+    ar[r], br[r], cr[r] = aa, bb, cc
+    ar[r + 1], br[r + 1], cr[r + 1] = -aa, -bb, cc
+    if aa > TINY or aa < -TINY:
+        k = 1 if aa > 0.0 else -1
+        cq = cc / aa
+        bq = bb / aa
+        kind[r], c[r], b[r] = k, cq, bq
+        kind[r + 1], c[r + 1], b[r + 1] = -k, -cq, bq
+        return xflat
+    kind[r] = 0
+    kind[r + 1] = 0
+    if bb > 0.0:
+        q = cc / bb
+        if q < xflat:
+            xflat = q
+    elif -bb > 0.0:
+        q = cc / -bb
+        if q < xflat:
+            xflat = q
+    return xflat
+
+
 #: Each kernel's one signature (its arguments' types; numba infers the result's), and what each
 #: entry point calls (compiled first, on its first use: ``_numba.Kernels``).
-_A, _I = "float64[::1]", "int64[::1]"
+_A, _I, _F2 = "float64[::1]", "int64[::1]", "float64[:, ::1]"
 _KERNELS = Kernels(globals(), {
     "_newton_mvc": f"({_A}, {_A}, int8[::1], int64, float64)",
-    "_compact_one": f"({_A}, {_A}, {_A}, int64, float64, float64, float64, {_A}, {_A}, "
+    "_compact_one": f"({_A}, {_A}, {_A}, int64, float64, float64, float64, float64, {_A}, {_A}, "
                     f"int8[::1], {_A}, {_A}, {_A}, {_A}, {_A}, {_A}, int64)",
-    "_compact_scalars": f"(float64[:, ::1], {_A}, int64, {_I}, {_A}, {_A}, "
-                        f"{_A}, {_A}, {_A}, {_A}, {_A}, float64, float64, {_A})",
+    "_vel_bound": "(float64, float64)",
+    "_min": "(float64, float64)",
+    "_max": "(float64, float64)",
+    "_put_row": f"({_A}, {_A}, {_A}, {_A}, {_A}, int8[::1], int64, float64, float64, float64, float64)",
+    "_put_pair": f"({_A}, {_A}, {_A}, {_A}, {_A}, int8[::1], int64, float64, float64, float64, float64)",
+    "_compact_points": f"({_F2}, {_F2}, {_F2}, {_F2}, {_A}, {_A}, {_I}, int64, {_I}, {_I}, {_A}, {_A}, {_A}, "
+                       f"float64, float64, float64, float64, {_A}, {_A}, {_A}, float64, float64, {_A})",
     "_node_bounds": f"({_A}, {_A}, {_A}, {_I}, {_A})",
     "_backward": f"({_A}, {_A}, {_A}, {_I}, {_A}, {_A}, float64)",
     "_forward": f"({_A}, {_A}, {_A}, {_I}, {_A}, {_A}, float64)",
     "_kernel": f"({_A}, {_A}, {_A}, {_I}, {_A}, {_A}, float64, float64)",
     "_kernel_window": f"({_A}, {_A}, {_A}, {_I}, {_A}, {_A}, float64)",
 }, "the planner's kernels", calls={
-    "_compact_scalars": ("_newton_mvc", "_compact_one"),
+    "_compact_points": ("_newton_mvc", "_compact_one", "_vel_bound", "_min", "_max", "_put_row", "_put_pair"),
     "_kernel": ("_newton_mvc", "_node_bounds", "_backward", "_forward"),
     "_kernel_window": ("_newton_mvc", "_node_bounds", "_backward", "_forward"),
-}, tiers={"_compact_scalars": 3e5})  # (bit for bit compact_rows: compiled once 300,000 intervals
+}, tiers={"_compact_points": 3e5})  # (bit for bit compact_rows: compiled once 300,000 intervals
 # went through the reference, about the 2.5 s its compilation costs; the TOPP passes are not tiered:
 # their reference agrees to 1e-10 only)
 kernel = _KERNELS.get("_kernel")
 kernel_window = _KERNELS.get("_kernel_window")
-compact_scalars = _KERNELS.get("_compact_scalars")
+compact_points = _KERNELS.get("_compact_points")

@@ -18,7 +18,7 @@ from ..kinematics import Kinematics
 from ..limits import Limits
 from ..path import Path, PrimKind, use_compiled
 from ..path.blends import BLEND_PROBE, blend_derivatives
-from ._kernel import compact_scalars
+from ._kernel import compact_points
 from .compaction import compact_rows
 from .laws import PlanningError
 
@@ -103,6 +103,13 @@ def rowmin(a: np.ndarray) -> np.ndarray:
 _S_SP, _S_G, _S_NRM, _S_TH1, _S_TH2, _S_QD, _S_QDD = 0, 1, 2, 3, 5, 7, 12
 
 
+def _dot3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise dot product of two (n, >=3) arrays' first three columns, summed as
+    ``(a0 b0 + a2 b2) + a1 b1``: the order numpy's einsum took here for these (AVX-512), so the
+    values of before, written out so that the compiled kernel takes it too, on any CPU."""
+    return (a[:, 0] * b[:, 0] + a[:, 2] * b[:, 2]) + a[:, 1] * b[:, 1]
+
+
 def _point_scalars(path: Path, u: np.ndarray, idx: np.ndarray, kin: Kinematics | None, lim: Limits,
                    margin: float):
     """What the constraints at points u (n,) of primitives idx (n,) are made of: ``S`` (n, 7 or
@@ -124,16 +131,16 @@ def _point_scalars(path: Path, u: np.ndarray, idx: np.ndarray, kin: Kinematics |
 
     # Tip: programmed feed, Cartesian speed; the acceleration's tangential and normal parts.
     p1, p2 = D1[:, :3], D2[:, :3]
-    sp = np.sqrt(np.einsum("ij,ij->i", p1, p1))
+    sp = np.sqrt(_dot3(p1, p1))
     xv = vel_bound(sp, np.minimum(path.feed_tip_m_s[idx] * lim.speed_scale, lim.tip_speed) * FEED_MARGIN)
     with np.errstate(invalid="ignore", divide="ignore"):
         inv = np.where(sp > 0, 1.0 / np.where(sp > 0, sp, 1.0), 0.0)
-    g = np.einsum("ij,ij->i", p1, p2) * inv
+    g = _dot3(p1, p2) * inv
     pn = p2 - (g * inv)[:, None] * p1
-    S[:, _S_SP], S[:, _S_G], S[:, _S_NRM] = sp, g, np.sqrt(np.einsum("ij,ij->i", pn, pn))
+    S[:, _S_SP], S[:, _S_G], S[:, _S_NRM] = sp, g, np.sqrt(_dot3(pn, pn))
     th1 = D1[:, 3:]
     S[:, _S_TH1:_S_TH1 + 2], S[:, _S_TH2:_S_TH2 + 2] = th1, D2[:, 3:]
-    angr = np.sqrt(np.einsum("ij,ij->i", th1, th1))
+    angr = np.sqrt(th1[:, 0] * th1[:, 0] + th1[:, 1] * th1[:, 1])
     xv = np.minimum(xv, vel_bound(angr, path.feed_ang_rad_s[idx] * lim.speed_scale * FEED_MARGIN))
     xv = np.minimum(xv, vel_bound(rowmax(np.abs(th1)), lim.ang_speed * FEED_MARGIN))
     # Joints, through the inverse models: q' and q'' are qdot and qddot with u for time.
@@ -160,8 +167,8 @@ def _point_rows(path: Path, u: np.ndarray, idx: np.ndarray, kin: Kinematics | No
                 margin: float) -> _Rows:
     """The constraints ``A uddot + B udot^2 <= C`` at points u (n,) of primitives idx (n,):
     the tip's acceleration within the polygon inscribed in its disc, each angle's acceleration,
-    each joint's acceleration (the rows that :func:`compact_scalars` makes itself
-    from the same :func:`_point_scalars`)."""
+    each joint's acceleration (the rows that :func:`._kernel.compact_points` makes itself
+    from the same quantities)."""
     S, xv = _point_scalars(path, u, idx, kin, lim, margin)
     cps, sps, c_poly, c_ang, c_joint = _row_constants(lim, margin, kin is not None)
     n, K = u.shape[0], cps.size
@@ -207,32 +214,14 @@ class GridProblem:
     mvc: np.ndarray  #: the acceleration's speed limit at each interval's start
 
 
-def interval_rows(path: Path, ua: np.ndarray, ub: np.ndarray, idx: np.ndarray, kin, lim: Limits, margin: float,
-                   points: bool = False):
-    """Rows (A, B, C) of intervals [ua, ub] on primitives idx, and the speed bounds at both ends.
-
-    With ``points``, returns instead what :func:`compact_scalars` reads: the
-    quantities of the evaluated points (:func:`_point_scalars`) and where each interval's start,
-    middle and end are among them.
-    """
+def interval_rows(path: Path, ua: np.ndarray, ub: np.ndarray, idx: np.ndarray, kin, lim: Limits, margin: float):
+    """Rows (A, B, C) of intervals [ua, ub] on primitives idx, and the speed bounds at both ends
+    (the numpy reference of :func:`_compact_block`, before compaction)."""
     n = ua.size
     du = ub - ua
-    mid = 0.5 * (ua + ub)
-    # An interval's end is the next one's start, on the same primitive but at primitive
-    # boundaries (and gaps, when called on scattered intervals): evaluate those only.
-    own_end = np.ones(n, bool)
-    own_end[:-1] = (idx[1:] != idx[:-1]) | (ub[:-1] != ua[1:])
-    e = np.flatnonzero(own_end)
-    src = np.empty(n, np.int64)  # row of each interval's end among the evaluated points
-    src[:-1] = np.arange(1, n)
-    src[e] = 2 * n + np.arange(e.size)
-    pts, pidx = np.concatenate([ua, mid, ub[e]]), np.concatenate([idx, idx, idx[e]])
-    if points:
-        S, xv = _point_scalars(path, pts, pidx, kin, lim, margin)
-        allp = None
-    else:
-        allp = _point_rows(path, pts, pidx, kin, lim, margin)
-        xv = allp.xv
+    e, src = _interval_ends(ua, ub, idx)
+    pts, pidx = np.concatenate([ua, 0.5 * (ua + ub), ub[e]]), np.concatenate([idx, idx, idx[e]])
+    allp = _point_rows(path, pts, pidx, kin, lim, margin)
     # The feed and Cartesian speed bounds at the quarters too: |X'| varies along a blend, and
     # these bounds are planned without a margin.
     q1 = np.full(n, np.inf)
@@ -241,8 +230,6 @@ def interval_rows(path: Path, ua: np.ndarray, ub: np.ndarray, idx: np.ndarray, k
     if bl.size:
         q1[bl] = _feed_bound(path, ua[bl] + 0.25 * du[bl], idx[bl], lim)
         q3[bl] = _feed_bound(path, ua[bl] + 0.75 * du[bl], idx[bl], lim)
-    if points:
-        return S, xv, src, q1, q3, du, xv[:n], xv[src]
     start, midp = (_Rows(allp.A[k * n:(k + 1) * n], allp.B[k * n:(k + 1) * n], allp.C[k * n:(k + 1) * n],
                          allp.xv[k * n:(k + 1) * n]) for k in range(2))
     end = _Rows(allp.A[src], allp.B[src], allp.C[src], allp.xv[src])
@@ -255,11 +242,61 @@ def interval_rows(path: Path, ua: np.ndarray, ub: np.ndarray, idx: np.ndarray, k
     return A, B, C, start.xv, end.xv
 
 
+def _interval_ends(ua: np.ndarray, ub: np.ndarray, idx: np.ndarray):
+    """Which intervals' ends are evaluated (an interval's end is the next one's start, on the same
+    primitive but at primitive boundaries, and gaps when called on scattered intervals): their
+    indices e, and the row of each interval's end among the points ``[ua, mid, ub[e]]``."""
+    n = ua.size
+    own_end = np.ones(n, bool)
+    own_end[:-1] = (idx[1:] != idx[:-1]) | (ub[:-1] != ua[1:])
+    e = np.flatnonzero(own_end)
+    src = np.empty(n, np.int64)
+    src[:-1] = np.arange(1, n)
+    src[e] = 2 * n + np.arange(e.size)
+    return e, src
+
+
+def _compact_block(path: Path, ua: np.ndarray, ub: np.ndarray, idx: np.ndarray, kin, lim: Limits, margin: float,
+                   consts):
+    """:func:`interval_rows` then :func:`compact_rows` of intervals [ua, ub] on primitives idx,
+    by the compiled kernel (:func:`._kernel.compact_points`), from the path's derivatives at the
+    points (the quarters of the blends' intervals among them) and the joints' there: the same
+    values to the last bit. Returns the kept rows end to end (A, B, C), the acceleration's speed
+    limit and the count of rows kept per interval, and the speed bounds at each interval's start
+    and end."""
+    n = ua.size
+    du = ub - ua
+    e, src = _interval_ends(ua, ub, idx)
+    bl = np.flatnonzero(path.kind[idx] == PrimKind.BLEND)  # |X'| is constant on lines and arcs
+    ua_bl, du_bl = ua[bl], du[bl]
+    pts = np.concatenate([ua, 0.5 * (ua + ub), ub[e], ua_bl + 0.25 * du_bl, ua_bl + 0.75 * du_bl])
+    pidx = np.concatenate([idx, idx, idx[e], idx[bl], idx[bl]]).astype(np.int64, copy=False)
+    X, D1, D2 = path.evaluate(pts, pidx)
+    m = 2 * n + e.size
+    if kin is not None:
+        jm = kin.joint_motion(X[:m], D1[:m], D2[:m])
+        qd, qdd = np.ascontiguousarray(jm.qdot), np.ascontiguousarray(jm.qddot)
+        jsm = np.ascontiguousarray(lim.joint_speed * margin, dtype=float)
+    else:
+        qd = qdd = np.zeros((0, 5))
+        jsm = np.ones(0)
+    qrow = np.full(n, -1, np.int64)
+    qrow[bl] = m + np.arange(bl.size)
+    xs, xe = np.empty(n), np.empty(n)
+    cps, sps, c_poly, c_ang, c_joint = consts
+    f64 = np.ascontiguousarray
+    A, B, C, mvc, counts = compact_points(
+        f64(D1), f64(D2), qd, qdd, f64(path.feed_tip_m_s, dtype=float), f64(path.feed_ang_rad_s, dtype=float), pidx, n,
+        src, qrow, du, xs, xe, float(lim.speed_scale), float(lim.tip_speed), FEED_MARGIN,
+        float(lim.ang_speed * FEED_MARGIN), jsm, cps, sps, float(c_poly), float(c_ang), f64(c_joint, dtype=float))
+    return A, B, C, mvc, counts, xs, xe
+
+
 def _feed_bound(path: Path, u: np.ndarray, idx: np.ndarray, lim: Limits) -> np.ndarray:
     """Bound on x from the feed and the Cartesian and angular speeds alone at points u (n,)."""
     _, D1, _ = path.evaluate(u, idx)
-    sp = np.sqrt(np.einsum("ij,ij->i", D1[:, :3], D1[:, :3]))
-    ang = np.sqrt(np.einsum("ij,ij->i", D1[:, 3:], D1[:, 3:]))
+    sp = np.sqrt(_dot3(D1, D1))
+    ang = np.sqrt(D1[:, 3] * D1[:, 3] + D1[:, 4] * D1[:, 4])
     vt = np.minimum(path.feed_tip_m_s[idx] * lim.speed_scale, lim.tip_speed) * FEED_MARGIN
     va = path.feed_ang_rad_s[idx] * lim.speed_scale * FEED_MARGIN
     with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
@@ -298,15 +335,13 @@ def _rows_in_blocks(path, ua, ub, idx, kin, lim, margin, engine):
     xs, xe, mvc = np.empty(n), np.empty(n), np.empty(n)
     counts = np.zeros(n, np.int64)
     flat: list[list[np.ndarray]] = [[], [], []]
-    compiled = use_compiled(engine, compact_scalars, n)
+    compiled = use_compiled(engine, compact_points, n)
     consts = _row_constants(lim, margin, kin is not None)
     for a in range(0, n, ROW_BLOCK):
         b = min(n, a + ROW_BLOCK)
         if compiled:
-            S, xv, src, q1, q3, du, xs[a:b], xe[a:b] = interval_rows(path, ua[a:b], ub[a:b], idx[a:b], kin, lim,
-                                                                      margin, points=True)
-            Af, Bf, Cf, mvc[a:b], counts[a:b] = compact_scalars(S, xv, b - a, src, q1, q3, du, xs[a:b],
-                                                                             xe[a:b], *consts)
+            Af, Bf, Cf, mvc[a:b], counts[a:b], xs[a:b], xe[a:b] = _compact_block(path, ua[a:b], ub[a:b], idx[a:b],
+                                                                                kin, lim, margin, consts)
             for k, M in enumerate((Af, Bf, Cf)):
                 flat[k].append(M)
             continue

@@ -21,7 +21,9 @@ import numpy as np
 
 from ..kinematics import Kinematics
 from ..limits import Limits
-from ..path import Path
+from ..path import Path, use_compiled
+from ._grid_kernel import range_min
+from .grid import rowmax
 
 __all__ = ["erode", "jerk_speed_bound", "jerk_bounds", "ERODE_REACH", "JERK_BOUND_SHARE"]
 
@@ -39,10 +41,13 @@ ERODE_ROUNDS = 1
 JERK_BOUND_SHARE = 0.9
 
 
-def erode(u: np.ndarray, x: np.ndarray, radius: np.ndarray, breaks: np.ndarray | None = None) -> np.ndarray:
+def erode(u: np.ndarray, x: np.ndarray, radius: np.ndarray, breaks: np.ndarray | None = None, *,
+          engine: str = "auto") -> np.ndarray:
     """At each node i of the grid u (N,), the least x[j] over the nodes j within radius[i] of
-    u[i] (a range minimum, by a sparse table of minima: O(N log N), whole arrays); never across
-    the nodes ``breaks`` (indices, increasing: rests, where stretches planned together meet)."""
+    u[i] (a range minimum, by a sparse table of minima: O(N log N)); never across the nodes
+    ``breaks`` (indices, increasing: rests, where stretches planned together meet). ``engine``
+    (see :data:`~orthoglide_cam.path.ENGINES`) takes the minima by the compiled kernel
+    (:mod:`._grid_kernel`) or by whole arrays, the same values."""
     n = u.size
     if n == 0:
         return x.copy()
@@ -58,6 +63,17 @@ def erode(u: np.ndarray, x: np.ndarray, radius: np.ndarray, breaks: np.ndarray |
     # only themselves: so a section's erosion is the same planned alone or beside others.
     src = x.astype(float, copy=True)
     src[np.unique(np.concatenate([[0, n - 1], b]))] = np.inf
+    if use_compiled(engine, range_min, n):
+        out = range_min(src, lo.astype(np.int64, copy=False), hi.astype(np.int64, copy=False))
+    else:
+        out = _range_min_numpy(src, lo, hi)
+    return np.minimum(out, x)
+
+
+def _range_min_numpy(src: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Least of ``src[lo[i]:hi[i] + 1]`` for each i (``lo <= hi``), by a sparse table of minima
+    on whole arrays (the reference of :func:`._grid_kernel.range_min`)."""
+    n = src.size
     level = np.floor(np.log2(hi - lo + 1)).astype(np.int64)
     out = np.empty(n)
     table, width = src, 1
@@ -68,7 +84,7 @@ def erode(u: np.ndarray, x: np.ndarray, radius: np.ndarray, breaks: np.ndarray |
         if 2 * width <= n:
             table = np.minimum(table[:-width], table[width:])
             width *= 2
-    return np.minimum(out, x)
+    return out
 
 
 def jerk_speed_bound(path: Path, u: np.ndarray, kin: Kinematics | None, lim: Limits) -> np.ndarray:
@@ -77,17 +93,26 @@ def jerk_speed_bound(path: Path, u: np.ndarray, kin: Kinematics | None, lim: Lim
     differences of the second derivatives between nodes, each times udot^3 within
     :data:`JERK_BOUND_SHARE` of its jerk limit."""
     du = np.diff(u)
+    n = du.size
+    if n == 0:
+        return np.full(u.size, np.inf)
     own = path.locate(0.5 * (u[:-1] + u[1:]))  # both ends of an interval on its own primitive
-    ends = [path.evaluate(w, own) for w in (u[:-1], u[1:])]
+    # An interval's end is the next one's start, on the same primitive but at primitive
+    # boundaries: each point evaluated (and projected) once.
+    e = np.flatnonzero(np.append(own[1:] != own[:-1], True))
+    end = np.arange(1, n + 1)
+    end[e] = n + np.arange(e.size)
+    X, D1, D2 = path.evaluate(np.concatenate([u[:-1], u[1:][e]]), np.concatenate([own, own[e]]))
     share = JERK_BOUND_SHARE
     with np.errstate(divide="ignore", invalid="ignore"):
         inv = np.where(du > 0, 1.0 / du, 0.0)
-        d3 = (ends[1][2] - ends[0][2]) * inv[:, None]
-        j_over_v3 = [np.linalg.norm(d3[:, :3], axis=1) / (share * lim.tip_jerk),
-                     np.abs(d3[:, 3:]).max(axis=1) / (share * lim.ang_jerk)]
+        d3 = (D2[end] - D2[:n]) * inv[:, None]
+        tip = np.sqrt((d3[:, 0] * d3[:, 0] + d3[:, 1] * d3[:, 1]) + d3[:, 2] * d3[:, 2])  # (np.linalg.norm's sum)
+        j_over_v3 = [tip / (share * lim.tip_jerk),
+                     np.maximum(np.abs(d3[:, 3]), np.abs(d3[:, 4])) / (share * lim.ang_jerk)]
         if kin is not None:
-            q2a, q2b = (kin.joint_motion(*e).qddot for e in ends)  # q'' along u (udot = 1, uddot = 0)
-            j_over_v3.append((np.abs(q2b - q2a) * inv[:, None] / (share * lim.joint_jerk)).max(axis=1))
+            q2 = kin.joint_motion(X, D1, D2).qddot  # q'' along u (udot = 1, uddot = 0)
+            j_over_v3.append(rowmax(np.abs(q2[end] - q2[:n]) * inv[:, None] / (share * lim.joint_jerk)))
         worst = np.maximum.reduce(j_over_v3)
         per_interval = np.where(worst > 0, worst ** (-2.0 / 3.0), np.inf)
     bound = np.full(u.size, np.inf)

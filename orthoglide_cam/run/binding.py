@@ -11,6 +11,8 @@ G-code lines where it binds most, in bounded memory.
 
 from __future__ import annotations
 
+from operator import itemgetter
+
 import numpy as np
 
 from ..limits import JOINT_RATIOS, Limits, Ratio
@@ -93,11 +95,31 @@ class BindingTally:
                 ln, c = seg[np.r_[0, new]], np.diff(np.r_[0, new, seg.size])
             else:
                 ln, c = np.unique(seg, return_counts=True)
-            d = self.lines[k]
-            for a, b in zip(ln.tolist(), c.tolist()):
-                d[a] = d.get(a, 0) + b
-            if len(d) > MAX_LINES_KEPT:
-                self.lines[k] = dict(sorted(d.items(), key=lambda kv: -kv[1])[:MAX_LINES_KEPT // 4])
+            self._merge(k, ln, c)
+
+    def add_runs(self, kinds: np.ndarray, lines: np.ndarray, counts: np.ndarray, kind_counts: np.ndarray) -> None:
+        """Tally a block of samples given as runs (``_checks_kernel._block``'s): records (m,) of a
+        kind, a line and its count, each kind's lines increasing (the kinds in any order), and
+        the samples per kind (len(NAMES),): what :meth:`add` of the samples tallies."""
+        self.counts += kind_counts
+        if kinds.size == 0:
+            return
+        order = np.argsort(np.asarray(kinds, np.int8), kind="stable")
+        kinds, lines, counts = kinds[order], lines[order], counts[order]
+        cut = np.flatnonzero(kinds[1:] != kinds[:-1]) + 1
+        for a, b in zip(np.r_[0, cut].tolist(), np.r_[cut, kinds.size].tolist()):
+            self._merge(int(kinds[a]), lines[a:b], counts[a:b])
+
+    def _merge(self, k: int, ln: np.ndarray, c: np.ndarray) -> None:
+        """Add the counts c of lines ln (increasing) to kind k's, then keep only the busiest if
+        too many (ties in their first-seen order)."""
+        d = self.lines[k]
+        new = dict(zip(ln.tolist(), c.tolist()))
+        for a in new.keys() & d.keys():  # (lines seen before keep their place: dict.update's)
+            new[a] += d[a]
+        d.update(new)
+        if len(d) > MAX_LINES_KEPT:  # (sorted's reverse keeps ties in order, as a key of -count did)
+            self.lines[k] = dict(sorted(d.items(), key=itemgetter(1), reverse=True)[:MAX_LINES_KEPT // 4])
 
     def top(self, dt: float, total_s: float, most: int = 6, lines: int = 3) -> list[tuple[str, float, float, tuple]]:
         """The bindings of moving samples, longest first: (name, time [s], share of total_s,

@@ -28,7 +28,8 @@ from .binding import (BIND_SHARE, I_CORNER, I_RAMP, I_REST, I_TIP_ACCEL, NAMES, 
                       share_matrix)
 from .summary import JERK_RATIO_NAMES, Binding, JerkRatio, PeakRatio, SlowedStretch, Violation
 
-__all__ = ["SampleChecks", "Samples", "JointState", "JerkMeter", "MAX_VIOLATIONS", "LIMIT_SLACK", "RESIDUAL_SHARE"]
+__all__ = ["SampleChecks", "Samples", "JointState", "JerkMeter", "MAX_VIOLATIONS", "LIMIT_SLACK", "RESIDUAL_SHARE",
+           "first_above"]
 
 #: At most this many violation records are kept (the count of all is kept too).
 MAX_VIOLATIONS = 200
@@ -98,8 +99,8 @@ class SampleChecks:
         self.hard, self.planned = hard, planned
         self.engine = engine
         use_compiled(engine, block_kernel, 0)  # (a known engine)
-        self._lim_f = kernel_limits(hard, planned)
         self.dt = 1.0 / rate_hz
+        self._lim_f = kernel_limits(hard, planned, self.dt)
         self.peak_v = np.zeros(5)
         self.peak_a = np.zeros(5)
         self.peak_v_line = np.zeros(5, dtype=np.int64)
@@ -184,16 +185,33 @@ class SampleChecks:
         if not use_compiled(self.engine, block_kernel, n):
             return self._add_numpy(s)
         j = s.joints
-        speed, idx = np.empty(n), np.empty(n, np.int64)
+        lines = _c(s.lines, np.int64)
+        speed, idx, wcut, wfeed = np.empty(n), np.empty(n, np.int64), np.empty(n), np.empty(n)
+        slow, rows = np.empty(n, bool), np.empty((n, len(SHARES)))
+        rec = np.empty((3, 2, n), np.int64)  # the tallies' runs: kinds, lines, counts
+        counts, sizes = np.zeros((2, len(NAMES)), np.int64), np.zeros(6, np.int64)
         flags = block_kernel(_c(s.X), _c(s.V), _c(s.A), _c(j.qdot), _c(j.qddot), _c(j.q), _c(j.wrist_centre),
-                             _c(j.leg_margin), _c(j.reachable, bool), _c(s.feed), _c(s.in_blend, bool),
-                             _c(s.lines, np.int64), self._lim_f, speed, idx, self.peak_v, self.peak_a,
-                             self.peak_v_line, self.peak_a_line)
+                             _c(j.leg_margin), _c(j.reachable, bool), _c(s.feed), _c(s.cutting, bool),
+                             _c(s.in_blend, bool), lines, self._lim_f, speed, idx, wcut, wfeed, slow, rows, rec[0],
+                             rec[1], rec[2], counts, self.peak_v, self.peak_a, self.peak_v_line, self.peak_a_line,
+                             sizes)
         if flags & 1:
             self.check_positions(s.t, s.lines, s.X, j)
         if flags & 2:
             self._flag_rates(s)
-        self._rest(s, speed, idx, None)
+        n_cut, n_feed, n_slow, n_all, n_cutrec, ordered = sizes.tolist()
+        self.path_length += float(speed.sum() * self.dt)
+        self.cut_length += float(wcut[:n_cut].sum())
+        self.cut_at_feed += float(wfeed[:n_feed].sum())
+        if ordered:  # (the runs hold a kind's lines in order only where the block's lines never decrease)
+            self.binding.add_runs(rec[0, 0, :n_all], rec[1, 0, :n_all], rec[2, 0, :n_all], counts[0])
+            self.binding_cut.add_runs(rec[0, 1, :n_cutrec], rec[1, 1, :n_cutrec], rec[2, 1, :n_cutrec], counts[1])
+        else:
+            cut = s.cutting & np.isfinite(s.feed * self.planned.speed_scale)
+            self.binding.add(idx, lines)
+            self.binding_cut.add(idx[cut], lines[cut])
+        self._slowed(s, slow, idx, rows[:n_slow])
+        self.jerk.add(s.lines, s.V, s.A, j.qdot, j.qddot, j.reachable)
 
     def _add_numpy(self, s: Samples) -> None:
         """:meth:`add` by numpy alone (the reference of the compiled kernels)."""
@@ -221,9 +239,9 @@ class SampleChecks:
                            lim.joint_accel[j], unit_a, s.lines, s.t)
         return rv, ra
 
-    def _rest(self, s: Samples, speed: np.ndarray, idx: np.ndarray, R: np.ndarray | None) -> None:
-        """Lengths, bindings, slowed stretches and jerks of a block whose tip speeds and bindings
-        are known (R: the shares, made here if a slowed stretch needs them)."""
+    def _rest(self, s: Samples, speed: np.ndarray, idx: np.ndarray, R: np.ndarray) -> None:
+        """Lengths, bindings, slowed stretches and jerks of a block whose tip speeds, bindings and
+        shares R are known (the reference of ``_checks_kernel._block``'s part of them)."""
         qd, qdd, ok = s.joints.qdot, s.joints.qddot, s.joints.reachable
         self.path_length += float(speed.sum() * self.dt)
         target = s.feed * self.planned.speed_scale
@@ -233,12 +251,9 @@ class SampleChecks:
         self.cut_length += float(w[cut].sum())
         self.cut_at_feed += float(w[cut & at_feed].sum())
         slow = cut & ~at_feed
-        if R is None and slow.any():  # the shares of the slowed samples only (all _slowed reads)
-            R = np.zeros((slow.size, len(SHARES)))
-            R[slow] = share_matrix(s.V[slow], s.A[slow], qd[slow], qdd[slow], s.feed[slow], self.planned)
         self.binding.add(idx, s.lines)
         self.binding_cut.add(idx[cut], s.lines[cut])
-        self._slowed(s, slow, idx, R)
+        self._slowed(s, slow, idx, R[slow])
         self.jerk.add(s.lines, s.V, s.A, qd, qdd, ok)
 
     def _peaks(self, rv, ra, lines) -> None:
@@ -262,10 +277,11 @@ class SampleChecks:
 
     # -- slowed stretches ---------------------------------------------------------------------
 
-    def _slowed(self, s: Samples, slow: np.ndarray, idx: np.ndarray, R: np.ndarray) -> None:
-        """Group cutting samples below the feed into stretches; each is named after the limit that
-        binds most of its samples (:mod:`.binding`). Whole arrays: a block can hold thousands (the
-        corners of a jerk-limited run); one stretch stays open across blocks."""
+    def _slowed(self, s: Samples, slow: np.ndarray, idx: np.ndarray, shares: np.ndarray) -> None:
+        """Group cutting samples below the feed (``slow``, with their shares in order: (k,
+        len(SHARES))) into stretches; each is named after the limit that binds most of its samples
+        (:mod:`.binding`). Whole arrays: a block can hold thousands (the corners of a jerk-limited
+        run); one stretch stays open across blocks."""
         if not slow.any() and self._open is None:
             return
         edges = np.diff(np.concatenate([[0], slow.astype(np.int8), [0]]))
@@ -279,7 +295,7 @@ class SampleChecks:
         off = np.concatenate([[0], np.cumsum(lens)[:-1]])
         run = np.repeat(np.arange(m), lens)
         counts = np.bincount(run * len(NAMES) + idx[sel], minlength=m * len(NAMES)).reshape(m, len(NAMES))
-        peaks = np.maximum.reduceat(R[sel], off, axis=0)
+        peaks = np.maximum.reduceat(shares, off, axis=0)
         lines = s.lines[sel]
         first, last = np.minimum.reduceat(lines, off), np.maximum.reduceat(lines, off)
         start_s, end_s = np.asarray(s.t, dtype=float)[starts], np.asarray(s.t, dtype=float)[ends - 1]
@@ -331,7 +347,7 @@ def _c(a, dtype=float) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=dtype)
 
 
-def kernel_limits(hard: Limits, planned: Limits) -> np.ndarray:
+def kernel_limits(hard: Limits, planned: Limits, dt: float) -> np.ndarray:
     """The limits and constants of ``_checks_kernel._block``, in its order (see there)."""
     return np.concatenate([hard.joint_speed, hard.joint_accel, hard.joint_min, hard.joint_max, hard.wrist_centre_min_m,
                            hard.wrist_centre_max_m, hard.alpha_range_rad, hard.beta_range_rad,
@@ -339,7 +355,8 @@ def kernel_limits(hard: Limits, planned: Limits) -> np.ndarray:
                             planned.speed_scale, planned.tip_speed, 1 + LIMIT_SLACK, POSITION_SLACK, BIND_SHARE,
                             I_TIP_ACCEL, I_CORNER, I_RAMP, I_REST], planned.joint_speed, planned.joint_accel,
                            [np.array_equal(hard.joint_speed, planned.joint_speed)
-                            and np.array_equal(hard.joint_accel, planned.joint_accel)]]).astype(float)
+                            and np.array_equal(hard.joint_accel, planned.joint_accel), dt,
+                            FEED_ADHERENCE_SHARE]]).astype(float)
 
 
 class JerkMeter:
@@ -362,6 +379,8 @@ class JerkMeter:
         self.accel_limit = np.r_[lim.joint_accel, lim.tip_accel, lim.ang_accel]
         self.engine = engine
         use_compiled(engine, jerk_kernel, 0)  # (a known engine)
+        self._scale_r = np.ascontiguousarray(self.accel_limit * self.dt, dtype=float)
+        self._over_from = np.array([first_above(RESIDUAL_SHARE, s) for s in self._scale_r])
         n = len(JERK_RATIO_NAMES)
         self.peak_j, self.peak_r = np.zeros(n), np.zeros(n)
         self.line_j, self.line_r = np.zeros(n, np.int64), np.zeros(n, np.int64)
@@ -387,8 +406,7 @@ class JerkMeter:
         if use_compiled(self.engine, jerk_kernel, ln.shape[0]):
             jerk_kernel(_c(ln, np.int64), _c(V), _c(A), _c(qd), _c(qdd), _c(ok, bool),
                         np.ascontiguousarray(self.rate / self.jerk_limit, dtype=float),
-                        np.ascontiguousarray(self.accel_limit * self.dt, dtype=float), 0.5 * self.dt, RESIDUAL_SHARE,
-                        self.peak_j, self.line_j, self.peak_r, self.line_r, self.over, self.intervals)
+                        self._scale_r, 0.5 * self.dt, self._over_from, self.peak_j, self.line_j, self.peak_r, self.line_r, self.over, self.intervals)
             return
         m, half_dt = ln.shape[0] - 1, 0.5 * self.dt
         jerk, res = np.empty((m, len(JERK_RATIO_NAMES))), np.empty((m, len(JERK_RATIO_NAMES)))
@@ -430,6 +448,26 @@ class JerkMeter:
                                 residual=float(self.peak_r[k]), residual_line=int(self.line_r[k]),
                                 residual_over=float(over[k]))
                 for k, name in enumerate(JERK_RATIO_NAMES)}
+
+
+def first_above(share: float, scale: float) -> float:
+    """The smallest x >= 0 whose quotient x / scale is above ``share`` (NaN: none), by bisection
+    on the floats' bits (non-negative floats are ordered as their bits, and a correctly rounded
+    quotient by a positive number never decreases as x grows): for x >= 0, ``x >= first_above(s,
+    c)`` exactly when ``x / c > s``."""
+    def above(bits: int) -> bool:
+        with np.errstate(all="ignore"):
+            return bool(np.int64(bits).view(np.float64) / np.float64(scale) > share)
+
+    lo, hi = 0, int(np.float64(np.inf).view(np.int64))
+    if not above(hi):
+        return math.nan
+    if above(lo):
+        return 0.0
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        lo, hi = (lo, mid) if above(mid) else (mid, hi)
+    return float(np.int64(hi).view(np.float64))
 
 
 def table_rows(t, lines, X, V, A, q, qd, qdd, engine: str = "auto") -> np.ndarray:

@@ -11,8 +11,8 @@ pinned to one core, after a warm-up run of each (numba's kernels loaded or compi
 
 ``engine="numpy"`` sizes the blends by the reference (``blends.size_blends``: the moves'
 evaluations, Hermite coefficients, curvature and deviation as whole-block numpy, the curvature by
-its own kernel), ``engine="auto"`` by the compiled ``path._kernel._size_corners``; the rest of
-the builder is the same code. It checks that both give the same stretches bit for bit, and
+its own kernel), ``engine="compiled"`` by ``path._kernel._size_corners`` (what ``"auto"`` runs);
+the rest of the builder is the same code. It checks that both give the same stretches bit for bit, and
 prints the best wall and CPU time of each and their ratio, with the machine's load.
 
     .venv/bin/python benchmarks/bench_builder.py              # both programs, best of 5
@@ -46,7 +46,7 @@ from orthoglide_cam.run.settings import Settings  # noqa: E402
 
 PROGRAMS = {"spiral": ("50,000-line 5-axis spiral", lambda p: make_spiral(p, 50000)),
             "hour": ("hour program, 51,430 moves", lambda p: make_program(p, 51430, 0.7, 600.0))}
-ENGINES = {"reference (numpy sizing)": "numpy", "compiled sizing": "auto"}
+ENGINES = {"reference (numpy sizing)": "numpy", "compiled sizing": "compiled"}
 
 
 def builder(machine, engine: str) -> PathBuilder:

@@ -1,10 +1,13 @@
-"""Corner blends, and the lines, arcs and blends of a path, evaluated in compiled loops (numba), for speed.
+"""Corner blends sized and built, and the lines, arcs and blends of a path evaluated, in compiled
+loops (numba), for speed.
 
 The same polynomials as :func:`orthoglide_cam.path.primitives.blend_eval_numpy` (the reference,
 used where numba is missing, with ``engine="numpy"`` and in the test that compares the two), by
 Horner's rule, reading each blend's coefficients in place instead of gathering them into an
 (n, 6, 5) array first. Blends are most of what the planner and the sample checks evaluate on CAM
-finishing programs.
+finishing programs. Each kernel's numpy reference: ``blends.size_blends`` (``_size_corners``: the
+blends' sizing, a window's corners in one call), ``blends.blend_curvature_numpy`` and
+``blends.blend_derivatives_numpy`` (the blends' probes), the same values bit for bit.
 """
 
 from __future__ import annotations
@@ -112,12 +115,12 @@ def _blend_curvature(coef, w, out):  # pragma: no cover - compiled
     the points w (k,) of its parameter, into out (n,): ``blends.blend_curvature_numpy``'s
     operations in its order (Horner's derivatives, ``np.cross``, ``np.linalg.norm``'s sum of
     squares)."""
+    d1 = np.empty(3)
+    d2 = np.empty(3)
     for i in range(coef.shape[0]):
         best = 0.0
         for j in range(w.size):
             ww = w[j]
-            d1 = np.empty(3)
-            d2 = np.empty(3)
             for c in range(3):
                 c1, c2, c3, c4, c5 = coef[i, 1, c], coef[i, 2, c], coef[i, 3, c], coef[i, 4, c], coef[i, 5, c]
                 d1[c] = c1 + ww * (2 * c2 + ww * (3 * c3 + ww * (4 * c4 + ww * 5 * c5)))
@@ -132,6 +135,18 @@ def _blend_curvature(coef, w, out):  # pragma: no cover - compiled
                 best = k if (j == 0 or best == best) else best
         out[i] = best
 
+
+def _blend_derivatives(coef, w, dX, ddX):  # pragma: no cover - compiled
+    """First and second derivatives with respect to w, into dX, ddX (n, k, 5), of blends of
+    monomial coefficients coef (n, 6, 5) at the points w (k,) of their parameter:
+    ``blends.blend_derivatives_numpy``'s Horner's rule in its order."""
+    for i in range(coef.shape[0]):
+        for j in range(w.size):
+            ww = w[j]
+            for c in range(5):
+                c1, c2, c3, c4, c5 = coef[i, 1, c], coef[i, 2, c], coef[i, 3, c], coef[i, 4, c], coef[i, 5, c]
+                dX[i, j, c] = c1 + ww * (2 * c2 + ww * (3 * c3 + ww * (4 * c4 + ww * 5 * c5)))
+                ddX[i, j, c] = 2 * c2 + ww * (6 * c3 + ww * (12 * c4 + ww * 20 * c5))
 
 #: blends._HERMITE (rows P0, V0, A0, P1, V1, A1; columns w^0..w^5), a constant of the kernel.
 _HERMITE = np.array([[1, 0, 0, -10, 15, -6], [0, 1, 0, -6, 8, -3], [0, 0, 0.5, -1.5, 1.5, -0.5],
@@ -242,19 +257,24 @@ def _size_corners(kind, ref, length, lines_p, arcs, c, corner, v, accel, tol, d_
 
 #: Each kernel's one signature (its arguments' types), compiled on first use (``_numba.Kernels``);
 #: ``_path_eval`` tiered: past 3 M points, about what the references do in its compile time (0.45 s
-#: at 0.16 us a point, measured together). The blends' kernel stays at first use: the numpy
-#: reference of the blends (einsum) differs from it in the last bits, and the output must not
-#: depend on the tier.
+#: at 0.16 us a point, measured together); ``_blend_derivatives`` past 750,000 points (0.14 s of
+#: CPU to compile, the reference's 5 M points a second). The blends' kernel stays at first use: the
+#: numpy reference of the blends (einsum) differs from it in the last bits, and the output must not
+#: depend on the tier. So does the blends' sizing (``_size_corners``, 1.0 s of CPU to compile where
+#: the reference's curvature kernel takes 0.3 s: a program's first run with a cold cache pays the
+#: difference once; the demo, without blends, compiles neither).
 _A1, _A3 = "float64[::1]", "float64[:, :, ::1]"
 _KERNELS = Kernels(globals(), {
     "_blend_eval": f"({_A3}, {_A1}, int64[::1], {_A1})",
     "_blend_curvature": f"({_A3}, {_A1}, {_A1})",
+    "_blend_derivatives": f"({_A3}, {_A1}, {_A3}, {_A3})",
     "_size_corners": f"(int8[::1], int64[::1], {_A1}, {_A3}, float64[:, ::1], int64[::1], float64[:, ::1], {_A1}, "
                      f"float64, {_A1}, {_A1}, {_A1}, {_A1}, {_A3}, {_A1}, {_A1}, {_A1})",
     "_path_eval": f"(int8[::1], int64[::1], {_A1}, {_A1}, {_A3}, {_A3}, {_A1}, float64[:, ::1], {_A1}, int64[::1], "
                   f"{_A1}, {_A1}, float64[:, ::1], float64[:, ::1], float64[:, ::1])",
-}, "the path's kernels", tiers={"_path_eval": 3e6})
+}, "the path's kernels", tiers={"_path_eval": 3e6, "_blend_derivatives": 7.5e5})
 blend_eval = _KERNELS.get("_blend_eval")
 path_eval = _KERNELS.get("_path_eval")
 blend_curvature = _KERNELS.get("_blend_curvature")
+blend_derivatives = _KERNELS.get("_blend_derivatives")
 size_corners = _KERNELS.get("_size_corners")

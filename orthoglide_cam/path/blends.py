@@ -20,9 +20,11 @@ import numpy as np
 
 from .._numba import use_compiled
 from ._kernel import blend_curvature as blend_curvature_kernel
+from ._kernel import blend_derivatives as blend_derivatives_kernel
 from ._kernel import size_corners as size_corners_kernel
 
-__all__ = ["BlendResult", "BLEND_PROBE", "blend_curvature", "blend_curvature_numpy", "blend_derivatives", "hermite",
+__all__ = ["BlendResult", "BLEND_PROBE", "blend_curvature", "blend_curvature_numpy", "blend_derivatives",
+           "blend_derivatives_numpy", "hermite",
            "size_blends", "size_corners", "tip_curvature"]
 
 #: Blends are probed at these points of their parameter w in [0, 1] to measure their deviation,
@@ -51,9 +53,23 @@ def hermite(P0, V0, A0, P1, V1, A1) -> np.ndarray:
     return np.einsum("kc,nkd->ncd", _HERMITE, data)
 
 
-def blend_derivatives(coef: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def blend_derivatives(coef: np.ndarray, w: np.ndarray, engine: str = "auto") -> tuple[np.ndarray, np.ndarray]:
     """First and second derivatives with respect to w (n, k, 5 each) of blends with monomial
-    coefficients ``coef`` (n, 6, 5) at the points w (k,) of their parameter, by Horner's rule."""
+    coefficients ``coef`` (n, 6, 5) at the points w (k,) of their parameter, by Horner's rule: by
+    the compiled kernel (``engine``, see ``path.ENGINES``; tiered), the values of
+    :func:`blend_derivatives_numpy` bit for bit."""
+    coef = np.ascontiguousarray(coef, dtype=float)
+    w = np.ascontiguousarray(w, dtype=float)
+    n, k = coef.shape[0], w.shape[0]
+    if n and k and use_compiled(engine, blend_derivatives_kernel, n * k):
+        dX, ddX = np.empty((n, k, 5)), np.empty((n, k, 5))
+        blend_derivatives_kernel(coef, w, dX, ddX)
+        return dX, ddX
+    return blend_derivatives_numpy(coef, w)
+
+
+def blend_derivatives_numpy(coef: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`blend_derivatives` by numpy (the reference)."""
     c = coef[:, None]  # (n, 1, 6, 5)
     ww = w[None, :, None]
     dX = c[:, :, 1] + ww * (2 * c[:, :, 2] + ww * (3 * c[:, :, 3] + ww * (4 * c[:, :, 4] + ww * 5 * c[:, :, 5])))
@@ -85,7 +101,7 @@ def blend_curvature(coef: np.ndarray, engine: str = "auto") -> np.ndarray:
 
 def blend_curvature_numpy(coef: np.ndarray) -> np.ndarray:
     """:func:`blend_curvature` by numpy (the reference)."""
-    return tip_curvature(*blend_derivatives(coef, BLEND_PROBE)).max(axis=1)
+    return tip_curvature(*blend_derivatives_numpy(coef, BLEND_PROBE)).max(axis=1)
 
 
 @dataclass(frozen=True)

@@ -34,3 +34,23 @@ def test_a_circle_like_blend_has_its_curvature():
     A0, A1 = np.array([[-r * th**2, 0, 0, 0, 0]]), np.array([[0, -r * th**2, 0, 0, 0]])
     k = blends.blend_curvature(blends.hermite(P0, V0, A0, P1, V1, A1))
     assert k[0] == pytest.approx(0.5, rel=0.02)
+
+
+def test_the_derivatives_kernel_is_the_reference_bit_for_bit():
+    """``blend_derivatives`` by its kernel (``path._kernel._blend_derivatives``, what the planner's
+    grid probes) and by numpy, on random blends, NaN and infinite coefficients among them."""
+    rng = np.random.default_rng(8)
+    coef = rng.normal(0.0, 1e-3, (3000, 6, 5)) * rng.uniform(0.01, 100.0, (3000, 1, 1))
+    coef[:5, 3, 2] = np.nan
+    coef[5:8, 4, 0] = np.inf
+    w = np.concatenate([blends.BLEND_PROBE, rng.uniform(0, 1, 5)])
+    got = blends.blend_derivatives(coef, w, "compiled")
+    with np.errstate(invalid="ignore"):  # (inf x 0)
+        want = blends.blend_derivatives_numpy(coef, w)
+        by_numpy = blends.blend_derivatives(coef, w, "numpy")
+    for g, x in zip(got, want):
+        assert g.shape == x.shape == (3000, w.size, 5)
+        np.testing.assert_array_equal(g, x)
+    assert np.isnan(got[0][:5]).any() and np.isinf(got[1][5:8]).any()
+    for g, x in zip(by_numpy, want):
+        np.testing.assert_array_equal(g, x)

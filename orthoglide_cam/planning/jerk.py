@@ -22,7 +22,8 @@ import numpy as np
 from ..kinematics import Kinematics
 from ..limits import Limits
 from ..path import Path, use_compiled
-from ._grid_kernel import range_min
+from ._grid_kernel import erode as erode_kernel
+from ._grid_kernel import jerk_worst
 from .grid import rowmax
 
 __all__ = ["erode", "jerk_speed_bound", "jerk_bounds", "ERODE_REACH", "JERK_BOUND_SHARE"]
@@ -51,9 +52,11 @@ def erode(u: np.ndarray, x: np.ndarray, radius: np.ndarray, breaks: np.ndarray |
     n = u.size
     if n == 0:
         return x.copy()
+    b = np.asarray(breaks if breaks is not None else [], np.int64)
+    if use_compiled(engine, erode_kernel, n):
+        return erode_kernel(*(np.ascontiguousarray(a, dtype=float) for a in (u, x, radius)), np.ascontiguousarray(b))
     lo = np.searchsorted(u, u - radius, side="left")
     hi = np.searchsorted(u, u + radius, side="right") - 1
-    b = np.asarray(breaks if breaks is not None else [], np.int64)
     k = np.searchsorted(b, np.arange(n), side="right")  # the section of each node
     first = np.concatenate([[0], b])[k]
     last = np.concatenate([b, [n - 1]])[k]
@@ -63,16 +66,12 @@ def erode(u: np.ndarray, x: np.ndarray, radius: np.ndarray, breaks: np.ndarray |
     # only themselves: so a section's erosion is the same planned alone or beside others.
     src = x.astype(float, copy=True)
     src[np.unique(np.concatenate([[0, n - 1], b]))] = np.inf
-    if use_compiled(engine, range_min, n):
-        out = range_min(src, lo.astype(np.int64, copy=False), hi.astype(np.int64, copy=False))
-    else:
-        out = _range_min_numpy(src, lo, hi)
-    return np.minimum(out, x)
+    return np.minimum(_range_min_numpy(src, lo, hi), x)
 
 
 def _range_min_numpy(src: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """Least of ``src[lo[i]:hi[i] + 1]`` for each i (``lo <= hi``), by a sparse table of minima
-    on whole arrays (the reference of :func:`._grid_kernel.range_min`)."""
+    on whole arrays (the reference of ``_grid_kernel._range_min``)."""
     n = src.size
     level = np.floor(np.log2(hi - lo + 1)).astype(np.int64)
     out = np.empty(n)
@@ -87,11 +86,13 @@ def _range_min_numpy(src: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndar
     return out
 
 
-def jerk_speed_bound(path: Path, u: np.ndarray, kin: Kinematics | None, lim: Limits) -> np.ndarray:
+def jerk_speed_bound(path: Path, u: np.ndarray, kin: Kinematics | None, lim: Limits, *,
+                     engine: str = "auto") -> np.ndarray:
     """Bound on x = udot^2 at the nodes u (N,) from the jerk at constant speed: the third
     derivatives along the path of the tip, the angles and (with ``kin``) the joints, by finite
     differences of the second derivatives between nodes, each times udot^3 within
-    :data:`JERK_BOUND_SHARE` of its jerk limit."""
+    :data:`JERK_BOUND_SHARE` of its jerk limit. ``engine``: the shares by the compiled kernel
+    (:mod:`._grid_kernel`) or by whole arrays, the same values."""
     du = np.diff(u)
     n = du.size
     if n == 0:
@@ -104,16 +105,21 @@ def jerk_speed_bound(path: Path, u: np.ndarray, kin: Kinematics | None, lim: Lim
     end[e] = n + np.arange(e.size)
     X, D1, D2 = path.evaluate(np.concatenate([u[:-1], u[1:][e]]), np.concatenate([own, own[e]]))
     share = JERK_BOUND_SHARE
+    q2 = kin.joint_motion(X, D1, D2).qddot if kin is not None else None  # q'' along u (udot = 1, uddot = 0)
     with np.errstate(divide="ignore", invalid="ignore"):
         inv = np.where(du > 0, 1.0 / du, 0.0)
-        d3 = (D2[end] - D2[:n]) * inv[:, None]
-        tip = np.sqrt((d3[:, 0] * d3[:, 0] + d3[:, 1] * d3[:, 1]) + d3[:, 2] * d3[:, 2])  # (np.linalg.norm's sum)
-        j_over_v3 = [tip / (share * lim.tip_jerk),
-                     np.maximum(np.abs(d3[:, 3]), np.abs(d3[:, 4])) / (share * lim.ang_jerk)]
-        if kin is not None:
-            q2 = kin.joint_motion(X, D1, D2).qddot  # q'' along u (udot = 1, uddot = 0)
-            j_over_v3.append(rowmax(np.abs(q2[end] - q2[:n]) * inv[:, None] / (share * lim.joint_jerk)))
-        worst = np.maximum.reduce(j_over_v3)
+        if use_compiled(engine, jerk_worst, n):
+            worst = jerk_worst(np.ascontiguousarray(D2), np.zeros((0, 5)) if q2 is None else np.ascontiguousarray(q2),
+                               end, inv, share * lim.tip_jerk, share * lim.ang_jerk,
+                               np.ascontiguousarray(share * lim.joint_jerk, dtype=float))
+        else:
+            d3 = (D2[end] - D2[:n]) * inv[:, None]
+            tip = np.sqrt((d3[:, 0] * d3[:, 0] + d3[:, 1] * d3[:, 1]) + d3[:, 2] * d3[:, 2])  # np.linalg.norm's sum
+            j_over_v3 = [tip / (share * lim.tip_jerk),
+                         np.maximum(np.abs(d3[:, 3]), np.abs(d3[:, 4])) / (share * lim.ang_jerk)]
+            if q2 is not None:
+                j_over_v3.append(rowmax(np.abs(q2[end] - q2[:n]) * inv[:, None] / (share * lim.joint_jerk)))
+            worst = np.maximum.reduce(j_over_v3)
         per_interval = np.where(worst > 0, worst ** (-2.0 / 3.0), np.inf)
     bound = np.full(u.size, np.inf)
     bound[:-1] = per_interval

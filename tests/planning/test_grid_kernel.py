@@ -80,6 +80,13 @@ def test_a_changed_row_is_seen(machine, lim, run_stretch):
         _same(a, b)
 
 
+def _copy(name):
+    """A standalone compiled copy of the jerk kernels' inner function ``name`` (the kernel's own is
+    called from compiled code only: it has no Python wrapper)."""
+    numba = pytest.importorskip("numba")
+    return numba.njit(_grid_kernel._KERNELS._py[name])
+
+
 def _range_cases(rng, n):
     src = rng.normal(size=n) * np.exp(rng.normal(size=n))
     src[rng.integers(0, n, 5)] = np.inf
@@ -94,28 +101,42 @@ def _range_cases(rng, n):
 def test_range_min_equals_the_sparse_table_of_arrays(n):
     rng = np.random.default_rng(n)
     src, lo, hi = _range_cases(rng, n)
-    got = _grid_kernel._KERNELS.compiled("_range_min")(src, lo, hi)
+    got = _copy("_range_min")(src, lo, hi)
     want = jerk._range_min_numpy(src, lo, hi)
     assert np.array_equal(got, want)
     brute = np.array([src[a:b + 1].min() for a, b in zip(lo, hi)])
     assert np.array_equal(got, brute)
     if n > 2:  # NaN wins, as with np.minimum
         src[lo[0]] = np.nan
-        assert np.isnan(_grid_kernel._KERNELS.compiled("_range_min")(src, lo, hi)[0])
+        assert np.isnan(_copy("_range_min")(src, lo, hi)[0])
 
 
 @needs_numba
-def test_erode_both_engines(machine):
-    rng = np.random.default_rng(5)
+@pytest.mark.parametrize("seed", [5, 6])
+def test_erode_both_engines(seed):
+    rng = np.random.default_rng(seed)
     u = np.cumsum(rng.random(3000) * 2e-3)
+    u[100:103] = u[100]  # (equal nodes: the searches' sides)
     x = np.exp(rng.normal(size=u.size))
     x[rng.integers(0, u.size, 20)] = np.inf
-    radius = rng.random(u.size) * 2e-2
-    for breaks in (None, np.array([10, 11, 500, 2999])):
+    radius = rng.random(u.size) * (2e-2 if seed == 5 else 2.0)  # short reaches, then most of the grid
+    radius[::7] = 0.0
+    for breaks in (None, np.array([10, 11, 500, 2999]), np.array([0, 1, 1500])):
         a = jerk.erode(u, x, radius, breaks, engine="compiled")
         b = jerk.erode(u, x, radius, breaks, engine="numpy")
         assert np.array_equal(a, b)
         assert (a <= x).all() and (a < x).any()
+
+
+@needs_numba
+def test_the_galloping_searches_are_searchsorteds():
+    rng = np.random.default_rng(3)
+    u = np.sort(rng.integers(0, 400, 1000).astype(float))  # many equal values
+    left, right = _copy("_left"), _copy("_right")
+    for i in rng.integers(0, u.size, 300):
+        for r in (0.0, 0.5, 1.0, 3.0, 1e3):
+            assert left(u, u[i] - r, i) == np.searchsorted(u, u[i] - r, side="left")
+            assert right(u, u[i] + r, i) == np.searchsorted(u, u[i] + r, side="right")
 
 
 def _jerk_speed_bound_twice(path, u, kin, lim):
@@ -140,12 +161,14 @@ def _jerk_speed_bound_twice(path, u, kin, lim):
     return bound
 
 
+@pytest.mark.parametrize("engine", ["numpy", pytest.param("compiled", marks=needs_numba)])
 @pytest.mark.parametrize("joints", [True, False])
-def test_jerk_speed_bound_evaluates_each_point_once_with_the_same_values(machine, jerk_lim, run_stretch, joints):
+def test_jerk_speed_bound_evaluates_each_point_once_with_the_same_values(machine, jerk_lim, run_stretch, joints,
+                                                                          engine):
     for st in (_arc_stretch(machine), run_stretch(50, tilt_deg=20)):
         kin = Kinematics(machine.leg_length_m, st.tool_length_m) if joints else None
         u = make_grid(st.path)
         for part in (u, u[7:], u[:2]):
-            got = jerk.jerk_speed_bound(st.path, part, kin, jerk_lim)
+            got = jerk.jerk_speed_bound(st.path, part, kin, jerk_lim, engine=engine)
             assert np.array_equal(got, _jerk_speed_bound_twice(st.path, part, kin, jerk_lim))
         assert np.isfinite(got).all() or part.size == 2

@@ -20,6 +20,8 @@ MAX_POINTS = 4000
 
 #: The digest's rows: the table's columns, then each joint's |change of acceleration|.
 _WIDTH = N_COLUMNS + 5
+#: Rows moved at a time when the kept rows are compacted (the temporary's size).
+_MOVE_ROWS = 4096
 
 
 def decimate_indices(y: np.ndarray, max_points: int = MAX_POINTS) -> np.ndarray:
@@ -119,9 +121,12 @@ class TableDigest:
         self.max_bins = int(max_bins)
         self.rows = 0
         self._k = 1  # samples per new bin
-        # kept rows, in time order: the 32 columns then the joints' 5 |changes of acceleration|
-        self._R = np.zeros((0, _WIDTH))
-        self._first = np.zeros(0, dtype=np.int64)  # per bin: index into _R of its first row
+        # kept rows, in time order: the 32 columns then the joints' 5 |changes of acceleration|;
+        # the first _n rows of a buffer that grows by half when full and is compacted in place
+        # (appending by concatenation copied every kept row at every block, twice the memory)
+        self._buf = np.zeros((0, _WIDTH))
+        self._n = 0
+        self._first = np.zeros(0, dtype=np.int64)  # per bin: index of its first kept row
         self._imin = np.zeros((0, _WIDTH), dtype=np.int64)  # per bin and column: row of the minimum
         self._imax = np.zeros((0, _WIDTH), dtype=np.int64)
         self._carry = np.zeros((0, _WIDTH))
@@ -170,8 +175,8 @@ class TableDigest:
             imin = body.argmin(axis=1) + offs
             imax = body.argmax(axis=1) + offs
             sel, pos = _kept(nb * k, offs[:, 0], imin, imax)
-            base = self._R.shape[0]
-            self._R = np.concatenate([self._R, a[sel]])
+            base = self._n
+            self._append(a[sel])
             self._first = np.concatenate([self._first, base + pos[offs[:, 0]]])
             self._imin = np.concatenate([self._imin, base + pos[imin]])
             self._imax = np.concatenate([self._imax, base + pos[imax]])
@@ -179,9 +184,17 @@ class TableDigest:
         while self._first.size > self.max_bins:
             self._merge()
 
+    def _append(self, rows: np.ndarray) -> None:
+        """Keep ``rows`` after the kept ones (the buffer grown by half, or to fit, when full)."""
+        n = self._n + rows.shape[0]
+        if n > self._buf.shape[0]:  # (a realloc: a large block is remapped, not copied)
+            self._buf.resize((max(n, self._buf.shape[0] * 3 // 2), _WIDTH), refcheck=False)
+        self._buf[self._n:n] = rows
+        self._n = n
+
     def _merge(self) -> None:
         """Merge bins in pairs (an odd last bin stays) and drop the rows no bin needs."""
-        R, nb = self._R, self._first.size
+        R, nb = self._buf[:self._n], self._first.size
         m = nb // 2
         cols = np.arange(_WIDTH)
         lo_a, lo_b = self._imin[0:2 * m:2], self._imin[1:2 * m:2]
@@ -194,7 +207,10 @@ class TableDigest:
             imax = np.concatenate([imax, self._imax[-1:]])
             first = np.concatenate([first, self._first[-1:]])
         keep, pos = _kept(R.shape[0], first, imin, imax)
-        self._R = R[keep]
+        for a in range(0, keep.size, _MOVE_ROWS):  # in place, in order: a row only moves down
+            part = keep[a:a + _MOVE_ROWS]
+            R[a:a + part.size] = R[part]
+        self._n = keep.size
         self._first = pos[first]
         self._imin = pos[imin]
         self._imax = pos[imax]
@@ -203,6 +219,6 @@ class TableDigest:
     def table(self) -> DigestTable:
         """The kept rows, in time order, as a Table (a copy: later rows do not change it), with
         their joints' changes of acceleration and the table's period (:class:`DigestTable`)."""
-        R = np.concatenate([self._R, self._carry, self._pending])
+        R = np.concatenate([self._buf[:self._n], self._carry, self._pending])
         dt = float(self._t[1] - self._t[0]) if self._t.size == 2 else float("nan")
         return DigestTable(R[:, :N_COLUMNS], R[:, N_COLUMNS:], dt)

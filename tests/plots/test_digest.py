@@ -84,3 +84,32 @@ def test_kept_rows_as_unique_and_searchsorted():
         assert np.array_equal(sel, ref)
         for p in parts:
             assert np.array_equal(pos[p], np.searchsorted(ref, p))
+
+
+def test_digest_bins_point_at_their_extremes_after_compaction(synthetic, monkeypatch):
+    """The kept rows live in a buffer compacted in place, a few rows at a time (``_MOVE_ROWS``):
+    after many merges, each bin's recorded rows are still the extremes of its samples, in every
+    column (the table's and the joints' |changes of acceleration|), whatever the piece size."""
+    from orthoglide_cam.plots import digest as dg
+
+    rng = np.random.default_rng(7)
+    rows = np.asarray(synthetic(40_000)).copy()
+    rows[:, 2:] += rng.normal(0.0, 1e-3, rows[:, 2:].shape)  # noise: many rows kept per bin
+    rows[:, 1] = np.arange(len(rows))  # the "line" column: each row's index
+    full = np.concatenate([rows, dg.accel_change(rows[:, dg.JOINTS_DDOT:dg.JOINTS_DDOT + 5])], axis=1)
+    tables = []
+    for move in (5, 4096):
+        monkeypatch.setattr(dg, "_MOVE_ROWS", move)
+        d = TableDigest(max_bins=64)
+        for i in range(0, len(rows), 3_001):
+            d.add(rows[i:i + 3_001])
+        R = d._buf[:d._n]
+        starts = R[d._first, 1].astype(int)  # each bin's first row, then where the bins end
+        ends = np.append(starts[1:], len(rows) - len(d._carry) - len(d._pending))
+        assert d._first.size > 32 and np.all(ends - starts >= 256)
+        cols = np.arange(full.shape[1])
+        lo = np.array([full[a:b].min(axis=0) for a, b in zip(starts, ends)])
+        hi = np.array([full[a:b].max(axis=0) for a, b in zip(starts, ends)])
+        assert np.array_equal(R[d._imin, cols], lo) and np.array_equal(R[d._imax, cols], hi)
+        tables.append(np.asarray(d.table()))
+    assert np.array_equal(tables[0], tables[1])

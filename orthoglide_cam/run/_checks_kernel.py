@@ -30,12 +30,12 @@ def _block(X, V, A, qd, qdd, q, wc, margin, ok, feed, cutting, in_blend, lines, 
 
     Per sample: its tip speed into ``speed`` (``np.linalg.norm``'s), its binding into ``idx``;
     the length of each cutting sample (speed x dt) into ``wcut`` and of those at the feed into
-    ``wfeed``, in order; whether each is a slowed cutting sample into ``slow`` and, for those,
-    their shares (``binding.share_matrix``'s row) into ``rows``, in order. The binding tallies'
-    runs (row 0: every sample, row 1: the cutting ones): per kind, each line's count, emitted as
-    ``(rec_k, rec_l, rec_c)`` records when the kind's line changes, and the block's counts per
-    kind into ``counts`` (2, kinds). ``sizes``: the records of wcut, wfeed, rows, the two runs, and
-    1 if the lines never decrease (else the runs are void). Updates the peaks
+    ``wfeed``, in order; the slowed cutting samples' indices into ``slow`` and their shares
+    (``binding.share_matrix``'s row) into ``rows``, in order. The binding tallies'
+    runs (row 0: every sample, row 1: the cutting ones): the samples of one kind and line in a
+    row, as ``(rec_k, rec_l, rec_c)`` records, and the block's counts per kind into ``counts``
+    (2, kinds). ``sizes``: the records of wcut, wfeed, rows, the two runs, and 1 if the lines
+    never decrease (then each kind's records have lines that never decrease). Updates the peaks
     (``SampleChecks._peaks``); returns whether a sample is out of reach or of a range (bit 1) or
     over a joint's rate limit (bit 2).
 
@@ -63,14 +63,19 @@ def _block(X, V, A, qd, qdd, q, wc, margin, ok, feed, cutting, in_blend, lines, 
             inv[c] = 1.0 / lim[c]
         else:
             fast = False
+    lo, hi = np.empty(10), np.empty(10)  # the ranges of the joints, the wrist centre, alpha and beta, with the slack
+    for j in range(5):
+        lo[j], hi[j] = lim_f[10 + j] - slack_p, lim_f[15 + j] + slack_p
+    for j in range(3):
+        lo[5 + j], hi[5 + j] = lim_f[20 + j] - slack_p, lim_f[23 + j] + slack_p
+    for j in range(2):
+        lo[8 + j], hi[8 + j] = lim_f[26 + 2 * j] - slack_p, lim_f[27 + 2 * j] + slack_p
     flags = 0
     raw, sh = np.empty(15), np.empty(15)  # a sample's values over its limits, and its shares
     pk, xmax = np.zeros(10), np.full(10, -1.0)  # the block's peak shares; the largest value so far
     ip, pn = np.zeros(10, np.int64), np.zeros(10, np.bool_)  # their samples; a NaN among them
-    nk = counts.shape[1]
-    cur_l, cur_c = np.zeros((2, nk), np.int64), np.zeros((2, nk), np.int64)
+    k0 = l0 = c0 = n0 = k1 = l1 = c1 = n1 = 0  # the two tallies' current runs and their records
     n_cut = n_feed = n_slow = 0
-    n_rec = np.zeros(2, np.int64)
     mono = 1
     last_t, inv_t = 1.0, 1.0
     for i in range(n):
@@ -79,17 +84,21 @@ def _block(X, V, A, qd, qdd, q, wc, margin, ok, feed, cutting, in_blend, lines, 
         if not oki:
             flags |= 1
         else:
+            bad = margin[i] < lim_f[30]
             for j in range(5):
-                if q[i, j] < lim_f[10 + j] - slack_p or q[i, j] > lim_f[15 + j] + slack_p:
-                    flags |= 1
-            if margin[i] < lim_f[30]:
+                x = q[i, j]
+                bad |= (x < lo[j]) | (x > hi[j])
+            if bad:
                 flags |= 1
+        bad = False
         for j in range(3):
-            if wc[i, j] < lim_f[20 + j] - slack_p or wc[i, j] > lim_f[23 + j] + slack_p:
-                flags |= 1
+            x = wc[i, j]
+            bad |= (x < lo[5 + j]) | (x > hi[5 + j])
         for j in range(2):
-            if X[i, 3 + j] < lim_f[26 + 2 * j] - slack_p or X[i, 3 + j] > lim_f[27 + 2 * j] + slack_p:
-                flags |= 1
+            x = X[i, 3 + j]
+            bad |= (x < lo[8 + j]) | (x > hi[8 + j])
+        if bad:
+            flags |= 1
         for j in range(5):
             raw[j] = abs(qd[i, j])
             raw[5 + j] = abs(qdd[i, j])
@@ -138,36 +147,39 @@ def _block(X, V, A, qd, qdd, q, wc, margin, ok, feed, cutting, in_blend, lines, 
         elif moving:
             if has_t and target != last_t:
                 last_t, inv_t = target, 1.0 / target
-            m, nan = -1.0, False
+            m, m2, best, nan = -1.0, -1.0, 0, False  # the largest share, the second, its column
             for c in range(15):
                 y = raw[c] * (inv_t if c == 13 else inv[c])
                 sh[c] = y
                 if y != y:
                     nan = True
                 elif y > m:
-                    m = y
+                    m2, m, best = m, y, c
+                elif y > m2:
+                    m2 = y
             if not nan and m >= bind * (1.0 - approx):  # (a NaN share: np.argmax's, no bound)
                 floor = m * (1.0 - approx) if m < np.inf else -1.0
-                best, bv = -1, -1.0
-                for c in range(15):
-                    if sh[c] >= floor:
-                        e = (sp3 / target if has_t else 0.0) if c == 13 else raw[c] / lim[c]
-                        if best < 0 or e > bv:
-                            best, bv = c, e
-                if bv >= bind:
+                if m2 < floor and m >= bind * (1.0 + approx):  # the one near the largest, and bound
                     k = best
+                else:  # the candidates' shares by their divisions, the first largest
+                    best, bv = -1, -1.0
+                    for c in range(15):
+                        if sh[c] >= floor:
+                            e = (sp3 / target if has_t else 0.0) if c == 13 else raw[c] / lim[c]
+                            if best < 0 or e > bv:
+                                best, bv = c, e
+                    if bv >= bind:
+                        k = best
         if k == i_tip and in_blend[i]:
             k = i_corner
         if not moving:
             k = i_rest
         idx[i] = k
         if is_slow:
-            slow[i] = True
+            slow[n_slow] = i
             for c in range(15):
                 rows[n_slow, c] = sh[c]
             n_slow += 1
-        else:
-            slow[i] = False
         if cut:
             w = spd * dt
             wcut[n_cut] = w
@@ -175,32 +187,34 @@ def _block(X, V, A, qd, qdd, q, wc, margin, ok, feed, cutting, in_blend, lines, 
             if at_feed:
                 wfeed[n_feed] = w
                 n_feed += 1
-        # the tallies' runs: a kind's line, counted until it changes
+        # the tallies' runs: samples of one kind and line in a row
         ln = lines[i]
         if i > 0 and ln < lines[i - 1]:
             mono = 0
-        for r in range(2):
-            if r == 1 and not cut:
-                break
-            if cur_c[r, k] > 0 and cur_l[r, k] != ln:
-                rec_k[r, n_rec[r]], rec_l[r, n_rec[r]], rec_c[r, n_rec[r]] = k, cur_l[r, k], cur_c[r, k]
-                n_rec[r] += 1
-                cur_c[r, k] = 0
-            cur_l[r, k] = ln
-            cur_c[r, k] += 1
-            counts[r, k] += 1
-    for r in range(2):
-        for k in range(nk):
-            if cur_c[r, k] > 0:
-                rec_k[r, n_rec[r]], rec_l[r, n_rec[r]], rec_c[r, n_rec[r]] = k, cur_l[r, k], cur_c[r, k]
-                n_rec[r] += 1
+        if c0 > 0 and (k != k0 or ln != l0):
+            rec_k[0, n0], rec_l[0, n0], rec_c[0, n0] = k0, l0, c0
+            n0, c0 = n0 + 1, 0
+        k0, l0, c0 = k, ln, c0 + 1
+        counts[0, k] += 1
+        if cut:
+            if c1 > 0 and (k != k1 or ln != l1):
+                rec_k[1, n1], rec_l[1, n1], rec_c[1, n1] = k1, l1, c1
+                n1, c1 = n1 + 1, 0
+            k1, l1, c1 = k, ln, c1 + 1
+            counts[1, k] += 1
+    if c0 > 0:
+        rec_k[0, n0], rec_l[0, n0], rec_c[0, n0] = k0, l0, c0
+        n0 += 1
+    if c1 > 0:
+        rec_k[1, n1], rec_l[1, n1], rec_c[1, n1] = k1, l1, c1
+        n1 += 1
     for c in range(10 if n else 0):  # SampleChecks._peaks: the block's argmax, then a strict rise
         if pk[c] > slack_r:
             flags |= 2
         peak, line = (peak_v, peak_v_line) if c < 5 else (peak_a, peak_a_line)
         if not pn[c] and pk[c] > peak[c % 5]:
             peak[c % 5], line[c % 5] = pk[c], lines[ip[c]]
-    sizes[0], sizes[1], sizes[2], sizes[3], sizes[4], sizes[5] = n_cut, n_feed, n_slow, n_rec[0], n_rec[1], mono
+    sizes[0], sizes[1], sizes[2], sizes[3], sizes[4], sizes[5] = n_cut, n_feed, n_slow, n0, n1, mono
     return flags
 
 
@@ -284,7 +298,7 @@ _A, _M, _I, _B = "float64[::1]", "float64[:, ::1]", "int64[::1]", "boolean[::1]"
 _IM = "int64[:, ::1]"
 _KERNELS = Kernels(globals(), {
     "_block": f"({_M}, {_M}, {_M}, {_M}, {_M}, {_M}, {_M}, {_A}, {_B}, {_A}, {_B}, {_B}, {_I}, {_A}, {_A}, {_I}, "
-              f"{_A}, {_A}, {_B}, {_M}, {_IM}, {_IM}, {_IM}, {_IM}, {_A}, {_A}, {_I}, {_I}, {_I})",
+              f"{_A}, {_A}, {_I}, {_M}, {_IM}, {_IM}, {_IM}, {_IM}, {_A}, {_A}, {_I}, {_I}, {_I})",
     "_jerk": f"({_I}, {_M}, {_M}, {_M}, {_M}, {_B}, {_A}, {_A}, float64, {_A}, {_A}, {_I}, {_A}, {_I}, {_I}, {_I})",
     "_rows": f"({_A}, {_I}, {_M}, {_M}, {_M}, {_M}, {_M}, {_M}, {_M})",
 }, "the output checks' kernels", tiers={"_block": 2.7e6, "_jerk": 2.7e6, "_rows": 2.7e6})

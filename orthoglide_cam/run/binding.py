@@ -11,8 +11,6 @@ G-code lines where it binds most, in bounded memory.
 
 from __future__ import annotations
 
-from operator import itemgetter
-
 import numpy as np
 
 from ..limits import JOINT_RATIOS, Limits, Ratio
@@ -99,13 +97,17 @@ class BindingTally:
 
     def add_runs(self, kinds: np.ndarray, lines: np.ndarray, counts: np.ndarray, kind_counts: np.ndarray) -> None:
         """Tally a block of samples given as runs (``_checks_kernel._block``'s): records (m,) of a
-        kind, a line and its count, each kind's lines increasing (the kinds in any order), and
-        the samples per kind (len(NAMES),): what :meth:`add` of the samples tallies."""
+        kind, a line and a count, each kind's lines in an order that never decreases (the kinds
+        in any order), and the samples per kind (len(NAMES),): what :meth:`add` of the samples
+        tallies."""
         self.counts += kind_counts
         if kinds.size == 0:
             return
         order = np.argsort(np.asarray(kinds, np.int8), kind="stable")
         kinds, lines, counts = kinds[order], lines[order], counts[order]
+        new = np.flatnonzero((kinds[1:] != kinds[:-1]) | (lines[1:] != lines[:-1])) + 1  # (kind, line) pairs
+        starts = np.r_[0, new]
+        kinds, lines, counts = kinds[starts], lines[starts], np.add.reduceat(counts, starts)
         cut = np.flatnonzero(kinds[1:] != kinds[:-1]) + 1
         for a, b in zip(np.r_[0, cut].tolist(), np.r_[cut, kinds.size].tolist()):
             self._merge(int(kinds[a]), lines[a:b], counts[a:b])
@@ -118,8 +120,10 @@ class BindingTally:
         for a in new.keys() & d.keys():  # (lines seen before keep their place: dict.update's)
             new[a] += d[a]
         d.update(new)
-        if len(d) > MAX_LINES_KEPT:  # (sorted's reverse keeps ties in order, as a key of -count did)
-            self.lines[k] = dict(sorted(d.items(), key=itemgetter(1), reverse=True)[:MAX_LINES_KEPT // 4])
+        if len(d) > MAX_LINES_KEPT:  # the busiest, by a stable sort of the counts (ties in order)
+            keys, counts = np.fromiter(d.keys(), np.int64, len(d)), np.fromiter(d.values(), np.int64, len(d))
+            top = np.argsort(-counts, kind="stable")[:MAX_LINES_KEPT // 4]
+            self.lines[k] = dict(zip(keys[top].tolist(), counts[top].tolist()))
 
     def top(self, dt: float, total_s: float, most: int = 6, lines: int = 3) -> list[tuple[str, float, float, tuple]]:
         """The bindings of moving samples, longest first: (name, time [s], share of total_s,

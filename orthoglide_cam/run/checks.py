@@ -113,6 +113,7 @@ class SampleChecks:
         self.slowed: list[SlowedStretch] = []
         self.slowed_count = 0
         self._open: dict | None = None
+        self._scratch: tuple | None = None  # the compiled kernel's output buffers
         self.binding = BindingTally()  #: what binds every moving sample
         self.binding_cut = BindingTally()  #: and every cutting sample
         self.jerk = JerkMeter(hard, rate_hz, engine)  #: the jerk and the consistency of the samples
@@ -186,9 +187,11 @@ class SampleChecks:
             return self._add_numpy(s)
         j = s.joints
         lines = _c(s.lines, np.int64)
-        speed, idx, wcut, wfeed = np.empty(n), np.empty(n, np.int64), np.empty(n), np.empty(n)
-        slow, rows = np.empty(n, bool), np.empty((n, len(SHARES)))
-        rec = np.empty((3, 2, n), np.int64)  # the tallies' runs: kinds, lines, counts
+        if self._scratch is None or self._scratch[0].size < n:  # (kept for the next blocks)
+            self._scratch = (np.empty(n), np.empty(n, np.int64), np.empty(n), np.empty(n), np.empty(n, np.int64),
+                             np.empty((n, len(SHARES))), np.empty((3, 2, n), np.int64))
+        speed, idx, wcut, wfeed, slow, rows, rec = self._scratch
+        speed, idx = speed[:n], idx[:n]
         counts, sizes = np.zeros((2, len(NAMES)), np.int64), np.zeros(6, np.int64)
         flags = block_kernel(_c(s.X), _c(s.V), _c(s.A), _c(j.qdot), _c(j.qddot), _c(j.q), _c(j.wrist_centre),
                              _c(j.leg_margin), _c(j.reachable, bool), _c(s.feed), _c(s.cutting, bool),
@@ -210,7 +213,7 @@ class SampleChecks:
             cut = s.cutting & np.isfinite(s.feed * self.planned.speed_scale)
             self.binding.add(idx, lines)
             self.binding_cut.add(idx[cut], lines[cut])
-        self._slowed(s, slow, idx, rows[:n_slow])
+        self._slowed(s, slow[:n_slow], idx, rows[:n_slow])
         self.jerk.add(s.lines, s.V, s.A, j.qdot, j.qddot, j.reachable)
 
     def _add_numpy(self, s: Samples) -> None:
@@ -253,7 +256,7 @@ class SampleChecks:
         slow = cut & ~at_feed
         self.binding.add(idx, s.lines)
         self.binding_cut.add(idx[cut], s.lines[cut])
-        self._slowed(s, slow, idx, R[slow])
+        self._slowed(s, np.flatnonzero(slow), idx, R[slow])
         self.jerk.add(s.lines, s.V, s.A, qd, qdd, ok)
 
     def _peaks(self, rv, ra, lines) -> None:
@@ -277,22 +280,20 @@ class SampleChecks:
 
     # -- slowed stretches ---------------------------------------------------------------------
 
-    def _slowed(self, s: Samples, slow: np.ndarray, idx: np.ndarray, shares: np.ndarray) -> None:
-        """Group cutting samples below the feed (``slow``, with their shares in order: (k,
-        len(SHARES))) into stretches; each is named after the limit that binds most of its samples
-        (:mod:`.binding`). Whole arrays: a block can hold thousands (the corners of a jerk-limited
-        run); one stretch stays open across blocks."""
-        if not slow.any() and self._open is None:
-            return
-        edges = np.diff(np.concatenate([[0], slow.astype(np.int8), [0]]))
-        starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
-        if self._open is not None and (starts.size == 0 or starts[0] != 0):
+    def _slowed(self, s: Samples, sel: np.ndarray, idx: np.ndarray, shares: np.ndarray) -> None:
+        """Group cutting samples below the feed (their indices ``sel``, increasing, and their
+        shares (k, len(SHARES))) into stretches; each is named after the limit that binds most of
+        its samples (:mod:`.binding`). Whole arrays: a block can hold thousands (the corners of a
+        jerk-limited run); one stretch stays open across blocks."""
+        if sel.size == 0:
             self._close()
-        if starts.size == 0:
             return
-        m, sel = starts.size, np.flatnonzero(slow)  # (the stretches' samples, in order)
-        lens = ends - starts
-        off = np.concatenate([[0], np.cumsum(lens)[:-1]])
+        new = np.flatnonzero(np.diff(sel) != 1) + 1  # (where a stretch begins, in sel)
+        off = np.concatenate([[0], new])
+        starts, ends = sel[off], sel[np.concatenate([new - 1, [sel.size - 1]])] + 1
+        if self._open is not None and starts[0] != 0:
+            self._close()
+        m, lens = starts.size, ends - starts
         run = np.repeat(np.arange(m), lens)
         counts = np.bincount(run * len(NAMES) + idx[sel], minlength=m * len(NAMES)).reshape(m, len(NAMES))
         peaks = np.maximum.reduceat(shares, off, axis=0)
@@ -305,7 +306,7 @@ class SampleChecks:
             peaks[0] = np.maximum(peaks[0], rec["peaks"])
             first[0], last[0] = min(first[0], rec["first_line"]), max(last[0], rec["last_line"])
             start_s[0] = rec["start_s"]
-        n = m - 1 if ends[-1] == slow.size else m  # (the last one may go on in the next block)
+        n = m - 1 if ends[-1] == s.t.shape[0] else m  # (the last one may go on in the next block)
         self._close_many(first[:n], last[:n], start_s[:n], end_s[:n], counts[:n], peaks[:n])
         if n < m:
             self._open = dict(first_line=int(first[-1]), last_line=int(last[-1]), start_s=float(start_s[-1]),

@@ -178,26 +178,24 @@ def size_corners(pr, c: np.ndarray, corner_tip, v_m_s, accel_m_s2: float, tolera
         return size_blends(lambda d, sl: pr.evaluate(c[sl], pr.length[c[sl]] - d),
                            lambda d, sl: pr.evaluate(c[sl] + 1, d), corner_tip, v_m_s, accel_m_s2, tolerance_m,
                            d_max, d_min)
-    great = pr.great_circle
+    lines_p = np.ascontiguousarray(pr.lines_p, dtype=float).reshape(-1, 4, 5)
+    arcs = np.ascontiguousarray(pr.arcs, dtype=float).reshape(-1, 24)
+    great = np.concatenate([lines_p[:, 2, 3] > 0, arcs[:, 17] > 0])  # (as pr.great_circle, by ref)
+    great = great[pr.ref + np.where(pr.kind == 0, 0, lines_p.shape[0])]
     left = great[c] | great[c + 1]
     res = BlendResult(np.empty((n, 6, 5)), np.empty(n), np.empty(n), np.empty(n))
-    if left.any():
-        ref = np.flatnonzero(left)
-        sub = size_corners(pr, c[ref], corner_tip[ref], v_m_s[ref], accel_m_s2, tolerance_m[ref], d_max[ref],
-                           d_min[ref], engine="numpy")
-        for f in _RESULT_FIELDS:
-            getattr(res, f)[ref] = getattr(sub, f)
-    k = np.flatnonzero(~left)
-    if k.size:
-        out = (np.empty((k.size, 6, 5)), np.empty(k.size), np.empty(k.size), np.empty(k.size))
-        size_corners_kernel(np.ascontiguousarray(pr.kind, dtype=np.int8), np.ascontiguousarray(pr.ref, dtype=np.int64),
-                            np.ascontiguousarray(pr.length, dtype=float),
-                            np.ascontiguousarray(pr.lines_p, dtype=float).reshape(-1, 4, 5),
-                            np.ascontiguousarray(pr.arcs, dtype=float).reshape(-1, 24), c[k], corner_tip[k], v_m_s[k],
-                            float(accel_m_s2), tolerance_m[k], d_max[k], d_min[k], BLEND_PROBE, *out)
-        for f, a in zip(_RESULT_FIELDS, out):
-            getattr(res, f)[k] = a
+    if left.any():  # those corners by the reference, the others by the kernel
+        for rows, by in ((np.flatnonzero(left), "numpy"), (np.flatnonzero(~left), engine)):
+            if rows.size:
+                sub = size_corners(pr, c[rows], corner_tip[rows], v_m_s[rows], accel_m_s2, tolerance_m[rows],
+                                   d_max[rows], d_min[rows], engine=by)
+                for f in _RESULT_FIELDS:
+                    getattr(res, f)[rows] = getattr(sub, f)
+        return res
+    size_corners_kernel(np.ascontiguousarray(pr.kind, dtype=np.int8), np.ascontiguousarray(pr.ref, dtype=np.int64),
+                        np.ascontiguousarray(pr.length, dtype=float), lines_p, arcs, c, corner_tip, v_m_s,
+                        float(accel_m_s2), tolerance_m, d_max, d_min, BLEND_PROBE,
+                        *(getattr(res, f) for f in _RESULT_FIELDS))
     return res
-
 
 _RESULT_FIELDS = ("coef", "half", "deviation_m", "curvature")

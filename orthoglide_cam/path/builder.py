@@ -373,14 +373,14 @@ class PathBuilder:
         dth = tb[:, 3:] - ta[:, 3:]
         dc = (tb[:, :3] - ta[:, :3]) + tool[:, None] * (d_a * dth[:, :1] + d_b * dth[:, 1:])
         v_u = v / np.maximum(np.linalg.norm(ta[:, :3], axis=1), 1e-9)
-        d_joint = 15.0 / 16.0 * v_u**2 * np.maximum(np.linalg.norm(dc, axis=1) / self.accel_prismatic,
-                                                      np.abs(dth).max(axis=1) / self.accel_wrist)
+        dc_m, dth_rad = np.linalg.norm(dc, axis=1), np.abs(dth).max(axis=1)
+        d_joint = 15.0 / 16.0 * v_u**2 * np.maximum(dc_m / self.accel_prismatic, dth_rad / self.accel_wrist)
         if math.isfinite(self.jerk_tip) or math.isfinite(self.jerk_prismatic) or math.isfinite(self.jerk_wrist):
             # and so that they do within the jerk limits at the feed: along a quintic blend the
             # jerk at constant speed peaks at (10 / sqrt 3) dX' v^3 / (2 d)^2
             d_jerk = np.sqrt(10.0 / math.sqrt(3.0) / 4.0 * v_u**3 * np.maximum.reduce([
                 np.linalg.norm(tb[:, :3] - ta[:, :3], axis=1) / self.jerk_tip,
-                np.linalg.norm(dc, axis=1) / self.jerk_prismatic, np.abs(dth).max(axis=1) / self.jerk_wrist]))
+                dc_m / self.jerk_prismatic, dth_rad / self.jerk_wrist]))
             d_joint = np.maximum(d_joint, d_jerk)
         res = size_corners(pr, c, corner[:, :3], v, self.accel, tol[c + 1], d_max, d_joint, engine=self.engine)
         slowed = res.curvature * v**2 > self.accel * (1.0 + 1e-6)

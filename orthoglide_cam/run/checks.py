@@ -452,10 +452,22 @@ class JerkMeter:
 
 
 def first_above(share: float, scale: float) -> float:
-    """The smallest x >= 0 whose quotient x / scale is above ``share`` (NaN: none), by bisection
-    on the floats' bits (non-negative floats are ordered as their bits, and a correctly rounded
-    quotient by a positive number never decreases as x grows): for x >= 0, ``x >= first_above(s,
-    c)`` exactly when ``x / c > s``."""
+    """The smallest x >= 0 whose quotient x / scale is above ``share`` (NaN: none): for x >= 0,
+    ``x >= first_above(s, c)`` exactly when ``x / c > s`` (a correctly rounded quotient by a
+    positive number never decreases as x grows). Found from share x scale by a few steps of one
+    float, else by bisection on the floats' bits (non-negative floats are ordered as their bits)."""
+    share, scale = float(share), float(scale)
+    if 0.0 < scale < math.inf and math.isfinite(share):
+        x = max(share * scale, 0.0)
+        for _ in range(64):
+            if x / scale > share:
+                down = math.nextafter(x, 0.0)
+                if x == 0.0 or not down / scale > share:
+                    return x
+                x = down
+            else:
+                x = math.nextafter(x, math.inf)
+
     def above(bits: int) -> bool:
         with np.errstate(all="ignore"):
             return bool(np.int64(bits).view(np.float64) / np.float64(scale) > share)

@@ -387,7 +387,7 @@ def convert_files(program: str | os.PathLike | bytes, outdir: str | os.PathLike,
             if digest is not None and digest.rows:
                 if not result.feasible:  # (a feasible run's is the table's: the same dict, not made twice)
                     summary = result.summary.to_dict()
-                rows = digest.table()
+                rows, digest = digest.take(), None  # (its rows handed over, not copied)
                 if early is not None:
                     early.send(rows, summary)
                     if result.feasible:  # (hashed while the figures are drawn)

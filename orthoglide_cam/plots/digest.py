@@ -73,12 +73,25 @@ class DigestTable(Table):
     table (:func:`accel_change`: a kept row's neighbour is usually not kept), and ``dt_s``, the
     period of the table (its first two samples' times; NaN for fewer than two)."""
 
-    __slots__ = ("accel_change", "dt_s")
+    __slots__ = ("accel_change", "dt_s", "_rows")
 
     def __init__(self, data, accel_change: np.ndarray, dt_s: float = float("nan")) -> None:
         super().__init__(data)
         self.accel_change = np.asarray(accel_change, dtype=np.float64)
         self.dt_s = float(dt_s)
+        self._rows = None
+
+    @classmethod
+    def of_rows(cls, rows: np.ndarray, dt_s: float) -> "DigestTable":
+        """The table of the digest's rows (n, 37): views of its 32 columns and of the 5 changes."""
+        t = cls(rows[:, :N_COLUMNS], rows[:, N_COLUMNS:], dt_s)
+        t._rows = rows
+        return t
+
+    def __reduce__(self):
+        if self._rows is not None:  # (one contiguous array: pickled out of band, not copied)
+            return DigestTable.of_rows, (self._rows, self.dt_s)
+        return DigestTable, (self.data, self.accel_change, self.dt_s)
 
 
 def _kept(n: int, *indices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -136,6 +149,7 @@ class TableDigest:
 
     def add(self, chunk) -> None:
         """Take the next rows: a Table or a float64 array (n, 32) in column order."""
+        self._unspent()
         a = np.asarray(chunk, dtype=np.float64)
         if a.ndim != 2 or a.shape[1] != N_COLUMNS:
             raise ValueError(f"a table chunk has shape (n, {N_COLUMNS}); got {a.shape}")
@@ -219,6 +233,22 @@ class TableDigest:
     def table(self) -> DigestTable:
         """The kept rows, in time order, as a Table (a copy: later rows do not change it), with
         their joints' changes of acceleration and the table's period (:class:`DigestTable`)."""
-        R = np.concatenate([self._buf[:self._n], self._carry, self._pending])
-        dt = float(self._t[1] - self._t[0]) if self._t.size == 2 else float("nan")
-        return DigestTable(R[:, :N_COLUMNS], R[:, N_COLUMNS:], dt)
+        self._unspent()
+        return DigestTable.of_rows(np.concatenate([self._buf[:self._n], self._carry, self._pending]), self._dt())
+
+    def take(self) -> DigestTable:
+        """:meth:`table` without a copy, the kept rows handed over: the digest is spent then (it
+        takes no more rows). At a conversion's end, when the digest is only needed as a table."""
+        self._unspent()
+        self._append(self._carry)
+        self._append(self._pending)
+        rows, self._buf, self._n = self._buf[:self._n], None, 0
+        self._carry = self._pending = self._buf
+        return DigestTable.of_rows(rows, self._dt())
+
+    def _unspent(self) -> None:
+        if self._buf is None:
+            raise RuntimeError("this digest's rows were taken (TableDigest.take): it takes no more")
+
+    def _dt(self) -> float:
+        return float(self._t[1] - self._t[0]) if self._t.size == 2 else float("nan")

@@ -30,6 +30,7 @@ import os
 import pickle
 import select
 import signal
+import struct
 import sys
 import threading
 from pathlib import Path
@@ -137,7 +138,7 @@ class Drawer:
             os.close(r)
             if not data:  # closed without a job: nothing to draw
                 return None
-            return render(pickle.loads(data))
+            return render(_unframed(data))
 
         try:
             self._child = _Child(work)
@@ -155,11 +156,11 @@ class Drawer:
 
     def send(self, job: object) -> None:
         """Send ``job`` (picklable), once; this process is then free until :meth:`wait`."""
-        data = pickle.dumps(job, protocol=pickle.HIGHEST_PROTOCOL)
         try:
-            view = memoryview(data)
-            while view:
-                view = view[os.write(self._job, view):]
+            for part in _framed(job):
+                view = memoryview(part).cast("B")
+                while view:
+                    view = view[os.write(self._job, view):]
         except BrokenPipeError:  # it has ended (an error while preparing): its answer says why
             pass
         finally:
@@ -184,12 +185,34 @@ class Drawer:
         self.close()
 
 
-def _read_all(fd: int) -> bytes:
+def _framed(job: object) -> list:
+    """``job`` pickled for the pipe with its large arrays out of band (pickle protocol 5): a
+    header of the parts' lengths, the pickle, then each array's own memory, written as it is (the
+    figures' digest is not copied into the pickle, which doubled it at the conversion's end)."""
+    buffers: list[pickle.PickleBuffer] = []
+    data = pickle.dumps(job, protocol=5, buffer_callback=buffers.append)
+    parts = [data, *(b.raw() for b in buffers)]
+    return [struct.pack(f"<{len(parts) + 1}Q", len(parts), *(memoryview(p).nbytes for p in parts)), *parts]
+
+
+def _unframed(data: bytearray) -> object:
+    """The job of :func:`_framed`, from all the bytes read."""
+    (n,) = struct.unpack_from("<Q", data)
+    sizes = struct.unpack_from(f"<{n}Q", data, 8)
+    view, at, parts = memoryview(data), 8 * (n + 1), []
+    for size in sizes:
+        parts.append(view[at:at + size])
+        at += size
+    return pickle.loads(parts[0], buffers=parts[1:])
+
+
+def _read_all(fd: int) -> bytearray:
+    """Everything until the pipe closes (writable: the arrays unpickled from it are too)."""
     chunks = []
     while True:
         data = os.read(fd, 1 << 20)
         if not data:
-            return b"".join(chunks)
+            return bytearray().join(chunks)
         chunks.append(data)
 
 

@@ -113,3 +113,27 @@ def test_digest_bins_point_at_their_extremes_after_compaction(synthetic, monkeyp
         assert np.array_equal(R[d._imin, cols], lo) and np.array_equal(R[d._imax, cols], hi)
         tables.append(np.asarray(d.table()))
     assert np.array_equal(tables[0], tables[1])
+
+
+def test_take_hands_over_the_rows_of_table_without_a_copy(synthetic):
+    """``take`` gives the rows ``table`` gives, as views of one array that pickles out of band
+    (the figures' process receives it without a copy), and the digest is spent then."""
+    import pickle
+
+    import pytest
+
+    rows = np.asarray(synthetic(30_000)).copy()
+    d = TableDigest(max_bins=64)
+    for i in range(0, len(rows), 7_001):
+        d.add(rows[i:i + 7_001])
+    want = d.table()
+    got = d.take()
+    assert np.array_equal(np.asarray(got), np.asarray(want)) and np.array_equal(got.accel_change, want.accel_change)
+    assert got.dt_s == want.dt_s and all(np.shares_memory(got._rows, a) for a in (np.asarray(got), got.accel_change))
+    with pytest.raises(RuntimeError, match="taken"):
+        d.add(rows[:10])
+    buffers = []
+    data = pickle.dumps(got, protocol=5, buffer_callback=buffers.append)
+    assert len(buffers) == 1 and len(data) < 1000  # the rows went out of band
+    back = pickle.loads(data, buffers=buffers)
+    assert np.array_equal(np.asarray(back), np.asarray(want)) and np.array_equal(back.accel_change, want.accel_change)

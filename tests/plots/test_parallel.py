@@ -128,3 +128,22 @@ def test_a_signal_while_drawing_leaves_no_figure(tmp_path, synthetic, signum):
     # none, or (a signal that arrived only after the last rename, on a busy machine) all four: never
     # some of them, never a temporary
     assert left == [] or left == sorted(f"part.{n}.png" for n in ("joints", "limits", "path", "tip")), left
+
+
+def test_a_job_goes_to_the_drawer_with_its_arrays_out_of_band():
+    """The job's contiguous arrays are written to the pipe as they are (no copy in a pickle),
+    and come back equal and writable; other objects ride in the pickle."""
+    import pickle
+
+    import numpy as np
+
+    from orthoglide_cam.plots.parallel import _framed, _unframed
+
+    a = np.arange(100_000, dtype=np.float64).reshape(-1, 4)
+    job = (a, {"k": [1, 2.5, "x"]}, a[:, 1])  # (a column: not contiguous, in the pickle)
+    parts = _framed(job)
+    assert len(parts) == 3 and memoryview(parts[2]).nbytes == a.nbytes and len(parts[1]) < a[:, 1].nbytes + 1000
+    got = _unframed(bytearray().join(bytes(memoryview(p).cast("B")) for p in parts))
+    assert np.array_equal(got[0], a) and got[1] == job[1] and np.array_equal(got[2], a[:, 1])
+    got[0][0, 0] = -1.0  # writable
+    assert pickle.loads(parts[1], buffers=[parts[2]])[0][0, 0] == 0.0

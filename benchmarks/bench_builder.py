@@ -34,15 +34,15 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 sys.path.insert(0, str(HERE))
-from bench_memory import make_program  # noqa: E402
-from bench_reader import make_spiral  # noqa: E402
+from bench_memory import make_program
+from bench_reader import make_spiral
 
-from orthoglide_cam import api  # noqa: E402
-from orthoglide_cam.limits import Limits  # noqa: E402
-from orthoglide_cam.machine import default_machine  # noqa: E402
-from orthoglide_cam.path import PathBuilder  # noqa: E402
-from orthoglide_cam.run.pipeline import WINDOW_ROWS  # noqa: E402
-from orthoglide_cam.run.settings import Settings  # noqa: E402
+from orthoglide_cam import api
+from orthoglide_cam.limits import Limits
+from orthoglide_cam.machine import default_machine
+from orthoglide_cam.path import PathBuilder
+from orthoglide_cam.run.pipeline import WINDOW_ROWS
+from orthoglide_cam.run.settings import Settings
 
 PROGRAMS = {"spiral": ("50,000-line 5-axis spiral", lambda p: make_spiral(p, 50000)),
             "hour": ("hour program, 51,430 moves", lambda p: make_program(p, 51430, 0.7, 600.0))}
@@ -83,7 +83,7 @@ def main() -> int:
     ap.add_argument("--only", choices=sorted(PROGRAMS))
     args = ap.parse_args()
     if hasattr(os, "sched_setaffinity"):
-        os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
+        os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
     m = default_machine()
     print(f"load average at the start: {os.getloadavg()[0]:.2f} (1 min); pinned to one core; "
           f"windows of {WINDOW_ROWS} rows; best of {args.repeat}, alternated")
@@ -95,7 +95,8 @@ def main() -> int:
             make(path)
             prog = api.read(path, m)
             builders = {k: builder(m, e) for k, e in ENGINES.items()}
-            runs = {k: (lambda b=b: list(b.iter_stretches(prog, home_pose=m.home_pose, window_rows=WINDOW_ROWS)))
+            runs = {k: (lambda b=b, prog=prog: list(b.iter_stretches(prog, home_pose=m.home_pose,
+                                                                    window_rows=WINDOW_ROWS)))
                     for k, b in builders.items()}
             out = {k: fn() for k, fn in runs.items()}  # warm-up
             ok = same(*out.values())

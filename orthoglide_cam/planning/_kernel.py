@@ -240,7 +240,7 @@ def _compact_one(ar, br, cr, R, xflat, xs_i, xe_i, du_i, c, b, kind, v, G, H, ou
 
 
 def _compact_points(D1, D2, QD, QDD, ft, fa, pidx, n, src, qrow, du, xs_out, xe_out, speed_scale, tip_speed,
-                    feed_margin, ang_fm, jsm, cps, sps, c_poly, c_ang, c_joint):  # pragma: no cover - compiled
+                    feed_margin, ang_fm, jsm, cps, sps, c_poly, c_ang, c_joint, rows_guess):  # pragma: no cover - compiled
     """The compacted rows of n intervals, made here from the path's derivatives at the evaluated
     points: D1, D2 (m, 5), X' and X'' of the points (start of interval i at i, its middle at
     n + i, its end at src[i], the quarters of the blends' intervals at qrow[i] and qrow[i] +
@@ -249,7 +249,8 @@ def _compact_points(D1, D2, QD, QDD, ft, fa, pidx, n, src, qrow, du, xs_out, xe_
     First, per point, what :func:`orthoglide_cam.planning.grid._point_scalars` computes (the same
     operations in the same order, so the same values) and its speed bound (the quarters' without
     the joints, as ``grid._feed_bound``); then the rows of :func:`~.grid._point_rows`, in the same
-    order, compacted as :func:`~.compaction.compact_rows` does. Fills xs_out, xe_out (n,): the
+    order, compacted as :func:`~.compaction.compact_rows` does (into arrays made for rows_guess rows
+    per interval, grown when full). Fills xs_out, xe_out (n,): the
     speed bounds at each interval's start and end; returns the kept rows end to end, the
     acceleration's speed limit and the count of rows kept per interval."""
     m = D1.shape[0]
@@ -263,9 +264,6 @@ def _compact_points(D1, D2, QD, QDD, ft, fa, pidx, n, src, qrow, du, xs_out, xe_
     for p in range(m):
         a0, a1, a2 = D1[p, 0], D1[p, 1], D1[p, 2]
         sp = np.sqrt((a0 * a0 + a2 * a2) + a1 * a1)
-        tv = ft[pidx[p]] * speed_scale
-        tv = (tv if tv < tip_speed else tip_speed) * feed_margin
-        x = _vel_bound(sp, tv)
         inv = 1.0 / sp if sp > 0.0 else 0.0
         b0, b1, b2 = D2[p, 0], D2[p, 1], D2[p, 2]
         g = ((a0 * b0 + a2 * b2) + a1 * b1) * inv
@@ -274,21 +272,40 @@ def _compact_points(D1, D2, QD, QDD, ft, fa, pidx, n, src, qrow, du, xs_out, xe_
         t0, t1 = D1[p, 3], D1[p, 4]
         S[p, 0], S[p, 1], S[p, 2] = sp, g, np.sqrt((e0 * e0 + e2 * e2) + e1 * e1)
         S[p, 3], S[p, 4], S[p, 5], S[p, 6] = t0, t1, D2[p, 3], D2[p, 4]
-        x = _min(x, _vel_bound(np.sqrt(t0 * t0 + t1 * t1), fa[pidx[p]] * speed_scale * feed_margin))
-        x = _min(x, _vel_bound(_max(abs(t0), abs(t1)), ang_fm))
-        if p < mj:
-            rm = abs(QD[p, 0]) / jsm[0]
+        # the speed bounds, each (vmax / rate)^2 where rate > 0 (else none), the least (NaN wins, as
+        # with np.minimum): the feed and the tip's speed, the angles' feed, each angle's speed
+        x = np.inf
+        if sp > 0.0:
+            tv = ft[pidx[p]] * speed_scale
+            q = (tv if tv < tip_speed else tip_speed) * feed_margin / (sp if sp > 1e-300 else 1e-300)
+            x = q * q
+        rate = np.sqrt(t0 * t0 + t1 * t1)
+        if rate > 0.0:
+            q = fa[pidx[p]] * speed_scale * feed_margin / (rate if rate > 1e-300 else 1e-300)
+            q = q * q
+            x = x if (x < q or x != x) else q
+        r0, r1 = abs(t0), abs(t1)
+        rate = r0 if (r0 > r1 or r0 != r0) else r1
+        if rate > 0.0:
+            q = ang_fm / (rate if rate > 1e-300 else 1e-300)
+            q = q * q
+            x = x if (x < q or x != x) else q
+        if p < mj:  # the joints' speeds
+            rate = abs(QD[p, 0]) / jsm[0]
             for j in range(1, jsm.size):
-                rm = _max(rm, abs(QD[p, j]) / jsm[j])
-            if rm > 0.0:
-                rr = rm if rm > 1e-300 else 1e-300
-                x = _min(x, 1.0 / (rr * rr))
+                r0 = abs(QD[p, j]) / jsm[j]
+                rate = rate if (rate > r0 or rate != rate) else r0
+            if rate > 0.0:
+                r0 = rate if rate > 1e-300 else 1e-300
+                q = 1.0 / (r0 * r0)
+                x = x if (x < q or x != x) else q
         xv[p] = x
     K = cps.size
     nj = c_joint.size
     P = K + 4 + 2 * nj
     R = 3 * P + 3
-    outA, outB, outC = np.empty(n * R), np.empty(n * R), np.empty(n * R)
+    cap = rows_guess * n + R  # grown when full
+    outA, outB, outC = np.empty(cap), np.empty(cap), np.empty(cap)
     mvc = np.empty(n)
     count = np.zeros(n, np.int64)
     ar, br, cr = np.empty(R), np.empty(R), np.empty(R)
@@ -320,28 +337,16 @@ def _compact_points(D1, D2, QD, QDD, ft, fa, pidx, n, src, qrow, du, xs_out, xe_
         xflat = _put_row(ar, br, cr, c, b, kind, o + 1, 0.5 * d, 1.0, q1, xflat)
         xflat = _put_row(ar, br, cr, c, b, kind, o + 2, 1.5 * d, 1.0, q3, xflat)
         xs_out[i], xe_out[i] = xv[i], xv[src[i]]
+        if pos + R > cap:
+            cap = 2 * cap
+            grownA, grownB, grownC = np.empty(cap), np.empty(cap), np.empty(cap)
+            for j in range(pos):  # (by a loop: slice assignments here took 2 s more to compile)
+                grownA[j], grownB[j], grownC[j] = outA[j], outB[j], outC[j]
+            outA, outB, outC = grownA, grownB, grownC
         mvc[i], count[i] = _compact_one(ar, br, cr, R, xflat, xs_out[i], xe_out[i], d, c, b, kind, v, G, H,
                                         outA, outB, outC, pos)
         pos += count[i]
-    return outA[:pos].copy(), outB[:pos].copy(), outC[:pos].copy(), mvc, count
-
-
-def _vel_bound(rate, vmax):  # pragma: no cover - compiled
-    """grid's ``vel_bound`` of one point: ``(vmax / rate)^2``, inf where rate is not > 0."""
-    if rate > 0.0:
-        q = vmax / (rate if rate > 1e-300 else 1e-300)
-        return q * q
-    return np.inf
-
-
-def _min(a, b):  # pragma: no cover - compiled
-    """``np.minimum`` of two floats (NaN wins)."""
-    return a if (a < b or a != a) else b
-
-
-def _max(a, b):  # pragma: no cover - compiled
-    """``np.maximum`` of two floats (NaN wins)."""
-    return a if (a > b or a != a) else b
+    return outA[:pos], outB[:pos], outC[:pos], mvc, count
 
 
 def _put_row(ar, br, cr, c, b, kind, r, aa, bb, cc, xflat):  # pragma: no cover - compiled
@@ -398,25 +403,22 @@ _KERNELS = Kernels(globals(), {
     "_newton_mvc": f"({_A}, {_A}, int8[::1], int64, float64)",
     "_compact_one": f"({_A}, {_A}, {_A}, int64, float64, float64, float64, float64, {_A}, {_A}, "
                     f"int8[::1], {_A}, {_A}, {_A}, {_A}, {_A}, {_A}, int64)",
-    "_vel_bound": "(float64, float64)",
-    "_min": "(float64, float64)",
-    "_max": "(float64, float64)",
     "_put_row": f"({_A}, {_A}, {_A}, {_A}, {_A}, int8[::1], int64, float64, float64, float64, float64)",
     "_put_pair": f"({_A}, {_A}, {_A}, {_A}, {_A}, int8[::1], int64, float64, float64, float64, float64)",
     "_compact_points": f"({_F2}, {_F2}, {_F2}, {_F2}, {_A}, {_A}, {_I}, int64, {_I}, {_I}, {_A}, {_A}, {_A}, "
-                       f"float64, float64, float64, float64, {_A}, {_A}, {_A}, float64, float64, {_A})",
+                       f"float64, float64, float64, float64, {_A}, {_A}, {_A}, float64, float64, {_A}, int64)",
     "_node_bounds": f"({_A}, {_A}, {_A}, {_I}, {_A})",
     "_backward": f"({_A}, {_A}, {_A}, {_I}, {_A}, {_A}, float64)",
     "_forward": f"({_A}, {_A}, {_A}, {_I}, {_A}, {_A}, float64)",
     "_kernel": f"({_A}, {_A}, {_A}, {_I}, {_A}, {_A}, float64, float64)",
     "_kernel_window": f"({_A}, {_A}, {_A}, {_I}, {_A}, {_A}, float64)",
 }, "the planner's kernels", calls={
-    "_compact_points": ("_newton_mvc", "_compact_one", "_vel_bound", "_min", "_max", "_put_row", "_put_pair"),
+    "_compact_points": ("_newton_mvc", "_compact_one", "_put_row", "_put_pair"),
     "_kernel": ("_newton_mvc", "_node_bounds", "_backward", "_forward"),
     "_kernel_window": ("_newton_mvc", "_node_bounds", "_backward", "_forward"),
-}, tiers={"_compact_points": 3e5})  # (bit for bit compact_rows: compiled once 300,000 intervals
-# went through the reference, about the 2.5 s its compilation costs; the TOPP passes are not tiered:
-# their reference agrees to 1e-10 only)
+}, tiers={"_compact_points": 4.5e5})  # (bit for bit compact_rows: compiled once 450,000 intervals
+# went through the reference, about the 3 s its compilation costs (2 s before the point quantities
+# were made in it); the TOPP passes are not tiered: their reference agrees to 1e-10 only)
 kernel = _KERNELS.get("_kernel")
 kernel_window = _KERNELS.get("_kernel_window")
 compact_points = _KERNELS.get("_compact_points")

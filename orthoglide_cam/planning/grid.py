@@ -42,6 +42,9 @@ MAX_GRID_INTERVALS = 20_000_000
 ARC_GRID_RAD = math.pi / 16
 #: Intervals whose constraints are built at a time (bounds the temporaries).
 ROW_BLOCK = 8192
+#: Rows kept per interval that the compiled compaction's output is first made for (about 5 of 69
+#: are kept; it grows if need be).
+ROWS_KEPT_GUESS = 8
 
 
 def make_grid(path: Path, *, max_intervals: int = MAX_GRID_INTERVALS) -> np.ndarray:
@@ -288,7 +291,8 @@ def _compact_block(path: Path, ua: np.ndarray, ub: np.ndarray, idx: np.ndarray, 
     A, B, C, mvc, counts = compact_points(
         f64(D1), f64(D2), qd, qdd, f64(path.feed_tip_m_s, dtype=float), f64(path.feed_ang_rad_s, dtype=float), pidx, n,
         src, qrow, du, xs, xe, float(lim.speed_scale), float(lim.tip_speed), FEED_MARGIN,
-        float(lim.ang_speed * FEED_MARGIN), jsm, cps, sps, float(c_poly), float(c_ang), f64(c_joint, dtype=float))
+        float(lim.ang_speed * FEED_MARGIN), jsm, cps, sps, float(c_poly), float(c_ang), f64(c_joint, dtype=float),
+        ROWS_KEPT_GUESS)
     return A, B, C, mvc, counts, xs, xe
 
 

@@ -10,7 +10,7 @@ import pytest
 from orthoglide_cam.gcode import read_program
 from orthoglide_cam.kinematics import Kinematics
 from orthoglide_cam.path import PathBuilder
-from orthoglide_cam.planning import _grid_kernel, _kernel, jerk
+from orthoglide_cam.planning import _grid_kernel, _kernel, grid, jerk
 from orthoglide_cam.planning.grid import build_problem, make_grid, refine_problem
 from orthoglide_cam.planning.planner import PLAN_MARGIN
 from orthoglide_cam.planning.topp import topp
@@ -66,6 +66,17 @@ def test_rows_from_the_derivatives_equal_the_reference(machine, jerk_lim, run_st
         assert (fa is None) == (fb is None)
         if fa is not None:
             _same(fa, fb)
+
+
+@needs_numba
+def test_the_kernels_output_grows_when_full(machine, lim, run_stretch, monkeypatch):
+    """Made for no rows per interval, the compaction's output grows as it fills: the same rows."""
+    st = run_stretch(30)
+    kin = Kinematics(machine.leg_length_m, st.tool_length_m)
+    u = make_grid(st.path)
+    a = build_problem(st.path, u, kin, lim, 0.998, engine="compiled")
+    monkeypatch.setattr(grid, "ROWS_KEPT_GUESS", 0)
+    _same(build_problem(st.path, u, kin, lim, 0.998, engine="compiled"), a)
 
 
 @needs_numba

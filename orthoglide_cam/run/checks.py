@@ -407,7 +407,8 @@ class JerkMeter:
         if use_compiled(self.engine, jerk_kernel, ln.shape[0]):
             jerk_kernel(_c(ln, np.int64), _c(V), _c(A), _c(qd), _c(qdd), _c(ok, bool),
                         np.ascontiguousarray(self.rate / self.jerk_limit, dtype=float),
-                        self._scale_r, 0.5 * self.dt, self._over_from, self.peak_j, self.line_j, self.peak_r, self.line_r, self.over, self.intervals)
+                        self._scale_r, 0.5 * self.dt, self._over_from, self.peak_j, self.line_j, self.peak_r,
+                        self.line_r, self.over, self.intervals)
             return
         m, half_dt = ln.shape[0] - 1, 0.5 * self.dt
         jerk, res = np.empty((m, len(JERK_RATIO_NAMES))), np.empty((m, len(JERK_RATIO_NAMES)))

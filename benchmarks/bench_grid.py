@@ -10,6 +10,11 @@ before timing. Every result is compared, bit for bit.
 
     .venv/bin/python benchmarks/bench_grid.py                   # the spiral and the hour program
     .venv/bin/python benchmarks/bench_grid.py --spiral 20000 --hour 0 --repeat 5
+    .venv/bin/python benchmarks/bench_grid.py --check --repeat 3   # whole checks, old and new code
+
+``--check`` times whole ``api.check(path)`` runs instead, the planner given the older commit's
+``build_problem``, ``refine_problem`` and ``jerk_bounds`` or this tree's (everything else this
+tree's), alternated, best of --repeat, and compares their summaries.
 
 Programs: the 50,000-line 5-axis spiral of ``bench_reader.py`` (``make_spiral``) and the hour
 program of ``bench_memory.py`` (``make_program(path, 51430, 0.7, 600.0)``).
@@ -146,12 +151,45 @@ def bench(name: str, program: Path, machine, base, repeat: int) -> list[str]:
     return rows
 
 
+PATCHED = ("build_problem", "refine_problem", "jerk_bounds")
+
+
+def bench_check(name: str, program: Path, machine, base, repeat: int) -> str:
+    """Whole checks with the older commit's grid and jerk functions or this tree's."""
+    mods = (windows, planner)
+    ours = {f: getattr(windows, f) for f in PATCHED}
+    theirs = {"build_problem": base[0].build_problem, "refine_problem": base[0].refine_problem,
+              "jerk_bounds": base[1].jerk_bounds}
+    best = {"old": (np.inf, np.inf), "new": (np.inf, np.inf)}
+    summaries = {}
+    try:
+        for _ in range(repeat + 1):  # (the first round a warm-up)
+            for who, fns in (("old", theirs), ("new", ours)):
+                for m in mods:
+                    for f, fn in fns.items():
+                        setattr(m, f, fn)
+                t = _clock()
+                summaries[who] = api.check(str(program), machine).summary
+                t = _clock(t)
+                if _:
+                    best[who] = tuple(map(min, best[who], t))
+    finally:
+        for m in mods:
+            for f, fn in ours.items():
+                setattr(m, f, fn)
+    (oc, ow), (nc, nw) = best["old"], best["new"]
+    same = repr(summaries["old"]) == repr(summaries["new"])
+    return (f"| {name} | check | {oc:.3f} | {nc:.3f} | {oc / nc:.2f} | {ow:.3f} | {nw:.3f} | {ow / nw:.2f} | "
+            f"{'yes' if same else 'NO'} (summaries) |")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--spiral", type=int, default=50_000, help="lines of the spiral (0: none)")
     ap.add_argument("--hour", type=int, default=51_430, help="lines of the hour program (0: none)")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--baseline", default=BASELINE, help="the commit to compare with")
+    ap.add_argument("--check", action="store_true", help="whole checks instead of the recorded calls")
     args = ap.parse_args(argv)
     machine = default_machine()
     base = baseline_package(args.baseline)
@@ -172,9 +210,11 @@ def main(argv=None) -> int:
             programs.append((f"hour program, {args.hour:,} lines", Path(tmp) / "hour.ngc"))
         ok = True
         for name, path in programs:
-            for row in bench(name, path, machine, base, args.repeat):
+            rows = [bench_check(name, path, machine, base, args.repeat)] if args.check else \
+                bench(name, path, machine, base, args.repeat)
+            for row in rows:
                 print(row, flush=True)
-                ok &= row.endswith("yes |")
+                ok &= "| yes" in row
     print(f"load average at end: {os.getloadavg()[0]:.2f} (1 min); baseline {args.baseline}")
     return 0 if ok else 1
 

@@ -1,6 +1,6 @@
 """Compaction of the grid's constraint rows: only the rows that can bind are kept (exactly).
 
-The numpy reference of what the compiled kernel (:func:`._kernel.compact_scalars`) does in its
+The numpy reference of what the compiled kernel (:func:`._kernel.compact_points`) does in its
 three passes over the rows.
 """
 

@@ -22,7 +22,7 @@ from .._numba import use_compiled
 from ..table import LINE_COLUMN
 from . import _csv_kernel
 
-__all__ = ["format_csv_rows", "csv_blocks", "integral", "CSV_BLOCK_ROWS"]
+__all__ = ["format_csv_rows", "csv_blocks", "format_into", "integral", "CSV_BLOCK_ROWS", "KERNEL_BLOCK_ROWS"]
 
 #: Rows formatted per block by the csv writer: small enough that the block's temporaries stay in
 #: the CPU cache (measured fastest on the 2-core reference machine, benchmarks/bench_writers.py).
@@ -298,6 +298,49 @@ def _compiled_blocks(rows: np.ndarray, int_column: int | None) -> Iterator[bytes
             prev = at
         parts.append(buf[prev:end].tobytes())
         yield b"".join(parts)
+
+
+def _fill_odd(x2: np.ndarray, icol: int, out: np.ndarray, pos: int, end: int, odd_field: np.ndarray,
+              odd_at: np.ndarray, nodd: int) -> int:
+    """The fields the kernel left undecided (rare) filled with repr, in place: out[pos:end] holds
+    the kernel's text of block x2 (odd_at: offsets from pos); returns the new end."""
+    flat = x2.ravel()
+    parts, prev = [], pos
+    for f, at in zip(odd_field[:nodd].tolist(), odd_at[:nodd].tolist()):
+        v = float(flat[f])
+        parts += [out[prev:pos + at].tobytes(), (str(int(v)) if f % x2.shape[1] == icol and math.isfinite(v)
+                                                 else repr(v)).encode()]
+        prev = pos + at
+    parts.append(out[prev:end].tobytes())
+    text = b"".join(parts)
+    out[pos:pos + len(text)] = np.frombuffer(text, dtype=np.uint8)
+    return pos + len(text)
+
+
+def format_into(rows: np.ndarray, int_column: int | None, out: np.ndarray, pos: int, engine: str = "auto",
+                scratch: np.ndarray | None = None) -> int:
+    """The CSV text of float64 rows (n, ncol) (unchecked) written into the ``uint8`` buffer ``out``
+    from ``pos`` (room needed: n * ncol * ``_csv_kernel.FIELD_BYTES`` bytes); returns where the
+    text ends. The same bytes as :func:`csv_blocks` (``engine`` likewise), without a bytes object
+    per block: the compiled kernel writes into ``out`` itself. ``scratch``: an int64 array of
+    2 * n * ncol values or more, reused between calls (None: allocated here)."""
+    n, ncol = rows.shape
+    if not n:
+        return pos
+    if not use_compiled(engine, _csv_kernel.format_rows, n):
+        for text in csv_blocks(rows, int_column, "numpy"):
+            out[pos:pos + len(text)] = np.frombuffer(text, dtype=np.uint8)
+            pos += len(text)
+        return pos
+    x2 = np.ascontiguousarray(rows, dtype=np.float64)
+    if scratch is None or scratch.size < 2 * n * ncol:
+        scratch = np.empty(2 * n * ncol, dtype=np.int64)
+    odd_field, odd_at = scratch[:n * ncol], scratch[n * ncol:2 * n * ncol]
+    icol = -1 if int_column is None else int(int_column)
+    end, nodd = _csv_kernel.format_rows(x2, x2.view(_U64), icol, *_kernel_tables(), out[pos:], odd_field, odd_at)
+    if not nodd:
+        return pos + end
+    return _fill_odd(x2, icol, out, pos, pos + end, odd_field, odd_at, nodd)
 
 
 def csv_blocks(rows: np.ndarray, int_column: int | None, engine: str = "auto") -> Iterator[bytes]:

@@ -18,6 +18,7 @@ the buffer are written as :func:`~orthoglide_cam.io.npz.write_npz` writes them.
 
 from __future__ import annotations
 
+import collections
 import contextlib
 import ctypes
 import ctypes.util
@@ -36,13 +37,16 @@ from .atomic import temp_name, worker_ignores_signals
 from .npz import ALIGN, NpzLayout, column_dtypes, crc32_combine, summary_npy, write_npz
 from .spool import SPOOL_ROWS, ColumnGather
 
-__all__ = ["NpzStream", "collapse_supported", "start_writeback", "drop_cached", "REGION_BYTES", "HEAD_ROOM"]
+__all__ = ["NpzStream", "collapse_supported", "start_writeback", "drop_cached", "page_aligned", "pwrite_all",
+           "REGION_BYTES", "HEAD_ROOM"]
 
 #: Each column's room in the sparse file: 2**35 bytes, 4.3 billion rows (33 days at 1.5 kHz).
 REGION_BYTES = 1 << 35
 #: Room before the first column's data, for its headers.
 HEAD_ROOM = 1 << 16
 _MAX_COLUMNS = 42
+#: Chunks handed over (``owned``) that may wait for the writing thread to gather them.
+PENDING_CHUNKS = 2
 _FALLOC_FL_COLLAPSE_RANGE = 0x08
 _SYNC_FILE_RANGE_WRITE = 2
 _COPY_BYTES = 1 << 24  # blocks of the copy that replaces a collapse that failed
@@ -128,7 +132,7 @@ def _probe(folder: Path) -> bool:
             os.unlink(p)
 
 
-def _aligned(shape: tuple[int, ...], dtype) -> np.ndarray:
+def page_aligned(shape: tuple[int, ...], dtype) -> np.ndarray:
     """An empty array whose data starts on a page (for O_DIRECT writes)."""
     nbytes = int(np.prod(shape)) * np.dtype(dtype).itemsize
     raw = np.empty(nbytes + _DIRECT_ALIGN, dtype=np.uint8)
@@ -136,7 +140,7 @@ def _aligned(shape: tuple[int, ...], dtype) -> np.ndarray:
     return raw[skip:skip + nbytes].view(dtype).reshape(shape)
 
 
-def _pwrite_all(fd: int, data, offset: int) -> None:
+def pwrite_all(fd: int, data, offset: int) -> None:
     mv = memoryview(data).cast("B")
     while mv.nbytes:
         k = os.pwrite(fd, mv, offset)
@@ -160,6 +164,8 @@ class NpzStream(ColumnGather):
         self._spare: np.ndarray | None = None  # the other buffer (being written meanwhile)
         self._pool: ThreadPoolExecutor | None = None
         self._pending: Future | None = None  # the batch being written
+        self._queued: collections.deque[Future] = collections.deque()  # rows handed over, being gathered
+        self._in_thread = False
         self._fill = 0
         self._written = 0  # rows already in the file
         self._crcs = [0] * self.n_columns  # of each column's data written so far
@@ -177,23 +183,53 @@ class NpzStream(ColumnGather):
         return HEAD_ROOM + j * REGION_BYTES  # where column j's data lies until the end
 
     def _new_buffer(self) -> np.ndarray:
-        return _aligned((self.n_columns, self.spool_rows), np.float64)  # (page-aligned: O_DIRECT)
+        return page_aligned((self.n_columns, self.spool_rows), np.float64)  # (page-aligned: O_DIRECT)
 
     def _segment(self, buf: np.ndarray, j: int, k: int) -> np.ndarray:
         seg = buf[j, :k]
         return (seg.astype(self._dts[j]) if self._dts[j] != seg.dtype else seg).view(np.uint8)
 
+    def add(self, a: np.ndarray, owned: bool = False) -> None:
+        """Take rows: a float64 array (n, n_columns); ``owned``: handed over, never changed by
+        the caller again, so the writing thread gathers them into columns itself (at most
+        :data:`PENDING_CHUNKS` wait), instead of the caller's thread."""
+        if not owned:
+            self._wait_queued()  # (the rows handed over before these gathered first)
+            super().add(a)
+            return
+        while len(self._queued) >= PENDING_CHUNKS:
+            self._queued.popleft().result()
+        self._queued.append(self._executor().submit(self._gather_here, a))
+
+    def _gather_here(self, a: np.ndarray) -> None:
+        self._in_thread = True  # (a full buffer is then written at once, by this thread)
+        try:
+            super().add(a)
+        finally:
+            self._in_thread = False
+
+    def _wait_queued(self) -> None:
+        while self._queued:
+            self._queued.popleft().result()
+
+    def _executor(self) -> ThreadPoolExecutor:
+        if self._pool is None:
+            self._pool = ThreadPoolExecutor(1, thread_name_prefix="npz-writer", initializer=worker_ignores_signals)
+        return self._pool
+
     def _spill(self) -> None:
         """Hand the full buffer to the writing thread (which waits for the disk, computes the
-        CRCs: both without the GIL) and gather the next rows in the other buffer."""
+        CRCs: both without the GIL) and gather the next rows in the other buffer; in the writing
+        thread itself, write it."""
         k, done = self._fill, self._written
         if 8 * (done + k) + 2 * HEAD_ROOM > REGION_BYTES:
             raise ValueError(f"a table of over {(REGION_BYTES - 2 * HEAD_ROOM) // 8:,} rows does not stream to npz")
-        self._wait()
-        buf, self._buf, self._spare = self._buf, self._spare, self._buf
-        if self._pool is None:
-            self._pool = ThreadPoolExecutor(1, thread_name_prefix="npz-writer", initializer=worker_ignores_signals)
-        self._pending = self._pool.submit(self._write_batch, buf, k, done)
+        if self._in_thread:
+            self._write_batch(self._buf, k, done)
+        else:
+            self._wait()
+            buf, self._buf, self._spare = self._buf, self._spare, self._buf
+            self._pending = self._executor().submit(self._write_batch, buf, k, done)
         self._written += k
         self._fill = 0
 
@@ -202,7 +238,7 @@ class NpzStream(ColumnGather):
         for j in range(self.n_columns):
             if direct and self._dts[j] != buf.dtype:  # line: int64, into an aligned scratch
                 if self._int_scratch is None:
-                    self._int_scratch = _aligned((self.spool_rows,), np.int64)
+                    self._int_scratch = page_aligned((self.spool_rows,), np.int64)
                 np.copyto(self._int_scratch, buf[j], casting="unsafe")
                 seg = self._int_scratch.view(np.uint8)
             else:
@@ -210,14 +246,14 @@ class NpzStream(ColumnGather):
             self._crcs[j] = zlib.crc32(seg, self._crcs[j])
             if direct:
                 try:
-                    _pwrite_all(self._direct, seg, self._at(j) + 8 * done)
+                    pwrite_all(self._direct, seg, self._at(j) + 8 * done)
                     continue
                 except OSError as e:  # pragma: no cover - the file system refused it after all
                     if e.errno != errno.EINVAL:
                         raise
                     os.close(self._direct)
                     self._direct, direct = None, False
-            _pwrite_all(self._fd, seg, self._at(j) + 8 * done)
+            pwrite_all(self._fd, seg, self._at(j) + 8 * done)
         if direct:
             return
         first, last = self._at(0) + 8 * done, self._at(self.n_columns - 1) + 8 * (done + k)
@@ -234,6 +270,7 @@ class NpzStream(ColumnGather):
 
     def finish(self, summary: dict | None, names: Sequence[str]) -> None:
         """Complete the npz file of the rows added, with ``names`` (and the summary, if any)."""
+        self._wait_queued()
         tail = summary_npy(summary) if summary is not None else None
         layout = NpzLayout(names, self.rows, self._dts, None if tail is None else len(tail))
         if not self._written:  # everything still in memory: write it front to back
@@ -255,16 +292,16 @@ class NpzStream(ColumnGather):
             m = layout.members[j]
             head = layout.local_header(j, crcs[j]) + m.npy
             assert len(head) == m.data_at - m.header_at
-            _pwrite_all(self._fd, head, end)
+            pwrite_all(self._fd, head, end)
             cuts.append((end + len(head), self._at(j) - end - len(head)))
             end = self._at(j) + n8
         shift = end - layout.members[self.n_columns - 1].end  # sparse minus final offsets from there on
         if tail is not None:
             m = layout.members[-1]
-            _pwrite_all(self._fd, layout.local_header(len(crcs) - 1, crcs[-1]) + tail, m.header_at + shift)
-        _pwrite_all(self._fd, layout.central_directory(crcs), layout.cd_at + shift)
+            pwrite_all(self._fd, layout.local_header(len(crcs) - 1, crcs[-1]) + tail, m.header_at + shift)
+        pwrite_all(self._fd, layout.central_directory(crcs), layout.cd_at + shift)
         cd = layout.central_directory(crcs)
-        _pwrite_all(self._fd, cd, layout.cd_at + shift)
+        pwrite_all(self._fd, cd, layout.cd_at + shift)
         for i, (off, length) in enumerate(c for c in reversed(cuts) if c[1]):
             try:
                 _collapse(self._fd, off, length)
@@ -283,18 +320,24 @@ class NpzStream(ColumnGather):
         n8 = 8 * self.rows
         for j in range(self.n_columns):
             m = layout.members[j]
-            _pwrite_all(self._fd, layout.local_header(j, crcs[j]) + m.npy, m.header_at)
+            pwrite_all(self._fd, layout.local_header(j, crcs[j]) + m.npy, m.header_at)
             for i in range(0, n8, _COPY_BYTES):
                 block = os.pread(self._fd, min(_COPY_BYTES, n8 - i), self._at(j) + i)
-                _pwrite_all(self._fd, block, m.data_at + i)
+                pwrite_all(self._fd, block, m.data_at + i)
         if tail is not None:
             m = layout.members[-1]
-            _pwrite_all(self._fd, layout.local_header(len(crcs) - 1, crcs[-1]) + tail, m.header_at)
-        _pwrite_all(self._fd, cd, layout.cd_at)
+            pwrite_all(self._fd, layout.local_header(len(crcs) - 1, crcs[-1]) + tail, m.header_at)
+        pwrite_all(self._fd, cd, layout.cd_at)
         os.ftruncate(self._fd, layout.cd_at + len(cd))
 
     def close(self) -> None:
         """Free the buffer and close the file (which the caller renames or removes)."""
+        for fut in self._queued:
+            fut.cancel()
+        for fut in self._queued:
+            with contextlib.suppress(Exception):
+                fut.result()
+        self._queued.clear()
         with contextlib.suppress(Exception):
             self._wait()
         if self._pool is not None:

@@ -81,8 +81,8 @@ class TableWriter:
         try:
             if fmt == "csv":
                 self._f = open(self._tmp, "wb")
-                self._f.write((",".join(self.columns) + "\n").encode())
-                self._csv = CsvStream(self._f, LINE_COLUMN)
+                self._csv = CsvStream(self._f, LINE_COLUMN, header=(",".join(self.columns) + "\n").encode(),
+                                      path=self._tmp)
             elif fmt == "npz" and collapse_supported(self.path.parent):
                 self._spool = NpzStream(self._tmp, spool_rows=spool_rows, n_columns=len(self.columns))
             else:
@@ -101,13 +101,19 @@ class TableWriter:
         else:
             self._abort(exc_type, exc, tb)
 
-    def write(self, chunk: Any) -> None:
-        """Append rows: a Table or a float64 array (n, 32), or (n, 42) ``with_jerk``, in column order (SI units)."""
+    def write(self, chunk: Any, *, owned: bool = False) -> None:
+        """Append rows: a Table or a float64 array (n, 32), or (n, 42) ``with_jerk``, in column order (SI units).
+
+        ``owned``: the caller hands the rows over and never changes them afterwards (it may still
+        read them): the writer's threads take them as they are instead of a copy (csv), or gather
+        them into columns themselves (npz streamed in place)."""
         if self._closed:
             raise ValueError("write to a closed TableWriter")
         a = _check_chunk(chunk, len(self.columns))
         if self._csv is not None:
-            self._csv.write(a)
+            self._csv.write(a, owned=owned)
+        elif isinstance(self._spool, NpzStream):
+            self._spool.add(a, owned=owned)
         else:
             self._spool.add(a)
         self.rows += a.shape[0]

@@ -199,3 +199,19 @@ def test_integral_line_values():
     assert integral(np.arange(12.0).reshape(4, 3)[:, 1])  # a strided column
     for bad in (2.5, np.nan, np.inf, -np.inf, 2.0**62, -(2.0**62), 1e300):
         assert not integral(np.array([1.0, bad, 2.0])), bad
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_format_into_writes_the_same_text_in_place(engine):
+    """format_into: the text written into a buffer after what it holds, undecided fields (filled
+    by repr there) included, equals format_csv_rows'; the buffer's bytes before it untouched."""
+    a = random_rows(7, n=300)
+    a[3, 5], a[7, 9], a[8, 2] = 1e-300, 160966268301831.375, float("nan")
+    want = format_csv_rows(a, int_column=1, engine=engine)
+    out = np.full(a.size * _csv_kernel.FIELD_BYTES + 16, 7, dtype=np.uint8)
+    scratch = np.empty(2 * a.size, dtype=np.int64)
+    end = csv_text.format_into(a[:100], 1, out, 3, engine, scratch)
+    end = csv_text.format_into(a[100:], 1, out, end, engine)  # (its own scratch)
+    assert out[:3].tolist() == [7, 7, 7]
+    assert out[3:end].tobytes() == want
+    assert csv_text.format_into(a[:0], 1, out, 5, engine) == 5

@@ -157,6 +157,7 @@ def test_csv_thread_error_is_raised_and_nothing_is_left(tmp_path, monkeypatch, r
         yield b""
 
     monkeypatch.setattr(csv_stream, "csv_blocks", full_disk)
+    monkeypatch.setattr(csv_stream, "format_into", lambda *a, **k: next(full_disk(None, None)))
     with pytest.raises(OSError, match="No space"):
         with open_table_writer(tmp_path / "t.csv", "csv") as w:
             for _ in range(5):  # queued, then the first failure surfaces in a write or at the end
@@ -173,3 +174,47 @@ def test_csv_rows_are_copied_when_queued(tmp_path, rows_of, write):
         buf[:] = a[150:]  # the caller reuses its array at once
         w.write(buf)
     assert p.read_bytes() == write(tmp_path / "u.csv", "csv", a).read_bytes()
+
+
+@pytest.mark.parametrize("fmt", ["csv", "npz", "mat"])
+def test_rows_handed_over_give_the_same_file(tmp_path, rows_of, write, fmt):
+    """write(rows, owned=True): the rows taken as they are (csv) or gathered into columns by the
+    writer's thread (npz in place), mixed with rows not handed over: the same bytes."""
+    a = rows_of(70_000, seed=9)
+    p = tmp_path / f"t.{fmt}"
+    with open_table_writer(p, fmt) as w:
+        for i, n in enumerate((16_384, 40_000, 3, 13_613)):
+            at = sum((16_384, 40_000, 3, 13_613)[:i])
+            chunk = a[at:at + n].copy()
+            w.write(chunk, owned=i != 2)
+    assert p.read_bytes() == write(tmp_path / f"u.{fmt}", fmt, a, chunk=65_536).read_bytes()
+
+
+@pytest.mark.parametrize("mode", ["direct", "cache", "caller"])
+def test_csv_stream_modes_give_the_same_file(tmp_path, monkeypatch, rows_of, write, mode):
+    """The csv text staged in small buffers (many flushes, each carrying a partial page over),
+    written with O_DIRECT, through the page cache, or in the caller's thread: the same bytes."""
+    from orthoglide_cam.io import csv_stream
+
+    a = rows_of(5_000, seed=10)
+    want = write(tmp_path / "u.csv", "csv", a).read_bytes()
+    monkeypatch.setattr(csv_stream, "STAGE_BYTES", 3 * 4096 + 17)
+    monkeypatch.setattr(csv_stream, "DIRECT", mode == "direct")
+    monkeypatch.setattr(csv_stream, "THREADED", mode != "caller")
+    assert write(tmp_path / "t.csv", "csv", a, chunk=777).read_bytes() == want
+    assert write(tmp_path / "e.csv", "csv", a[:0]).read_bytes() == want[:want.index(b"\n") + 1]
+
+
+def test_csv_io_thread_error_is_raised_and_nothing_is_left(tmp_path, monkeypatch, rows_of):
+    from orthoglide_cam.io import csv_stream
+
+    def full_disk(fd, data, offset):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(csv_stream, "STAGE_BYTES", 8192)
+    monkeypatch.setattr(csv_stream, "pwrite_all", full_disk)
+    with pytest.raises(OSError, match="No space"):
+        with open_table_writer(tmp_path / "t.csv", "csv") as w:
+            for _ in range(20):
+                w.write(rows_of(100))
+    assert os.listdir(tmp_path) == []

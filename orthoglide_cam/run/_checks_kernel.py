@@ -293,7 +293,8 @@ def _rows(t, lines, X, V, A, q, qd, qdd, out):  # pragma: no cover - compiled
 
 
 #: Tiered (``_numba``): past about the samples the numpy code checks in each kernel's compile
-#: time (1.8 s and 0.85 s of CPU at 0.69 and 0.32 us a sample, measured together).
+#: time (1.8 s and 0.85 s of CPU at 0.69 and 0.32 us a sample, measured together; ``_block``, since
+#: it does the rest of the block's checks too, takes 1.7 times as long to compile as it did: 3.0 s).
 _A, _M, _I, _B = "float64[::1]", "float64[:, ::1]", "int64[::1]", "boolean[::1]"
 _IM = "int64[:, ::1]"
 _KERNELS = Kernels(globals(), {
@@ -301,7 +302,7 @@ _KERNELS = Kernels(globals(), {
               f"{_A}, {_A}, {_I}, {_M}, {_IM}, {_IM}, {_IM}, {_IM}, {_A}, {_A}, {_I}, {_I}, {_I})",
     "_jerk": f"({_I}, {_M}, {_M}, {_M}, {_M}, {_B}, {_A}, {_A}, float64, {_A}, {_A}, {_I}, {_A}, {_I}, {_I}, {_I})",
     "_rows": f"({_A}, {_I}, {_M}, {_M}, {_M}, {_M}, {_M}, {_M}, {_M})",
-}, "the output checks' kernels", tiers={"_block": 2.7e6, "_jerk": 2.7e6, "_rows": 2.7e6})
+}, "the output checks' kernels", tiers={"_block": 4.4e6, "_jerk": 2.7e6, "_rows": 2.7e6})
 block = _KERNELS.get("_block")
 jerk = _KERNELS.get("_jerk")
 rows = _KERNELS.get("_rows")

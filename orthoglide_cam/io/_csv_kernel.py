@@ -66,33 +66,42 @@ def _put(out, pos, v, n, pairs):  # pragma: no cover - compiled
         out[p] = 48 + np.int64(u % np.uint64(10))
 
 
-def _put17(out, pos, a, pairs):  # pragma: no cover - compiled
+def _ascii8(u):  # pragma: no cover - compiled
+    """The 8 decimal digits of 0 <= u < 10**8 as ASCII in one word, the first in its low byte:
+    SWAR, the halves' quotients by 100, then the quarters' by 10, by multiplications that stay
+    within their lanes (10486 / 2**20 and 103 / 2**10 are exact enough below 10**4 and 10**2)."""
+    hi = u // np.uint64(10000)
+    m = hi | ((u - hi * np.uint64(10000)) << np.uint64(32))  # two lanes of 4 digits
+    h = ((m * np.uint64(10486)) >> np.uint64(20)) & np.uint64(0x0000007F0000007F)
+    m2 = h | ((m - h * np.uint64(100)) << np.uint64(16))  # four lanes of 2 digits
+    t = ((m2 * np.uint64(103)) >> np.uint64(10)) & np.uint64(0x000F000F000F000F)
+    return (t | ((m2 - t * np.uint64(10)) << np.uint64(8))) + np.uint64(0x3030303030303030)
+
+
+def _store8(out, pos, w):  # pragma: no cover - compiled
+    """The word w's 8 bytes at out[pos:pos + 8], low byte first (unsigned indices: no negative
+    index fix-up, so the compiler may merge the stores)."""
+    p = np.uint64(pos)
+    out[p] = np.uint8(w & np.uint64(255))
+    out[p + np.uint64(1)] = np.uint8((w >> np.uint64(8)) & np.uint64(255))
+    out[p + np.uint64(2)] = np.uint8((w >> np.uint64(16)) & np.uint64(255))
+    out[p + np.uint64(3)] = np.uint8((w >> np.uint64(24)) & np.uint64(255))
+    out[p + np.uint64(4)] = np.uint8((w >> np.uint64(32)) & np.uint64(255))
+    out[p + np.uint64(5)] = np.uint8((w >> np.uint64(40)) & np.uint64(255))
+    out[p + np.uint64(6)] = np.uint8((w >> np.uint64(48)) & np.uint64(255))
+    out[p + np.uint64(7)] = np.uint8(w >> np.uint64(56))
+
+
+def _put17(out, pos, a):  # pragma: no cover - compiled
     """The 17 decimal digits of 0 <= a < 10**17 (leading zeros included) at out[pos:pos + 17]:
     a fixed sequence, no loop whose length depends on the value (so no branch mispredicted)."""
     u = np.uint64(a)
     d0 = u // np.uint64(10**16)
     rem = u - d0 * np.uint64(10**16)
     hi = rem // np.uint64(100000000)
-    lo = rem - hi * np.uint64(100000000)
     out[pos] = 48 + np.int64(d0)
-    _put8(out, pos + 1, hi, pairs)
-    _put8(out, pos + 9, lo, pairs)
-
-
-def _put8(out, pos, u, pairs):  # pragma: no cover - compiled
-    """The 8 decimal digits of 0 <= u < 10**8 at out[pos:pos + 8], four independent pairs."""
-    a = u // np.uint64(10000)
-    b = u - a * np.uint64(10000)
-    a1 = a // np.uint64(100)
-    b1 = b // np.uint64(100)
-    k = np.int64(a1) * 2
-    out[pos], out[pos + 1] = pairs[k], pairs[k + 1]
-    k = np.int64(a - a1 * np.uint64(100)) * 2
-    out[pos + 2], out[pos + 3] = pairs[k], pairs[k + 1]
-    k = np.int64(b1) * 2
-    out[pos + 4], out[pos + 5] = pairs[k], pairs[k + 1]
-    k = np.int64(b - b1 * np.uint64(100)) * 2
-    out[pos + 6], out[pos + 7] = pairs[k], pairs[k + 1]
+    _store8(out, pos + 1, _ascii8(hi))
+    _store8(out, pos + 9, _ascii8(rem - hi * np.uint64(100000000)))
 
 
 def _digits17(a, ph, pl, phh, phl):  # pragma: no cover - compiled
@@ -118,9 +127,9 @@ def _shortest(D, r, ulp_s, pow2):  # pragma: no cover - compiled
     hdm, hdp, hum, hup = hd - _MARGIN, hd + _MARGIN, hu - _MARGIN, hu + _MARGIN
     u = np.uint64(D)
     q1 = u // np.uint64(10)
-    t1 = np.float64(u - q1 * np.uint64(10)) + r  # T mod 10
+    t1 = np.float64(np.int64(u - q1 * np.uint64(10))) + r  # T mod 10 (via int64: a cheaper conversion)
     q2 = u // np.uint64(100)
-    t2 = np.float64(u - q2 * np.uint64(100)) + r  # T mod 100
+    t2 = np.float64(np.int64(u - q2 * np.uint64(100))) + r  # T mod 100
     dn1 = t1 < hdm
     up1 = t1 > 10.0 - hum
     dn2 = t2 < hdm
@@ -138,16 +147,21 @@ def _shortest(D, r, ulp_s, pow2):  # pragma: no cover - compiled
     ok2 = dn2 | up2
     d16 = np.int64(q1) + np.int64(up1 & ((t1 > 5.0) | (not dn1)))
     d15 = np.int64(q2) + np.int64(up2 & ((t2 > 50.0) | (not dn2)))
-    ds = d15 if ok2 else (d16 if ok1 else D)  # selects, not branches: the choice is the data's
-    nd = 15 if ok2 else (16 if ok1 else 17)
-    top = _P15 if ok2 else (_P16 if ok1 else _P17)
+    o2 = np.int64(ok2)  # arithmetic, not branches: the choice is the data's
+    o1 = np.int64(ok1) & (1 - o2)
+    ds = D + o1 * (d16 - D) + o2 * (d15 - D)
+    nd = 17 - o1 - 2 * o2
+    top = _P17 - o1 * (_P17 - _P16) - o2 * (_P17 - _P15)
     carry = 0
     if ds == top:  # rounded up to 10**nd: the digit 1, one place further left
         ds, nd, carry = np.int64(1), 1, 1
-    while ds - (ds // 10) * 10 == 0:  # trailing zeros
-        ds //= 10
+    v = np.uint64(ds)
+    q = v // np.uint64(10)
+    while v == q * np.uint64(10):  # trailing zeros (unsigned: no floor-division fix-up)
+        v = q
+        q = v // np.uint64(10)
         nd -= 1
-    return ds, nd, carry
+    return np.int64(v), nd, carry
 
 
 def _format_rows(x2, xb, int_col, ph, pl, phh, phl, p10, out, odd_field, odd_at):  # pragma: no cover - compiled
@@ -236,7 +250,7 @@ def _format_rows(x2, xb, int_col, ph, pl, phh, phl, p10, out, odd_field, odd_at)
                     if 0 <= X <= 15:  # ddd.ddd, at least one digit after the point
                         nint = X + 1
                         nall = nd if nd > nint + 1 else nint + 1
-                        _put17(out, pos + 1, a17, pairs)  # the digits, one place right
+                        _put17(out, pos + 1, a17)  # the digits, one place right
                         for q in range(pos, pos + nint):  # the integer part one place left
                             out[q] = out[q + 1]
                         out[pos + nint] = 46
@@ -247,10 +261,10 @@ def _format_rows(x2, xb, int_col, ph, pl, phh, phl, p10, out, odd_field, odd_at)
                         for _ in range(-X - 1):
                             out[pos] = 48
                             pos += 1
-                        _put17(out, pos, a17, pairs)
+                        _put17(out, pos, a17)
                         pos += nd
                     else:  # d.ddde+XX
-                        _put17(out, pos + 1, a17, pairs)
+                        _put17(out, pos + 1, a17)
                         out[pos] = out[pos + 1]
                         out[pos + 1] = 46  # overwritten by the 'e' when there is one digit only
                         pos += nd + np.int64(nd > 1)
@@ -280,12 +294,14 @@ def _format_rows(x2, xb, int_col, ph, pl, phh, phl, p10, out, odd_field, odd_at)
 _A = "float64[::1]"
 _KERNELS = Kernels(globals(), {
     "_put": "(uint8[::1], int64, int64, int64, uint8[::1])",
-    "_put8": "(uint8[::1], int64, uint64, uint8[::1])",
-    "_put17": "(uint8[::1], int64, int64, uint8[::1])",
+    "_ascii8": "(uint64,)",
+    "_store8": "(uint8[::1], int64, uint64)",
+    "_put17": "(uint8[::1], int64, int64)",
     "_digits17": "(float64, float64, float64, float64, float64)",
     "_shortest": "(int64, float64, float64, boolean)",
     "_format_rows": f"(float64[:, ::1], uint64[:, ::1], int64, {_A}, {_A}, {_A}, {_A}, {_A}, "
                     "uint8[::1], int64[::1], int64[::1])",
-}, "the csv formatter's kernel", calls={"_put17": ("_put8",), "_format_rows": ("_put8", "_put17", "_put", "_digits17", "_shortest")},
+}, "the csv formatter's kernel", calls={"_put17": ("_ascii8", "_store8"),
+                                           "_format_rows": ("_ascii8", "_store8", "_put17", "_put", "_digits17", "_shortest")},
     tiers={"_format_rows": 4e5})  # table rows: the reference formats about as many while it compiles
 format_rows = _KERNELS.get("_format_rows")

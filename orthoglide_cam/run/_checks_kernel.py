@@ -45,8 +45,9 @@ def _block(X, V, A, qd, qdd, q, wc, margin, ok, feed, cutting, in_blend, lines, 
     largest value's, or one tied with it after rounding, and a value not above the largest so
     far cannot beat its share); a binding where the sample is near a limit: each share is first
     made by multiplying by the limit's reciprocal (within 4e-16 of the quotient, relative), and
-    only those within APPROX of the largest are divided, the others being below it; when the
-    largest is under BIND_SHARE by more than that, the sample is on a ramp."""
+    only those within ``approx`` (1e-14, relative) of the largest are divided, the others being
+    below it; none is when only one is that near and it is over BIND_SHARE by more than that (it
+    binds), and when the largest is under BIND_SHARE by more than that, the sample is on a ramp."""
     n = V.shape[0]
     slack_r, slack_p, bind = lim_f[36], lim_f[37], lim_f[38]
     i_tip, i_corner, i_ramp, i_rest = int(lim_f[39]), int(lim_f[40]), int(lim_f[41]), int(lim_f[42])

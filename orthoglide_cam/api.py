@@ -150,6 +150,9 @@ def _read(program, machine, *, origin_m, name, units, ignore_m, subroutine_path,
     ``--origin auto`` too, placed by one reading at origin 0 and ``DELTA_M`` side by side."""
     if isinstance(program, Program):
         return program
+    if isinstance(program, (bytes, bytearray)) and name is None:
+        raise TypeError("a program given as its text needs a name for messages: orthoglide_cam.read(text, "
+                        "name=...), then check or convert the Program it returns")
     m = machine or default_machine()
     auto = isinstance(origin_m, str)
     if auto and origin_m != AUTO:

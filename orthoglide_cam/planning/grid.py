@@ -108,8 +108,9 @@ _S_SP, _S_G, _S_NRM, _S_TH1, _S_TH2, _S_QD, _S_QDD = 0, 1, 2, 3, 5, 7, 12
 
 def _dot3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Row-wise dot product of two (n, >=3) arrays' first three columns, summed as
-    ``(a0 b0 + a2 b2) + a1 b1``: the order numpy's einsum took here for these (AVX-512), so the
-    values of before, written out so that the compiled kernel takes it too, on any CPU."""
+    ``(a0 b0 + a2 b2) + a1 b1``: the order that ``np.einsum("ij,ij->i")`` used before took on the
+    project's machine (numpy 2.4, AVX-512; the same values on 10^6 random rows), written out so that
+    the compiled kernel takes the same order on any CPU (einsum's depends on its SIMD width)."""
     return (a[:, 0] * b[:, 0] + a[:, 2] * b[:, 2]) + a[:, 1] * b[:, 1]
 
 

@@ -37,6 +37,11 @@ from .atomic import temp_name, worker_ignores_signals
 from .npz import ALIGN, NpzLayout, column_dtypes, crc32_combine, summary_npy, write_npz
 from .spool import SPOOL_ROWS, ColumnGather
 
+try:  # zlib-ng's CRC-32, where installed: the same values, about 5 times zlib's speed here
+    from zlib_ng.zlib_ng import crc32
+except ImportError:
+    from zlib import crc32
+
 __all__ = ["NpzStream", "collapse_supported", "start_writeback", "drop_cached", "page_aligned", "pwrite_all",
            "REGION_BYTES", "HEAD_ROOM"]
 
@@ -243,7 +248,7 @@ class NpzStream(ColumnGather):
                 seg = self._int_scratch.view(np.uint8)
             else:
                 seg = self._segment(buf, j, k)
-            self._crcs[j] = zlib.crc32(seg, self._crcs[j])
+            self._crcs[j] = crc32(seg, self._crcs[j])  # (the hour program's table: 1.4 GB)
             if direct:
                 try:
                     pwrite_all(self._direct, seg, self._at(j) + 8 * done)

@@ -116,3 +116,17 @@ def test_full_batches_go_around_the_page_cache(tmp_path, rows_of):
     with w:
         w.write(a)
     assert np.array_equal(read_table(tmp_path / "t.npz").data, a)
+
+
+def test_the_columns_crc_is_zlibs(tmp_path, monkeypatch, rows_of, write):
+    """The batches' CRC-32 (zlib-ng's where it is installed) gives the file zlib's gives, handed
+    over or not, with O_DIRECT batches and a partial one."""
+    a = rows_of(1300, seed=13)
+    p = write(tmp_path / "a.npz", "npz", a, chunk=170, summary=SUMMARY, spool_rows=512)
+    monkeypatch.setattr(npz_stream, "crc32", zlib.crc32)
+    q = tmp_path / "b.npz"
+    with writers.open_table_writer(q, "npz", summary=SUMMARY, spool_rows=512) as w:
+        for i in range(0, 1300, 600):
+            w.write(a[i:i + 600].copy(), owned=True)
+    assert p.read_bytes() == q.read_bytes()
+    check_archive(q, a)

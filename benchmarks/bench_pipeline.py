@@ -15,8 +15,11 @@ is read + path + plan + output without a table: the issue's comparison is with p
 (read + run, no table) over a plain numpy IGM (``Kinematics.solve_inverse``) of as many samples
 (blocks of 65,536 poses), and ``convert --format npz`` and ``--format csv`` (read + run + the
 table written) over ``check``, next to the run whose rows go to a sink that drops them (no
-writer), with ``--baselines`` the npz and csv tables by the previous writers (npz assembled from a
-spool file at the end, csv formatted in the caller's thread), and, with ``--csv-numpy``, the csv
+writer), and with the rows handed over to the writer (``write(chunk, owned=True)``: no copy; what
+``api.convert_files``' sink may do: the pipeline's chunks are fresh arrays it never touches again),
+with ``--baselines`` the npz and csv tables by the previous writers (npz assembled from a
+spool file at the end, csv formatted in the caller's thread) and the csv thread's text through the
+page cache instead of O_DIRECT, and, with ``--csv-numpy``, the csv
 table by the numpy reference formatter; each with the process's CPU time (all threads); without
 PROGRAM, on the hour program of benchmarks/bench_memory.py (5.4 M samples).
 """
@@ -128,12 +131,24 @@ def plain_igm(n: int) -> tuple[float, float]:
 @contextlib.contextmanager
 def numpy_csv_formatter():
     """The csv writer formats with the numpy reference instead of the compiled kernel (baseline)."""
-    old = csv_stream.csv_blocks
+    old = csv_stream.csv_blocks, csv_stream.ENGINE
     csv_stream.csv_blocks = lambda rows, int_column: csv_blocks(rows, int_column, "numpy")
+    csv_stream.ENGINE = "numpy"
     try:
         yield
     finally:
-        csv_stream.csv_blocks = old
+        csv_stream.csv_blocks, csv_stream.ENGINE = old
+
+
+@contextlib.contextmanager
+def csv_through_cache():
+    """The csv thread's text written through the page cache instead of O_DIRECT (baseline)."""
+    old = csv_stream.DIRECT
+    csv_stream.DIRECT = False
+    try:
+        yield
+    finally:
+        csv_stream.DIRECT = old
 
 
 @contextlib.contextmanager
@@ -166,10 +181,11 @@ def issue17(path: Path, repeat: int, csv_numpy: bool = False, baselines: bool = 
             best[key] = [w, c]
         return out
 
-    def convert(fmt, key, context=contextlib.nullcontext):
+    def convert(fmt, key, context=contextlib.nullcontext, owned=False):
         def go():
             with context(), open_table_writer(Path(d) / f"t.{fmt}", fmt) as w:
-                run(read_program(path, start_pose=m.home_pose), m, Settings(), sink=w.write)
+                sink = (lambda chunk: w.write(chunk, owned=True)) if owned else w.write  # (the pipeline's chunks are fresh)
+                run(read_program(path, start_pose=m.home_pose), m, Settings(), sink=sink)
         timed(key, go)
         size = (Path(d) / f"t.{fmt}").stat().st_size / 1e6
         (Path(d) / f"t.{fmt}").unlink()
@@ -186,7 +202,10 @@ def issue17(path: Path, repeat: int, csv_numpy: bool = False, baselines: bool = 
                                       sink=lambda chunk: None))  # the rows handed to a sink that drops them
             convert("npz", "npz")
             size_mb = convert("csv", "csv")
+            convert("npz", "npz owned", owned=True)
+            convert("csv", "csv owned", owned=True)
             if baselines:
+                convert("csv", "csv cached", csv_through_cache)
                 convert("npz", "npz before", previous_writers)
                 convert("csv", "csv before", previous_writers)
             if csv_numpy:
@@ -203,10 +222,13 @@ def issue17(path: Path, repeat: int, csv_numpy: bool = False, baselines: bool = 
           f"positions alone {best['ik'][0]:.2f} s: ratio {ck / best['ik'][0]:.1f}")
     line("the rows handed to a sink that drops them (no writer)", "drop")
     line("convert --format npz", "npz", " (issue 17: 35 s / 25 s before, floor 1.3)")
+    line("  the rows handed over (write(chunk, owned=True)): gathered by the writer's thread", "npz owned")
     if baselines:
         line("  npz assembled from the spool file at the end (the previous writer)", "npz before")
     line(f"convert --format csv ({size_mb:,.0f} MB)", "csv", " (issue 17: 38 s, doc, before; floor 2.5)")
+    line("  the rows handed over (write(chunk, owned=True)): no copy", "csv owned")
     if baselines:
+        line("  the csv thread's text through the page cache (no O_DIRECT)", "csv cached")
         line("  csv formatted and written in the caller's thread (the previous writer)", "csv before")
     if csv_numpy:
         line("  csv with the numpy reference formatter", "csv numpy")

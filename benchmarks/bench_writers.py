@@ -3,8 +3,10 @@
     .venv/bin/python benchmarks/bench_writers.py              # 1,000,000 rows (issue 6 floors)
     .venv/bin/python benchmarks/bench_writers.py --rows 200000 --ideas --fsync
 
-Prints rows/s for orthoglide-cam's csv, npz and mat writers (streamed in 65,536-row chunks, as
-the pipeline hands them over, each written safely: temporary file + rename) next to
+Prints rows/s for orthoglide-cam's csv, npz and mat writers (streamed in 16,384-row chunks, as
+the pipeline hands them over, each written safely: temporary file + rename; also with each chunk
+handed over, ``write(chunk, owned=True)``, and csv with its text through the page cache instead
+of O_DIRECT) next to
 numpy.savetxt("%.17g"), pyarrow's CSV writer (if importable), numpy.savez and
 scipy.io.savemat; the csv writer also with its numpy reference formatter instead of the compiled
 kernel, and both formatters alone (text of the same rows, no file; CPU time, alternated, best of
@@ -33,7 +35,7 @@ from orthoglide_cam.io.csv_text import csv_blocks  # noqa: E402
 from orthoglide_cam.table import COLUMNS  # noqa: E402
 
 FLOORS = {"csv": 150_000, "npz": 1_000_000, "mat": 1_000_000}
-CHUNK = 65536  # rows per write, as orthoglide_cam.run.CHUNK_SAMPLES
+CHUNK = 16384  # rows per write, as orthoglide_cam.run.CHUNK_SAMPLES
 RATE_HZ = 1500.0
 
 
@@ -79,20 +81,36 @@ def timed(fn, repeat: int = 1) -> float:
     return best
 
 
-def ours(tab: np.ndarray, path: Path, fmt: str, fsync: bool) -> None:
+def ours(tab: np.ndarray, path: Path, fmt: str, fsync: bool, owned: bool = False) -> None:
+    """The table written in CHUNK-row chunks; ``owned``: each chunk a fresh copy handed over (as
+    the pipeline's are), the copy timed too."""
     with open_table_writer(path, fmt, summary={"program": "bench", "samples": int(tab.shape[0])}, fsync=fsync) as w:
         for i in range(0, tab.shape[0], CHUNK):
-            w.write(tab[i:i + CHUNK])
+            if owned:
+                w.write(tab[i:i + CHUNK].copy(), owned=True)
+            else:
+                w.write(tab[i:i + CHUNK])
+
+
+def ours_cached_csv(tab: np.ndarray, path: Path, fsync: bool) -> None:
+    """The csv writer with its text written through the page cache instead of O_DIRECT."""
+    old = csv_stream.DIRECT
+    csv_stream.DIRECT = False
+    try:
+        ours(tab, path, "csv", fsync)
+    finally:
+        csv_stream.DIRECT = old
 
 
 def ours_numpy_csv(tab: np.ndarray, path: Path, fsync: bool) -> None:
     """The csv writer with the numpy reference formatter (the compiled kernel's baseline)."""
-    old = csv_stream.csv_blocks
+    old = csv_stream.csv_blocks, csv_stream.ENGINE
     csv_stream.csv_blocks = lambda rows, int_column: csv_blocks(rows, int_column, "numpy")
+    csv_stream.ENGINE = "numpy"
     try:
         ours(tab, path, "csv", fsync)
     finally:
-        csv_stream.csv_blocks = old
+        csv_stream.csv_blocks, csv_stream.ENGINE = old
 
 
 def formatters(tab: np.ndarray, repeat: int = 3) -> dict[str, float]:
@@ -156,7 +174,13 @@ def main(argv=None) -> int:
             print(f"  !! {fmt} did not read back exactly")
             return 2
         p.unlink()
+        p = tmp / f"owned.{fmt}"
+        report("  the same, chunks handed over (owned=True)", timed(lambda: ours(tab, p, fmt, args.fsync, True),
+                                                                     args.repeat), p, "each chunk copied first")
         if fmt == "csv":
+            p = tmp / "cached.csv"
+            report("  the same, text through the page cache", timed(lambda: ours_cached_csv(tab, p, args.fsync),
+                                                                     args.repeat), p, "no O_DIRECT")
             p = tmp / "numpy_formatter.csv"
             secs = timed(lambda: ours_numpy_csv(tab, p, args.fsync), args.repeat)
             report("  the same, numpy reference formatter", secs, p, "the kernel's baseline (before issue 17)")

@@ -7,9 +7,11 @@ a Table back. Every file is written to a temporary in the target folder and rena
 only when complete. This package imports neither click nor matplotlib.
 
 - :mod:`.atomic`: safe writes (:func:`atomic_path`, :func:`atomic_write_text`, ...);
-- :mod:`.csv_text`: the csv formatter (shortest round-trip digits, vectorized);
-- :mod:`.writers`: :class:`TableWriter`, :func:`open_table_writer`, with :mod:`.csv_stream` (csv
-  formatted and written in a thread of its own), :mod:`.npz_stream` (npz written in place as the
+- :mod:`.csv_text`: the csv formatter (shortest round-trip digits: the numpy reference, and the
+  compiled kernel of :mod:`._csv_kernel`);
+- :mod:`.writers`: :class:`TableWriter`, :func:`open_table_writer` (``write(chunk, owned=True)``:
+  rows handed over, not copied), with :mod:`.csv_stream` (csv formatted in a thread of its own
+  into staging buffers written with O_DIRECT), :mod:`.npz_stream` (npz written in place as the
   rows stream, where the file system collapses ranges), :mod:`.spool` (rows kept column by
   column), :mod:`.npz` (the npz layout) and :mod:`.mat` (files assembled from the spool);
 - :mod:`.readers`: :func:`read_table`, :func:`read_summary`;

@@ -161,18 +161,32 @@ def bench_check(name: str, program: Path, machine, base, repeat: int) -> str:
     theirs = {"build_problem": base[0].build_problem, "refine_problem": base[0].refine_problem,
               "jerk_bounds": base[1].jerk_bounds}
     best = {"old": (np.inf, np.inf), "new": (np.inf, np.inf)}
+    inside = {"old": np.inf, "new": np.inf}  # CPU s within the three functions, best run
     summaries = {}
+    spent = [0.0]
+
+    def timed(fn):
+        def call(*a, **k):
+            t0 = time.process_time()
+            try:
+                return fn(*a, **k)
+            finally:
+                spent[0] += time.process_time() - t0
+        return call
+
     try:
         for _ in range(repeat + 1):  # (the first round a warm-up)
             for who, fns in (("old", theirs), ("new", ours)):
                 for m in mods:
                     for f, fn in fns.items():
-                        setattr(m, f, fn)
+                        setattr(m, f, timed(fn))
+                spent[0] = 0.0
                 t = _clock()
                 summaries[who] = api.check(str(program), machine).summary
                 t = _clock(t)
                 if _:
                     best[who] = tuple(map(min, best[who], t))
+                    inside[who] = min(inside[who], spent[0])
     finally:
         for m in mods:
             for f, fn in ours.items():
@@ -180,7 +194,8 @@ def bench_check(name: str, program: Path, machine, base, repeat: int) -> str:
     (oc, ow), (nc, nw) = best["old"], best["new"]
     same = repr(summaries["old"]) == repr(summaries["new"])
     return (f"| {name} | check | {oc:.3f} | {nc:.3f} | {oc / nc:.2f} | {ow:.3f} | {nw:.3f} | {ow / nw:.2f} | "
-            f"{'yes' if same else 'NO'} (summaries) |")
+            f"{'yes' if same else 'NO'} (summaries) |\n| {name} | of which the three functions (CPU) | "
+            f"{inside['old']:.3f} | {inside['new']:.3f} | {inside['old'] / inside['new']:.2f} | | | | |")
 
 
 def main(argv=None) -> int:

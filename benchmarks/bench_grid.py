@@ -213,8 +213,8 @@ def main(argv=None) -> int:
         for name in ("_erode", "_jerk_worst"):
             _grid_kernel._KERNELS.compiled(name)
     print(f"load average at start: {os.getloadavg()[0]:.2f} (1 min), {os.cpu_count()} CPUs")
-    print(f"| program | call | old CPU s | new CPU s | old/new | old wall s | new wall s | old/new | "
-          f"bit for bit |\n|---|---|---|---|---|---|---|---|---|")
+    print("| program | call | old CPU s | new CPU s | old/new | old wall s | new wall s | old/new | "
+          "bit for bit |\n|---|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
         programs = []
         if args.spiral:

@@ -126,5 +126,5 @@ def test_the_cache_works_from_a_read_only_install(tmp_path):
         assert "cannot cache" not in r.stderr and "NumbaWarning" not in r.stderr, r.stderr
         runs.append({p: p.stat().st_mtime_ns for p in cache.rglob("*.nb[ic]")})
     assert not list(root.rglob("__pycache__"))  # nothing written into the install
-    assert runs[0] and len([p for p in runs[0] if p.suffix == ".nbc"]) >= 2  # the compaction kernel and the passes'
+    assert runs[0] and len([p for p in runs[0] if p.suffix == ".nbc"]) >= 2  # the compaction kernel and the passes
     assert runs[1] == runs[0]  # loaded, not compiled and written again

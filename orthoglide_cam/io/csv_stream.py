@@ -6,7 +6,9 @@ conversion's time; on a machine with a free core they overlap the pipeline's sam
 following it. :meth:`CsvStream.write` queues the rows (a copy, unless the caller hands them over
 with ``owned=True``): at most :data:`PENDING_CHUNKS` chunks wait, then it waits for the oldest
 (memory stays bounded). The thread formats them straight into a page-aligned staging buffer
-(:func:`~orthoglide_cam.io.csv_text.format_into`: no bytes object per block) and, each
+(:func:`~orthoglide_cam.io.csv_text.format_into`: no bytes object per block; the second half of
+a chunk of 2,048 rows or more by a helper thread meanwhile, into a buffer of its own, copied in
+after the first half) and, each
 :data:`STAGE_BYTES` of text, hands its whole pages to a second thread that writes them with
 ``O_DIRECT`` (no page cache: the kernel's copy and its pages cost as much CPU as the formatting)
 while it formats into the other buffer; the last partial page goes through the page cache at the
@@ -32,7 +34,7 @@ from .atomic import worker_ignores_signals
 from .csv_text import KERNEL_BLOCK_ROWS, csv_blocks, format_into
 from .npz_stream import drop_cached, page_aligned, pwrite_all, start_writeback
 
-__all__ = ["CsvStream", "PENDING_CHUNKS", "KICK_BYTES", "THREADED", "DIRECT", "STAGE_BYTES", "ENGINE"]
+__all__ = ["CsvStream", "PENDING_CHUNKS", "KICK_BYTES", "THREADED", "DIRECT", "SPLIT", "STAGE_BYTES", "ENGINE"]
 
 #: Chunks queued for the thread at most (each a copy of the caller's rows unless handed over:
 #: 4 MiB for 16,384 rows).
@@ -46,6 +48,9 @@ DIRECT = True
 ENGINE = "auto"
 #: Bytes of text staged before they are written (one write, of whole pages with O_DIRECT).
 STAGE_BYTES = 1 << 22
+#: Whether a chunk's second half is formatted by a helper thread meanwhile (its text then copied
+#: in after the first half's): the formatter is most of the work, and a free core halves it.
+SPLIT = True
 #: Every this many bytes written through the page cache, the kernel is asked to start writing
 #: them to disk (so that the final fsync has little left to wait for), and to drop the pages of
 #: those it was asked before.
@@ -76,6 +81,9 @@ class CsvStream:
         self._offset = 0
         self._scratch = np.empty(2 * KERNEL_BLOCK_ROWS * _MAX_COLUMNS, dtype=np.int64)
         self._io: ThreadPoolExecutor | None = None
+        self._helper: ThreadPoolExecutor | None = None
+        self._side: np.ndarray | None = None  # the helper's text of a chunk's second half
+        self._side_scratch: np.ndarray | None = None
         self._io_pending: Future | None = None
         self._cached: tuple[int, int] | None = None  # (offset, length) last written through the cache
         self._direct: int | None = None
@@ -103,10 +111,49 @@ class CsvStream:
     # -- the thread's work (staged) --------------------------------------------------------------
 
     def _format_staged(self, rows: np.ndarray) -> None:
-        ncol = rows.shape[1]
-        step = max(1, min(KERNEL_BLOCK_ROWS, (self._buf.size - STAGE_BYTES - _PAGE) // (ncol * FIELD_BYTES)))
-        for i in range(0, rows.shape[0], step):
-            self._fill = format_into(rows[i:i + step], self._int_column, self._buf, self._fill, ENGINE, self._scratch)
+        n = rows.shape[0]
+        half = n // 2 if SPLIT and n >= 2 * KERNEL_BLOCK_ROWS else n
+        side = None
+        if half < n:
+            if self._helper is None:
+                self._helper = ThreadPoolExecutor(1, thread_name_prefix="csv-helper", initializer=worker_ignores_signals)
+            side = self._helper.submit(self._format_side, rows[half:])
+        try:
+            step = self._step(rows.shape[1])
+            for i in range(0, half, step):
+                self._fill = format_into(rows[i:min(i + step, half)], self._int_column, self._buf, self._fill, ENGINE,
+                                         self._scratch)
+                if self._fill >= STAGE_BYTES:
+                    self._flush(final=False)
+        finally:
+            end = side.result() if side is not None else 0  # (waited for, whatever happened)
+        if side is not None:
+            self._append(self._side[:end])
+
+    def _step(self, ncol: int) -> int:
+        """Rows formatted at a time into the staging buffer (its room after STAGE_BYTES)."""
+        return max(1, min(KERNEL_BLOCK_ROWS, (self._buf.size - STAGE_BYTES - _PAGE) // (ncol * FIELD_BYTES)))
+
+    def _format_side(self, rows: np.ndarray) -> int:
+        """The helper thread's work: the text of rows into the side buffer; returns its length."""
+        need = rows.shape[0] * rows.shape[1] * FIELD_BYTES
+        if self._side is None or self._side.size < need:
+            self._side = np.empty(need, dtype=np.uint8)
+            self._side_scratch = np.empty(2 * KERNEL_BLOCK_ROWS * rows.shape[1], dtype=np.int64)
+        end = 0
+        for i in range(0, rows.shape[0], KERNEL_BLOCK_ROWS):
+            end = format_into(rows[i:i + KERNEL_BLOCK_ROWS], self._int_column, self._side, end, ENGINE,
+                              self._side_scratch)
+        return end
+
+    def _append(self, text: np.ndarray) -> None:
+        """Text (uint8) appended to the staged text, flushed as the buffer fills."""
+        i = 0
+        while i < text.size:
+            take = min(text.size - i, self._buf.size - self._fill)
+            self._buf[self._fill:self._fill + take] = text[i:i + take]
+            self._fill += take
+            i += take
             if self._fill >= STAGE_BYTES:
                 self._flush(final=False)
 
@@ -188,9 +235,11 @@ class CsvStream:
         if self._staged:
             with contextlib.suppress(Exception):
                 self._wait_io()
-            if self._io is not None:
-                self._io.shutdown()
-                self._io = None
+            for pool in (self._helper, self._io):
+                if pool is not None:
+                    pool.shutdown()
+            self._helper = self._io = None
+            self._side = None
             if self._direct is not None:
                 os.close(self._direct)
                 self._direct = None

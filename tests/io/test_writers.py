@@ -9,7 +9,7 @@ import re
 import numpy as np
 import pytest
 
-from orthoglide_cam.io import FORMATS, open_table_writer, read_table
+from orthoglide_cam.io import FORMATS, format_csv_rows, open_table_writer, read_table
 from orthoglide_cam.table import COLUMNS, Table
 
 
@@ -190,18 +190,21 @@ def test_rows_handed_over_give_the_same_file(tmp_path, rows_of, write, fmt):
     assert p.read_bytes() == write(tmp_path / f"u.{fmt}", fmt, a, chunk=65_536).read_bytes()
 
 
-@pytest.mark.parametrize("mode", ["direct", "cache", "caller"])
+@pytest.mark.parametrize("mode", ["direct", "cache", "caller", "unsplit"])
 def test_csv_stream_modes_give_the_same_file(tmp_path, monkeypatch, rows_of, write, mode):
     """The csv text staged in small buffers (many flushes, each carrying a partial page over),
-    written with O_DIRECT, through the page cache, or in the caller's thread: the same bytes."""
+    written with O_DIRECT, through the page cache, or in the caller's thread, chunks of 2,048
+    rows and more split between two threads or not: the same bytes as a plain loop's."""
     from orthoglide_cam.io import csv_stream
 
     a = rows_of(5_000, seed=10)
-    want = write(tmp_path / "u.csv", "csv", a).read_bytes()
+    want = b"".join([(",".join(COLUMNS) + "\n").encode(), format_csv_rows(a)])
     monkeypatch.setattr(csv_stream, "STAGE_BYTES", 3 * 4096 + 17)
-    monkeypatch.setattr(csv_stream, "DIRECT", mode == "direct")
+    monkeypatch.setattr(csv_stream, "DIRECT", mode != "cache")
     monkeypatch.setattr(csv_stream, "THREADED", mode != "caller")
-    assert write(tmp_path / "t.csv", "csv", a, chunk=777).read_bytes() == want
+    monkeypatch.setattr(csv_stream, "SPLIT", mode != "unsplit")
+    for chunk in (777, 2_500, 5_000):
+        assert write(tmp_path / "t.csv", "csv", a, chunk=chunk).read_bytes() == want, chunk
     assert write(tmp_path / "e.csv", "csv", a[:0]).read_bytes() == want[:want.index(b"\n") + 1]
 
 

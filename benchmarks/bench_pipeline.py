@@ -19,7 +19,7 @@ writer), and with the rows handed over to the writer (``write(chunk, owned=True)
 ``api.convert_files``' sink may do: the pipeline's chunks are fresh arrays it never touches again),
 with ``--baselines`` the npz and csv tables by the previous writers (npz assembled from a
 spool file at the end, csv formatted in the caller's thread) and the csv thread's text through the
-page cache instead of O_DIRECT, and, with ``--csv-numpy``, the csv
+page cache instead of O_DIRECT and formatted by one thread, and, with ``--csv-numpy``, the csv
 table by the numpy reference formatter; each with the process's CPU time (all threads); without
 PROGRAM, on the hour program of benchmarks/bench_memory.py (5.4 M samples).
 """
@@ -141,6 +141,17 @@ def numpy_csv_formatter():
 
 
 @contextlib.contextmanager
+def csv_unsplit():
+    """The csv chunks formatted by the csv thread alone, no helper thread (baseline)."""
+    old = csv_stream.SPLIT
+    csv_stream.SPLIT = False
+    try:
+        yield
+    finally:
+        csv_stream.SPLIT = old
+
+
+@contextlib.contextmanager
 def csv_through_cache():
     """The csv thread's text written through the page cache instead of O_DIRECT (baseline)."""
     old = csv_stream.DIRECT
@@ -206,6 +217,7 @@ def issue17(path: Path, repeat: int, csv_numpy: bool = False, baselines: bool = 
             convert("csv", "csv owned", owned=True)
             if baselines:
                 convert("csv", "csv cached", csv_through_cache)
+                convert("csv", "csv unsplit", csv_unsplit)
                 convert("npz", "npz before", previous_writers)
                 convert("csv", "csv before", previous_writers)
             if csv_numpy:
@@ -229,6 +241,7 @@ def issue17(path: Path, repeat: int, csv_numpy: bool = False, baselines: bool = 
     line("  the rows handed over (write(chunk, owned=True)): no copy", "csv owned")
     if baselines:
         line("  the csv thread's text through the page cache (no O_DIRECT)", "csv cached")
+        line("  the csv thread formatting alone (no helper thread for the chunks' second halves)", "csv unsplit")
         line("  csv formatted and written in the caller's thread (the previous writer)", "csv before")
     if csv_numpy:
         line("  csv with the numpy reference formatter", "csv numpy")

@@ -355,7 +355,7 @@ def convert_files(program: str | os.PathLike | bytes, outdir: str | os.PathLike,
         reading = True  # (an OSError then is the program's)
 
         def sink(chunk: Table) -> None:
-            writer.write(chunk)
+            writer.write(chunk, owned=True)  # (the pipeline hands each chunk over: a fresh array, never changed)
             if digest is not None:  # (the figures read the 32 columns; in slices: smaller temporaries,
                 rows = chunk.contract.data  # the same bins whatever the slices, see TableDigest.add)
                 for a in range(0, rows.shape[0], DIGEST_SLICE):

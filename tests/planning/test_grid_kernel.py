@@ -4,6 +4,8 @@ erosion (_grid_kernel.range_min), and the jerk speed bound with each point evalu
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
 
@@ -91,9 +93,10 @@ def test_a_changed_row_is_seen(machine, lim, run_stretch):
         _same(a, b)
 
 
+@functools.lru_cache(maxsize=None)
 def _copy(name):
     """A standalone compiled copy of the jerk kernels' inner function ``name`` (the kernel's own is
-    called from compiled code only: it has no Python wrapper)."""
+    called from compiled code only: it has no Python wrapper), compiled once per process."""
     numba = pytest.importorskip("numba")
     return numba.njit(_grid_kernel._KERNELS._py[name])
 

@@ -162,6 +162,125 @@ def _kernel_window(A, B, C, ptr, du, xmax_in, x_start):  # pragma: no cover - co
     return _forward(A, B, C, ptr, du, K0, x_start), same
 
 
+def _passes(A, B, C, ptr, du, xmax_in, x_start, x_end, window):  # pragma: no cover - compiled
+    """:func:`_kernel` (or, with ``window``, :func:`_kernel_window`) keeping what an update needs
+    (:func:`_passes_update`): returns x, the node bounds, the controllable K (to ``x_end``; to
+    rest with ``window``) and, with ``window``, K to the end's speed bound (else K again)."""
+    xmax = _node_bounds(A, B, C, ptr, xmax_in)
+    if window:
+        K0 = _backward(A, B, C, ptr, du, xmax, 0.0)
+        K1 = _backward(A, B, C, ptr, du, xmax, xmax[ptr.size - 1])
+    else:
+        K0 = _backward(A, B, C, ptr, du, xmax, x_end)
+        K1 = K0
+    return _forward(A, B, C, ptr, du, K0, x_start), xmax, K0, K1
+
+
+def _node_bound_one(A, B, C, p0, R, xm, c, b, kind):  # pragma: no cover - compiled
+    """One interval's node bound as :func:`_node_bounds` makes it (rows ``p0:p0 + R``, the bound
+    given ``xm``), the same operations."""
+    for r in range(R):
+        a = A[p0 + r]
+        if a > TINY:
+            kind[r] = 1
+            c[r] = C[p0 + r] / a
+            b[r] = B[p0 + r] / a
+        elif a < -TINY:
+            kind[r] = -1
+            c[r] = C[p0 + r] / a
+            b[r] = B[p0 + r] / a
+        else:
+            kind[r] = 0
+            if B[p0 + r] > 0.0:
+                v = C[p0 + r] / B[p0 + r]
+                if v < xm:
+                    xm = v
+    x, _moved = _newton_mvc(c, b, kind, R, xm if xm < 1e6 else 1e6)
+    if x < xm:
+        xm = x
+    return xm if xm > 0.0 else 0.0
+
+
+def _back_from(A, B, C, ptr, du, xmax, x_end, K, top, bottom):  # pragma: no cover - compiled
+    """:func:`_backward`'s K updated in place where nodes ``bottom..top`` changed (their bounds
+    or their intervals' rows): from ``top`` down, until below ``bottom`` a node's K is what it
+    was (and so are all before it). Returns that node (-1 if none)."""
+    n1 = ptr.size - 1
+    if top >= n1:
+        K[n1] = x_end if x_end < xmax[n1] else xmax[n1]
+        top = n1 - 1
+    k = K[top + 1]
+    for i in range(top, -1, -1):
+        best = xmax[i]
+        two = 2.0 * du[i]
+        for r in range(ptr[i], ptr[i + 1]):
+            a = A[r]
+            if a < -TINY:
+                cl = C[r] / a
+                bl = B[r] / a
+                alpha = 1.0 - two * bl
+                if alpha > 0.0:
+                    v = (k - two * cl) / alpha
+                    if v < best:
+                        best = v
+        k = best if best > 0.0 else 0.0
+        if i < bottom and k == K[i]:
+            return i
+        K[i] = k
+    return -1
+
+
+def _passes_update(A, B, C, ptr, du, xmax_in, x_start, x_end, window, xmax, K0, K1, x,
+                   nodes):  # pragma: no cover - compiled
+    """:func:`_passes` again after the rows of some intervals and the bounds ``xmax_in`` of the
+    nodes ``nodes`` (increasing: those intervals' ends) changed, updating its outputs xmax, K0,
+    K1 and x in place: only the node bounds of those nodes, the backward passes from the last
+    of them back to where K is what it was, the forward pass from there to where x is what it
+    was past them. The same values as :func:`_passes` from scratch, bit for bit (the same
+    operations on the same inputs; what is not recomputed would come out the same)."""
+    n1 = ptr.size - 1
+    R = 0
+    for i in range(n1):
+        if ptr[i + 1] - ptr[i] > R:
+            R = ptr[i + 1] - ptr[i]
+    c = np.empty(R)
+    b = np.empty(R)
+    kind = np.zeros(R, np.int8)
+    for j in nodes:
+        if j < n1:
+            xmax[j] = _node_bound_one(A, B, C, ptr[j], ptr[j + 1] - ptr[j], xmax_in[j], c, b, kind)
+        else:
+            xmax[j] = xmax_in[j] if xmax_in[j] >= 0.0 else 0.0
+    bottom, top = nodes[0], nodes[nodes.size - 1]
+    if window:
+        s0 = _back_from(A, B, C, ptr, du, xmax, 0.0, K0, top, bottom)
+        _back_from(A, B, C, ptr, du, xmax, xmax[n1], K1, top, bottom)
+    else:
+        s0 = _back_from(A, B, C, ptr, du, xmax, x_end, K0, top, bottom)
+    # forward: x[j] needs x[j - 1], interval j - 1's rows and K0[j]; unchanged up to node s0
+    if s0 < 0:
+        xv = x_start if x_start < K0[0] else K0[0]
+        x[0] = xv
+        i0 = 0
+    else:
+        xv = x[s0]
+        i0 = s0
+    last = top + 1
+    for i in range(i0, n1):
+        two = 2.0 * du[i]
+        best = K0[i + 1]
+        for r in range(ptr[i], ptr[i + 1]):
+            a = A[r]
+            if a > TINY:
+                v = xv + two * (C[r] - B[r] * xv) / a
+                if v < best:
+                    best = v
+        xv = best if best > 0.0 else 0.0
+        if i + 1 > last and xv == x[i + 1]:
+            break
+        x[i + 1] = xv
+
+
 def _compact_one(ar, br, cr, R, xflat, xs_i, xe_i, du_i, c, b, kind, v, G, H, outA, outB, outC, pos):  # pragma: no cover
     """Keep the rows of one interval that can bind (the rules of
     :func:`orthoglide_cam.planning.compaction.compact_rows`), appending them to outA/outB/outC at
@@ -412,13 +531,21 @@ _KERNELS = Kernels(globals(), {
     "_forward": f"({_A}, {_A}, {_A}, {_I}, {_A}, {_A}, float64)",
     "_kernel": f"({_A}, {_A}, {_A}, {_I}, {_A}, {_A}, float64, float64)",
     "_kernel_window": f"({_A}, {_A}, {_A}, {_I}, {_A}, {_A}, float64)",
+    "_passes": f"({_A}, {_A}, {_A}, {_I}, {_A}, {_A}, float64, float64, boolean)",
+    "_node_bound_one": f"({_A}, {_A}, {_A}, int64, int64, float64, {_A}, {_A}, int8[::1])",
+    "_back_from": f"({_A}, {_A}, {_A}, {_I}, {_A}, {_A}, float64, {_A}, int64, int64)",
+    "_passes_update": f"({_A}, {_A}, {_A}, {_I}, {_A}, {_A}, float64, float64, boolean, {_A}, {_A}, {_A}, {_A}, {_I})",
 }, "the planner's kernels", calls={
     "_compact_points": ("_newton_mvc", "_compact_one", "_put_row", "_put_pair"),
     "_kernel": ("_newton_mvc", "_node_bounds", "_backward", "_forward"),
     "_kernel_window": ("_newton_mvc", "_node_bounds", "_backward", "_forward"),
+    "_passes": ("_newton_mvc", "_node_bounds", "_backward", "_forward"),
+    "_passes_update": ("_newton_mvc", "_node_bound_one", "_back_from"),
 }, tiers={"_compact_points": 4.5e5})  # (bit for bit compact_rows: compiled once 450,000 intervals
 # went through the reference, about the 3 s its compilation costs (2 s before the point quantities
 # were made in it); the TOPP passes are not tiered: their reference agrees to 1e-10 only)
 kernel = _KERNELS.get("_kernel")
 kernel_window = _KERNELS.get("_kernel_window")
+passes = _KERNELS.get("_passes")
+passes_update = _KERNELS.get("_passes_update")
 compact_points = _KERNELS.get("_compact_points")

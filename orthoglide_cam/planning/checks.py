@@ -254,10 +254,20 @@ class SampleCheck:
     bad_t: np.ndarray  #: local times of samples over a limit
     bad_worst: np.ndarray  #: their worst share
     #: the first blocks of sampled motion (:func:`sample_block`), up to ``keep_max`` samples, when
-    #: checked with the joints (None without: nothing to reuse)
+    #: checked with the joints (None without: nothing to reuse); a block may be held as its
+    #: consecutive pieces (a list) until :meth:`blocks` joins them
     samples: list | None = None
     #: what the check of the law repaired from this one can take over (:func:`check_samples`)
     record: "_Record | None" = None
+    #: whether every sample was checked (False: the check stopped after samples over a limit,
+    #: ``stop_after`` of :func:`check_samples`; its peaks are those of the samples checked)
+    complete: bool = True
+
+    def blocks(self) -> list | None:
+        """The kept blocks of sampled motion, each whole (its pieces joined, once)."""
+        if self.samples is not None:
+            self.samples = [_joined(b) if isinstance(b, list) else b for b in self.samples]
+        return self.samples
 
     def gamma(self, joints_only: bool = False) -> float:
         """The paper's factor max(gamma_V, sqrt(gamma_A)) over these samples, and the cube root of
@@ -317,9 +327,13 @@ def _same_start(old, new) -> float:
     return float(go.t[d[0] - 1]) if d[0] >= 2 else 0.0
 
 
+#: Samples per piece of a check that may stop early (``stop_after``; a multiple of CHECK_CHUNK).
+STOP_PIECE = 8 * CHECK_CHUNK
+
+
 def check_samples(ps: PlannedStretch, t0: float, rate_hz: float, kin: Kinematics, lim: Limits,
                   joints: bool = True, keep_max: int = KEEP_SAMPLES, *, engine: str = "auto",
-                  previous: SampleCheck | None = None) -> SampleCheck:
+                  previous: SampleCheck | None = None, stop_after: float | None = None) -> SampleCheck:
     """Every controller sample of a stretch starting at global time t0 against every limit, in
     blocks of :data:`CHECK_BLOCK`; with ``joints``, the first blocks' samples, up to ``keep_max``,
     are kept for the output (see :func:`checked_blocks`).
@@ -329,8 +343,14 @@ def check_samples(ps: PlannedStretch, t0: float, rate_hz: float, kin: Kinematics
     changes, the new law's samples are the old one's to the bit (:func:`_same_start`), so their
     shares, and their kept motion, are taken from ``previous`` (whole chunks of
     :data:`CHECK_CHUNK`), and only the rest are computed: the same check as one made whole, the
-    same blocks kept."""
+    same blocks kept.
+
+    ``stop_after`` [s]: the check may stop once it has checked that long past its first new
+    sample over a limit (in pieces of :data:`STOP_PIECE` samples): the law is to be repaired
+    anyway, and the repair moves every later sample in time, so they would be checked again. Such
+    a check is not ``complete``; one that finds no sample over a limit always is."""
     t_all = sample_times(t0, ps.duration, rate_hz)
+    n = t_all.size
     rec = None if previous is None else previous.record
     start = 0
     if (rec is not None and rec.path is ps.stretch.path and rec.t0 == t0 and rec.rate_hz == rate_hz
@@ -341,7 +361,7 @@ def check_samples(ps: PlannedStretch, t0: float, rate_hz: float, kin: Kinematics
     old_blocks = list(previous.samples or []) if start and joints else []
     if start:
         chunks.append(rec.chunks[: start // CHECK_CHUNK])
-        early = previous.bad_t < t_all[start] if start < t_all.size else np.ones(previous.bad_t.size, bool)
+        early = previous.bad_t < t_all[start] if start < n else np.ones(previous.bad_t.size, bool)
         bad_t.append(previous.bad_t[early])
         bad_w.append(previous.bad_worst[early])
     a0 = start // CHECK_BLOCK * CHECK_BLOCK
@@ -349,52 +369,76 @@ def check_samples(ps: PlannedStretch, t0: float, rate_hz: float, kin: Kinematics
     if keep is not None:  # the previous check's whole blocks before the one the repair begins in
         keep.extend(old_blocks[: a0 // CHECK_BLOCK])
     room = keep_max - a0 if keep is not None and len(keep) * CHECK_BLOCK == a0 else -1
-    for a in range(a0, t_all.size, CHECK_BLOCK):
-        t = t_all[a : a + CHECK_BLOCK]
+    piece = CHECK_BLOCK if stop_after is None else STOP_PIECE
+    stop_at, end = math.inf, n  # (where the check stops: stop_after past its first new sample over a limit)
+    for a in range(a0, n, CHECK_BLOCK):
+        z = min(a + CHECK_BLOCK, n)
         b = max(start - a, 0)  # (the first block: its samples before `start` are the previous check's)
         old = old_blocks[a // CHECK_BLOCK] if b and a // CHECK_BLOCK < len(old_blocks) else None
-        kept = t.size <= room and (b == 0 or old is not None)  # whole blocks, the first ones only
-        room = room - t.size if kept else -1
-        part: list | None = [] if kept else None
-        keys, rows = _ratio_rows(ps, t[b:], kin, lim, joints, part, engine, rate_hz,
-                                 None if a + b == 0 else float(t_all[a + b - 1]))
+        kept = z - a <= room and (b == 0 or old is not None)  # whole blocks, the first ones only
+        room = room - (z - a) if kept else -1
+        parts: list | None = _prefix(old, b) if kept and b else ([] if kept else None)
+        for s in range(a + b, z, piece):
+            if t_all[s] > stop_at:
+                end = s
+                break
+            e = min(s + piece, z)
+            part: list | None = [] if kept else None
+            keys, rows = _ratio_rows(ps, t_all[s:e], kin, lim, joints, part, engine, rate_hz,
+                                     None if s == 0 else float(t_all[s - 1]))
+            if kept:
+                parts.append(part[0])
+            chunks.append(np.maximum.reduceat(rows, np.arange(0, e - s, CHECK_CHUNK), axis=1).T)
+            worst = rows.max(axis=0)
+            bad = worst > 1.0 + CHECK_SLACK
+            if bad.any():
+                bad_t.append(t_all[s:e][bad])
+                bad_w.append(worst[bad])
+                if stop_after is not None and stop_at == math.inf:
+                    stop_at = float(bad_t[-1][0]) + stop_after
         if kept:
-            keep.append(part[0] if b == 0 else _joined(_prefix([old], b)[0], part[0]))
-        chunks.append(np.maximum.reduceat(rows, np.arange(0, t.size - b, CHECK_CHUNK), axis=1).T)
-        worst = rows.max(axis=0)
-        bad = worst > 1.0 + CHECK_SLACK
-        if bad.any():
-            bad_t.append(t[b:][bad])
-            bad_w.append(worst[bad])
+            keep.append(parts[0] if len(parts) == 1 and parts[0][0].size == z - a else parts)
+        if end < n:
+            break
     cat = (lambda xs: np.concatenate(xs) if xs else np.zeros(0))
     per_chunk = np.concatenate(chunks) if chunks else np.zeros((0, len(keys)))
     # (a chunk's NaN share, 0/0 at a standstill, is no peak: fmax passes over it)
     peak = dict(zip(keys, np.fmax.reduce(per_chunk, axis=0, initial=0.0).tolist())) if per_chunk.size else {}
     record = _Record(ps.law, ps.stretch.path, t0, rate_hz, kin, lim, joints, tuple(keys), per_chunk)
-    return SampleCheck(peak, cat(bad_t), cat(bad_w), keep, record)
+    return SampleCheck(peak, cat(bad_t), cat(bad_w), keep, record, end == n)
 
 
-def _prefix(blocks: list, n: int) -> list:
-    """Kept blocks of sampled motion (:func:`sample_block`) cut to their first n samples."""
+def _prefix(block, n: int) -> list:
+    """The first n samples of a kept block of sampled motion (:func:`sample_block`; or of its
+    pieces, a list) as pieces: views of it, or, where they would hold on to much more than they
+    show, copies."""
     out, left = [], n
-    for b in blocks:
+    for b in (block if isinstance(block, list) else [block]):
         if left <= 0:
             break
         m = b[0].size
         out.append(b if m <= left else (*(x[:left] for x in b[:-1]), _joint_slice(b[-1], slice(0, left))))
         left -= m
-    return out
+    held = sum(_held(p) for p in out)
+    return [_joined(out)] if held > 2 * n and len(out) > 0 else out
+
+
+def _held(piece: tuple) -> int:
+    """Samples of the arrays a piece of sampled motion holds on to (its views' bases)."""
+    X = piece[1]  # (the times are views of the stretch's sample times)
+    return (X.base if X.base is not None else X).size // 5
 
 
 def _joint_slice(jm: JointMotion, sl: slice) -> JointMotion:
     return JointMotion(jm.q[sl], jm.qdot[sl], jm.qddot[sl], jm.wrist_centre[sl])
 
 
-def _joined(first: tuple, second: tuple) -> tuple:
-    """Two consecutive pieces of sampled motion (:func:`sample_block`) as one block."""
-    arrays = tuple(np.concatenate([x, y]) for x, y in zip(first[:-1], second[:-1]))
-    j1, j2 = first[-1], second[-1]
-    return (*arrays, JointMotion(*(np.concatenate([getattr(j1, f), getattr(j2, f)])
+def _joined(pieces: list) -> tuple:
+    """Consecutive pieces of sampled motion (:func:`sample_block`) as one block (a copy: its
+    arrays hold nothing else)."""
+    arrays = tuple(np.concatenate([p[i] for p in pieces]) for i in range(len(pieces[0]) - 1))
+    js = [p[-1] for p in pieces]
+    return (*arrays, JointMotion(*(np.concatenate([getattr(j, f) for j in js])
                                    for f in ("q", "qdot", "qddot", "wrist_centre"))))
 
 
@@ -407,6 +451,8 @@ def checked_blocks(ps: PlannedStretch, t0: float, rate_hz: float, kin: Kinematic
     n = 0
     while kept:
         block = kept.pop(0)
+        if isinstance(block, list):  # (pieces: SampleCheck.blocks joins them first)
+            block = _joined(block)
         n += block[0].size
         yield block
     t_all = sample_times(t0, ps.duration, rate_hz)

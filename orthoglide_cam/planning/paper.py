@@ -74,7 +74,7 @@ def gamma_scale(ps: PlannedStretch, check: Callable[[PlannedStretch], SampleChec
             chk = check(ps)
         gamma = chk.gamma(joints_only)
         if not gamma > 1.0 + CHECK_SLACK:
-            ps.samples = chk.samples  # checked at exactly the final law's samples
+            ps.samples = chk.blocks()  # checked at exactly the final law's samples
             if joints_only:
                 ps.excess = cartesian_excess(ps, chk)
             return

@@ -22,16 +22,22 @@ from .grid import MAX_GRID_INTERVALS, GridProblem, build_problem, make_grid, ref
 from .jerk import jerk_bounds
 from .laws import FilteredLaw, GridLaw, PlannedStretch, guard_duration
 from .paper import gamma_scale, paper_rest_law
-from .topp import topp
+from .topp import Passes, topp
 
 __all__ = ["grid_law", "faster_rest", "plan_stretch", "plan_within_reach", "plan_rests", "optimal_problem", "join_paths", "groupable",
-           "joins_group", "repair_factors", "PLAN_MARGIN", "REPAIR_ROUNDS", "GROUP_STRETCHES", "GROUP_PRIMITIVES"]
+           "joins_group", "repair_factors", "stop_after", "PLAN_MARGIN", "REPAIR_ROUNDS", "STOP_AFTER_S", "PARTIAL_ROUNDS",
+           "GROUP_STRETCHES", "GROUP_PRIMITIVES"]
 
 #: The optimal planner plans to this fraction of each acceleration limit and joint speed limit,
 #: to absorb what varies between grid points; samples are then checked against the full limits.
 PLAN_MARGIN = 0.998
 #: Rounds of local tightening before the exact time scaling is applied.
 REPAIR_ROUNDS = 6
+#: A check after a repair stops this long [s] after its first sample over a limit (the rest
+#: would be checked again after the next repair: it moves them in time), at most
+#: :data:`PARTIAL_ROUNDS` times per stretch; only a complete check counts as a round.
+STOP_AFTER_S = 5.0
+PARTIAL_ROUNDS = 48
 #: Rounds of refinement of the grid (each reaches 64 times finer; a second round gains 0.03 % of
 #: cycle time on the finishing sample for 12 % more planning time).
 REFINE_ROUNDS = 1
@@ -160,6 +166,12 @@ def repair_factors(law: GridLaw | FilteredLaw, u: np.ndarray, chk: SampleCheck) 
     return f
 
 
+def stop_after(rounds: int, partial: int, local_rounds: int = REPAIR_ROUNDS) -> float | None:
+    """``stop_after`` of the check after a repair (:func:`~.checks.check_samples`): after
+    ``rounds`` complete checks and ``partial`` stopped ones, while local repairs go on."""
+    return STOP_AFTER_S if rounds < local_rounds and partial < PARTIAL_ROUNDS else None
+
+
 def _checked(stretch: Stretch, prob: GridProblem, x: np.ndarray, check, engine: str, lim: Limits) -> PlannedStretch:
     """The law x of a stretch, checked at its controller samples (``check``, see
     :func:`plan_stretch`), repaired where a sample exceeds a limit, and time-scaled exactly if
@@ -170,13 +182,14 @@ def _checked(stretch: Stretch, prob: GridProblem, x: np.ndarray, check, engine: 
     guard_duration(stretch, law.duration)
     ps = PlannedStretch(stretch, law, law.duration)
     chk = check(ps)
-    for rnd in range(REPAIR_ROUNDS):
-        if chk.bad_t.size == 0:
-            break
+    rounds = partial = 0
+    passes = Passes()  # (each repair's passes made again where its scale changed only)
+    while chk.bad_t.size and rounds < REPAIR_ROUNDS:
         scale = scale * repair_factors(law, u, chk)
-        law = grid_law(u, topp(prob, scale=scale, engine=engine), lim)
-        ps = PlannedStretch(stretch, law, law.duration, repairs=rnd + 1)
-        chk = check(ps, previous=chk)
+        rounds, partial = (rounds + 1, partial) if chk.complete else (rounds, partial + 1)
+        law = grid_law(u, topp(prob, scale=scale, engine=engine, state=passes), lim)
+        ps = PlannedStretch(stretch, law, law.duration, repairs=rounds + partial)
+        chk = check(ps, previous=chk, stop_after=stop_after(rounds, partial))
     gamma_scale(ps, check, first=chk)
     guard_duration(stretch, ps.duration)
     return ps

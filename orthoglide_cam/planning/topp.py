@@ -11,15 +11,29 @@ from __future__ import annotations
 import numpy as np
 
 from ..path import use_compiled
-from ._kernel import kernel, kernel_window
+from ._kernel import kernel, kernel_window, passes, passes_update
 from .compaction import max_feasible_x
 from .grid import GridProblem
 
-__all__ = ["topp", "topp_numpy"]
+__all__ = ["topp", "topp_numpy", "Passes"]
+
+
+class Passes:
+    """What :func:`topp` keeps of its last passes on a grid problem (``state``), so that the
+    passes after a repair, which tightens a few intervals (``scale``), are made again only where
+    they change: the scaled rows and bounds, the node bounds, the controllable speeds and the
+    law. Empty until a compiled pass fills it."""
+
+    def __init__(self):
+        self.prob = None
+        self.key: tuple | None = None
+        self.scale = self.C = self.xmax_in = self.xmax = self.K0 = self.K1 = self.x = None
+        self.same = 0
+        self.updates = 0  #: passes made by update (tests)
 
 
 def topp(prob: GridProblem, x_start: float = 0.0, x_end: float = 0.0, scale: np.ndarray | None = None,
-         engine: str = "auto", window: bool = False):
+         engine: str = "auto", window: bool = False, state: Passes | None = None):
     """Largest ``x = udot^2`` (N,) at the grid nodes: backward then forward reachability passes.
 
     ``scale`` (N - 1,) optionally tightens each interval's acceleration rows (C * scale) and its
@@ -30,7 +44,14 @@ def topp(prob: GridProblem, x_start: float = 0.0, x_end: float = 0.0, scale: np.
     ``window``: the grid is a window of a longer path that is planned to end at rest here
     (``x_end`` is ignored); returns ``(x, same)`` where the first ``same`` nodes' controllable
     speeds do not depend on that end: up to there, ``x`` is the fastest law of any longer path.
+
+    ``state`` (a :class:`Passes`, compiled engine): the passes are kept there, and when it holds
+    those of the same problem, ends and kind, only the intervals whose ``scale`` changed since
+    are made again (``_kernel.passes_update``): the same result as passes from scratch, bit for
+    bit.
     """
+    if state is not None and use_compiled(engine, passes):
+        return _topp_kept(prob, float(x_start), float(x_end), scale, window, state)
     du = prob.du
     A, B, C = prob.A, prob.B, prob.C
     xmax = prob.xmax.copy()
@@ -45,6 +66,45 @@ def topp(prob: GridProblem, x_start: float = 0.0, x_end: float = 0.0, scale: np.
         return kernel(A, B, C, prob.ptr, du, xmax, float(x_start), float(x_end))
     Ad, Bd, Cd = _dense_rows(prob.ptr, A, B, C)
     return topp_numpy(du, Ad, Bd, Cd, xmax, x_start, x_end, window)
+
+
+def _topp_kept(prob: GridProblem, x_start: float, x_end: float, scale, window: bool, st: Passes):
+    """:func:`topp` by the compiled passes, kept in (and, where they can be, updated from) ``st``."""
+    n1 = prob.du.size
+    scale = np.ones(n1) if scale is None else np.asarray(scale, dtype=float)
+    key = (x_start, 0.0 if window else x_end, window)
+    if st.prob is prob and st.key == key:
+        changed = np.flatnonzero(scale != st.scale)
+        if changed.size == 0:
+            return (st.x.copy(), st.same) if window else st.x.copy()
+        counts = np.diff(prob.ptr)[changed]
+        rows = np.repeat(prob.ptr[changed] - np.cumsum(counts) + counts, counts) + np.arange(int(counts.sum()))
+        st.C[rows] = prob.C[rows] * np.repeat(scale[changed], counts)
+        nodes = np.union1d(changed, changed + 1)
+        s2 = scale**2
+        xm = prob.xmax[nodes]
+        inner = nodes < n1
+        xm[inner] = np.minimum(xm[inner], prob.xmax[nodes[inner]] * s2[nodes[inner]])
+        after = nodes > 0
+        xm[after] = np.minimum(xm[after], prob.xmax[nodes[after]] * s2[nodes[after] - 1])
+        st.xmax_in[nodes] = xm
+        passes_update(prob.A, prob.B, st.C, prob.ptr, prob.du, st.xmax_in, x_start, x_end, window, st.xmax, st.K0,
+                      st.K1, st.x, nodes.astype(np.int64))
+        st.scale = scale.copy()
+        st.updates += 1
+    else:
+        C = prob.C * np.repeat(scale, np.diff(prob.ptr))
+        xmax = prob.xmax.copy()
+        s2 = scale**2
+        xmax[:-1] = np.minimum(xmax[:-1], prob.xmax[:-1] * s2)
+        xmax[1:] = np.minimum(xmax[1:], prob.xmax[1:] * s2)
+        x, st.xmax, st.K0, st.K1 = passes(prob.A, prob.B, C, prob.ptr, prob.du, xmax, x_start, x_end, window)
+        st.prob, st.key, st.scale, st.C, st.xmax_in, st.x = prob, key, scale.copy(), C, xmax, x
+    if window:
+        neq = np.flatnonzero(st.K0 != st.K1)
+        st.same = int(neq[0]) if neq.size else st.K0.size
+        return st.x.copy(), st.same
+    return st.x.copy()
 
 
 def _dense_rows(ptr: np.ndarray, *rows: np.ndarray) -> list[np.ndarray]:

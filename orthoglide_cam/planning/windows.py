@@ -18,8 +18,8 @@ from .grid import (MAX_GRID_INTERVALS, GridProblem, build_problem, concat_proble
                    slice_problem)
 from .jerk import jerk_bounds
 from .laws import FilteredLaw, GridLaw, PlannedStretch, PlanningError, guard_duration
-from .planner import PLAN_MARGIN, REPAIR_ROUNDS, join_paths, plan_within_reach, repair_factors
-from .topp import topp
+from .planner import PLAN_MARGIN, REPAIR_ROUNDS, join_paths, plan_within_reach, repair_factors, stop_after
+from .topp import Passes, topp
 
 __all__ = ["RunPlanner", "WholeRunPlanner", "MAX_WINDOW_PIECES", "UNIFORM_ROUNDS"]
 
@@ -109,14 +109,16 @@ class RunPlanner:
         jerk_bounds(prob, path, self.kin if self.joints else None, self.lim, first=first)
         self.pieces += 1
         self.largest_piece = max(self.largest_piece, len(piece))
-        x, same = self._passes(prob, last)
+        state = Passes()  # (kept for the repairs' passes: see topp)
+        x, same = self._passes(prob, last, state=state)
         finer = refine_problem(prob, x, path, self.kin if self.joints else None, self.lim, PLAN_MARGIN,
                                first_interval=n_old, engine=self.engine)
         if finer is not None:  # (its node bounds are made again: the old part's are as they were)
             finer.xmax[:first] = prob.xmax[:first]
             jerk_bounds(finer, path, self.kin if self.joints else None, self.lim, first=first)
             prob = finer
-            x, same = self._passes(prob, last)
+            state = Passes()
+            x, same = self._passes(prob, last, state=state)
         nodes = np.searchsorted(prob.u, path.u0)  # primitive boundaries are grid nodes
         if last:
             c = len(path)
@@ -132,7 +134,7 @@ class RunPlanner:
                 self.path, self.prob = path, prob
                 return []
         self.pieces = 0
-        return self._commit(path, prob, x, c, int(nodes[c]), last)
+        return self._commit(path, prob, x, c, int(nodes[c]), last, state)
 
     def _long_enough(self, prob: GridProblem, x: np.ndarray, nodes: np.ndarray, c: int, forced: bool) -> int:
         """With the jerk limited, a segment lasts at least twice the filter's width, so that what
@@ -180,47 +182,52 @@ class RunPlanner:
             n = _reach(self.history, self.lim.filter_time_s) + 1
             self.history = self.history[-n:]
 
-    def _passes(self, prob: GridProblem, last: bool, x_start: float | None = None, scale=None):
+    def _passes(self, prob: GridProblem, last: bool, x_start: float | None = None, scale=None,
+                state: Passes | None = None):
         x_start = self.x_start if x_start is None else x_start
         if last:
-            x = topp(prob, x_start, 0.0, scale=scale, engine=self.engine)
+            x = topp(prob, x_start, 0.0, scale=scale, engine=self.engine, state=state)
             return x, x.size
-        return topp(prob, x_start, scale=scale, engine=self.engine, window=True)
+        return topp(prob, x_start, scale=scale, engine=self.engine, window=True, state=state)
 
-    def _check(self, ps: PlannedStretch, t0: float, previous: SampleCheck | None = None) -> SampleCheck:
+    def _check(self, ps: PlannedStretch, t0: float, previous: SampleCheck | None = None,
+               stop: float | None = None) -> SampleCheck:
         """Every sample of a segment's law from global time t0; ``previous``: the check of the law
-        it repairs (whose first samples, where the repair changed nothing, it takes over)."""
+        it repairs (whose first samples, where the repair changed nothing, it takes over);
+        ``stop``: its ``stop_after`` (:func:`~.checks.check_samples`)."""
         try:  # (a segment is held while the next is planned: two keep theirs, so each half as many)
             return check_samples(ps, t0, self.rate, self.kin, self.lim, self.joints, keep_max=KEEP_SAMPLES // 2,
-                                 previous=previous)
+                                 previous=previous, stop_after=stop)
         except UnreachableError:  # samples out of the legs' reach: infeasible, checked on the rest
             self.joints = False
             return check_samples(ps, t0, self.rate, self.kin, self.lim, False)
 
     def _commit(self, path: Path, prob: GridProblem, x: np.ndarray, c: int, jc: int,
-                last: bool) -> list[PlannedStretch]:
-        """Settle the window's law x up to node jc (primitive c); returns the segments released."""
+                last: bool, state: Passes | None = None) -> list[PlannedStretch]:
+        """Settle the window's law x up to node jc (primitive c); returns the segments released
+        (``state``: the passes that made x, for the repairs' to start from)."""
         own = path.take(0, c)
         seg = self._segment_stretch(own, last)
         scale = np.ones(prob.du.size)
-        rounds, chk = 0, None
+        rounds = partial = 0
+        chk = None
         while True:
             law = self._law(GridLaw(prob.u[:jc + 1], x[:jc + 1]), last)
             guard_duration(seg, law.duration)
-            ps = PlannedStretch(seg, law, law.duration, repairs=rounds)
-            chk = self._check(ps, self.t0, chk)
+            ps = PlannedStretch(seg, law, law.duration, repairs=rounds + partial)
+            chk = self._check(ps, self.t0, chk, None if chk is None else stop_after(rounds, partial))
             if chk.bad_t.size == 0 or rounds >= REPAIR_ROUNDS + UNIFORM_ROUNDS:
                 break
             scale[:jc] *= _tightening(law, prob.u[:jc + 1], chk, rounds)
-            rounds += 1
+            rounds, partial = (rounds + 1, partial) if chk.complete else (rounds, partial + 1)
             self._ease_pending_end(law, chk)
-            x = self._passes(prob, last, scale=scale)[0]
+            x = self._passes(prob, last, scale=scale, state=state)[0]
             if x[0] < self.x_start * (1.0 - 1e-12):
                 # the repair needs a lower speed at the join: end the held segment there
                 k0 = float(self._passes(prob, last, x_start=math.inf, scale=scale)[0][0])
                 self._end_pending_below(k0)
-                x = self._passes(prob, last, scale=scale)[0]
-        ps.samples = chk.samples
+                x = self._passes(prob, last, scale=scale, state=state)[0]
+        ps.samples = chk.blocks()
         released = [] if self.pending is None else [self.pending.ps]
         if self.pending is not None:
             self._keep(self.pending)
@@ -257,21 +264,23 @@ class RunPlanner:
         if seg is None:
             raise PlanningError("the planner could not slow this run enough at its start",
                                 line=int(self.path.line[0]) if self.path is not None else None)
-        rounds, chk = 0, None
+        rounds = partial = 0
+        chk = None
+        state = Passes()
         while True:
-            x = topp(seg.prob, seg.x_start, x_end, scale=seg.scale, engine=self.engine)
+            x = topp(seg.prob, seg.x_start, x_end, scale=seg.scale, engine=self.engine, state=state)
             if x[0] < seg.x_start * (1.0 - 1e-12):
                 raise PlanningError("the planner could not slow this run enough where one planning window joins "
                                     "the next", line=int(seg.stretch.path.line[-1]))
             law = self._law(GridLaw(seg.prob.u, x), False, pending=False)
             guard_duration(seg.stretch, law.duration)
-            ps = PlannedStretch(seg.stretch, law, law.duration, repairs=seg.ps.repairs + rounds)
-            chk = self._check(ps, seg.t0, chk)
+            ps = PlannedStretch(seg.stretch, law, law.duration, repairs=seg.ps.repairs + rounds + partial)
+            chk = self._check(ps, seg.t0, chk, None if chk is None else stop_after(rounds, partial))
             if chk.bad_t.size == 0 or rounds >= REPAIR_ROUNDS + UNIFORM_ROUNDS:
                 break
             seg.scale = seg.scale * _tightening(law, seg.prob.u, chk, rounds)
-            rounds += 1
-        ps.samples = chk.samples
+            rounds, partial = (rounds + 1, partial) if chk.complete else (rounds, partial + 1)
+        ps.samples = chk.blocks()
         seg.ps = ps
         self.t0 = seg.t0 + ps.duration
 

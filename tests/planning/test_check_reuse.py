@@ -100,7 +100,8 @@ def test_the_check_taken_over_is_the_check_made_whole(planned, jerk_lim, monkeyp
     np.testing.assert_array_equal(got.bad_t, whole.bad_t)
     np.testing.assert_array_equal(got.bad_worst, whole.bad_worst)
     np.testing.assert_array_equal(got.record.chunks, whole.record.chunks)
-    assert [b[0].size for b in got.samples] == [b[0].size for b in whole.samples]
+    assert got.complete and whole.complete
+    assert [b[0].size for b in got.blocks()] == [b[0].size for b in whole.blocks()]
     for bg, bw in zip(got.samples, whole.samples):
         for a, b in zip(bg[:-1], bw[:-1]):
             np.testing.assert_array_equal(a, b)
@@ -117,3 +118,54 @@ def test_a_check_from_elsewhere_is_not_taken_over(planned, jerk_lim):
     moved = check_samples(ps_new, T0 + 1e-3, RATE, kin, jerk_lim, previous=first)  # another start time
     assert moved.peak == whole.peak
     np.testing.assert_array_equal(moved.bad_t, whole.bad_t)
+
+
+def _same_blocks(got, whole):
+    assert [b[0].size for b in got.blocks()] == [b[0].size for b in whole.blocks()]
+    for bg, bw in zip(got.samples, whole.samples):
+        for a, b in zip(bg[:-1], bw[:-1]):
+            np.testing.assert_array_equal(a, b)
+        for f in ("q", "qdot", "qddot", "wrist_centre"):
+            np.testing.assert_array_equal(getattr(bg[-1], f), getattr(bw[-1], f))
+
+
+@pytest.mark.parametrize("keep_max", [0, pchecks.CHECK_BLOCK, 10 ** 7])
+@pytest.mark.parametrize("filtered", [True, False])
+def test_a_check_that_stops_is_the_whole_check_up_to_where_it_stopped(planned, jerk_lim, monkeypatch, filtered,
+                                                                       keep_max):
+    """``stop_after``: the check stops that long after its first sample over a limit; up to there
+    it is the whole check (its shares, its samples over a limit), and the check of a law repaired
+    from it, taking over its first samples, is again the check made whole, its kept motion too."""
+    st, kin, u, x, x2 = planned
+    monkeypatch.setattr(pchecks, "CHECK_BLOCK", 4 * CHECK_CHUNK)
+    monkeypatch.setattr(pchecks, "STOP_PIECE", CHECK_CHUNK)
+    tight = dataclasses.replace(jerk_lim, joint_accel=0.9 * jerk_lim.joint_accel, tip_jerk=0.8 * jerk_lim.tip_jerk)
+    old, new = laws(u, x, x2, filtered, jerk_lim)
+    ps_old, ps_new = PlannedStretch(st, old, old.duration), PlannedStretch(st, new, new.duration)
+    whole_old = check_samples(ps_old, T0, RATE, kin, tight, keep_max=keep_max)
+    assert whole_old.bad_t.size > 1
+    stop = 0.1 * (whole_old.bad_t[-1] - whole_old.bad_t[0])
+    part = check_samples(ps_old, T0, RATE, kin, tight, keep_max=keep_max, stop_after=stop)
+    assert not part.complete
+    m = part.record.chunks.shape[0]
+    assert 0 < m < whole_old.record.chunks.shape[0]
+    np.testing.assert_array_equal(part.record.chunks, whole_old.record.chunks[:m])
+    t_end = sample_times(T0, old.duration, RATE)[m * CHECK_CHUNK]
+    assert t_end > part.bad_t[0] + stop  # it stopped after stop_after, no sooner
+    assert t_end <= part.bad_t[0] + stop + CHECK_CHUNK / RATE + 1e-12  # within a piece of it
+    np.testing.assert_array_equal(part.bad_t, whole_old.bad_t[whole_old.bad_t < t_end])
+    # a repaired law's check from the stopped one: the whole check's
+    got = check_samples(ps_new, T0, RATE, kin, tight, keep_max=keep_max, previous=part)
+    whole = check_samples(ps_new, T0, RATE, kin, tight, keep_max=keep_max)
+    assert got.complete and got.peak == whole.peak
+    np.testing.assert_array_equal(got.bad_t, whole.bad_t)
+    np.testing.assert_array_equal(got.record.chunks, whole.record.chunks)
+    _same_blocks(got, whole)
+    # and a check that stops has found samples over a limit: one that finds none is complete
+    loose = dataclasses.replace(jerk_lim, tip_jerk=1e3 * jerk_lim.tip_jerk, ang_jerk=1e3 * jerk_lim.ang_jerk,
+                                joint_jerk=1e3 * jerk_lim.joint_jerk)
+    for lim in (jerk_lim, loose):
+        c = check_samples(ps_new, T0, RATE, kin, lim, keep_max=keep_max, stop_after=1e-3)
+        assert c.complete or c.bad_t.size > 0
+        if c.bad_t.size == 0:
+            assert c.complete and c.peak == check_samples(ps_new, T0, RATE, kin, lim, keep_max=keep_max).peak

@@ -1,0 +1,84 @@
+"""The passes after a repair, made again only where the repair changed the rows
+(``topp(..., state=Passes())``, ``_kernel.passes_update``): the law of the passes from scratch, bit
+for bit, and so the numpy reference's to round-off."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from orthoglide_cam.kinematics import Kinematics
+from orthoglide_cam.planning import _kernel
+from orthoglide_cam.planning.grid import build_problem, make_grid
+from orthoglide_cam.planning.jerk import jerk_bounds
+from orthoglide_cam.planning.planner import PLAN_MARGIN
+from orthoglide_cam.planning.topp import Passes, topp
+
+needs_numba = pytest.mark.skipif(_kernel.passes is None, reason="numba not installed: only the reference engine")
+
+
+@pytest.fixture(scope="module")
+def prob(machine, jerk_lim, run_stretch):
+    st = run_stretch(120, tilt_deg=20)
+    kin = Kinematics(machine.leg_length_m, st.tool_length_m)
+    p = build_problem(st.path, make_grid(st.path), kin, jerk_lim, PLAN_MARGIN)
+    jerk_bounds(p, st.path, kin, jerk_lim)
+    return p
+
+
+def repairs(n: int, rounds: int, seed: int):
+    """Scales as repairs make them: each round a few runs of intervals tightened a little more
+    (and, some rounds, an interval at either end of the grid)."""
+    rng = np.random.default_rng(seed)
+    scale = np.ones(n)
+    for r in range(rounds):
+        for _ in range(int(rng.integers(1, 6))):
+            a = int(rng.integers(0, n))
+            scale[a:a + int(rng.integers(1, 30))] *= float(rng.uniform(0.85, 0.999))
+        if r % 3 == 2:
+            scale[0 if r % 2 else n - 1] *= 0.97
+        yield scale.copy()
+
+
+@needs_numba
+@pytest.mark.parametrize("window", [False, True])
+@pytest.mark.parametrize("x_start", [0.0, 0.0004])
+def test_updated_passes_are_the_passes_made_whole(prob, window, x_start):
+    n = prob.du.size
+    for seed in range(3):
+        st = Passes()
+        first = topp(prob, x_start, scale=None, engine="compiled", window=window, state=st)
+        ref = topp(prob, x_start, engine="compiled", window=window)
+        for a, b in zip(first if window else (first,), ref if window else (ref,)):
+            np.testing.assert_array_equal(a, b)
+        for scale in repairs(n, 8, seed):
+            got = topp(prob, x_start, scale=scale, engine="compiled", window=window, state=st)
+            whole = topp(prob, x_start, scale=scale, engine="compiled", window=window)
+            numpy = topp(prob, x_start, scale=scale, engine="numpy", window=window)
+            if window:
+                (got, same), (whole, same_whole), (numpy, same_numpy) = got, whole, numpy
+                assert same == same_whole == same_numpy
+            np.testing.assert_array_equal(got, whole)  # bit for bit
+            np.testing.assert_allclose(got, numpy, rtol=1e-10, atol=1e-15)
+        assert st.updates == 8  # (each made by update, not again from scratch)
+
+
+@needs_numba
+def test_passes_of_another_problem_or_end_are_made_whole(prob):
+    st = Passes()
+    scale = next(repairs(prob.du.size, 1, 7))
+    topp(prob, 0.0, 0.0, scale=scale, engine="compiled", state=st)
+    got = topp(prob, 0.0, 0.0003, scale=scale, engine="compiled", state=st)  # another end speed
+    np.testing.assert_array_equal(got, topp(prob, 0.0, 0.0003, scale=scale, engine="compiled"))
+    assert st.updates == 0
+    got = topp(prob, 0.0, 0.0003, scale=scale, engine="compiled", state=st)  # the same: kept as it is
+    np.testing.assert_array_equal(got, topp(prob, 0.0, 0.0003, scale=scale, engine="compiled"))
+    got[:] = -1.0  # a copy: the state's own law is untouched
+    np.testing.assert_array_equal(st.x, topp(prob, 0.0, 0.0003, scale=scale, engine="compiled"))
+
+
+def test_the_numpy_engine_keeps_nothing(prob):
+    st = Passes()
+    x = topp(prob, engine="numpy", state=st)
+    assert st.prob is None
+    np.testing.assert_array_equal(x, topp(prob, engine="numpy"))

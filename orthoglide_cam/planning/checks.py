@@ -123,11 +123,23 @@ def _ratio_rows(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, lim: L
     if not use_compiled(engine, ratios_kernel, t_local.shape[0]):
         r = sample_ratios_numpy(ps, t_local, kin, lim, joints, keep, rate_hz, t_before)
         return tuple(r), np.array(list(r.values())).reshape(len(r), t_local.shape[0])
-    motion = sample_motion(ps, t_local, engine)
+    before = q_before = None
+    if lim.jerk_limited and rate_hz is not None and t_local.size:
+        # the sample before the first (see _jerk_rows) sampled and projected with the others
+        t_ext = np.concatenate([[_time_before(ps, t_local, rate_hz, t_before)], t_local])
+        ext = sample_motion(ps, t_ext, engine)
+        before, motion = tuple(a[:1] for a in ext), tuple(a[1:] for a in ext)
+    else:
+        motion = sample_motion(ps, t_local, engine)
     _, V, Acc, _, idx = motion
     qd = qdd = _NONE
     if joints:
-        block = sample_block(ps, t_local, kin, motion, engine)
+        if before is None:
+            block = sample_block(ps, t_local, kin, motion, engine)
+        else:
+            jm = kin.joint_motion(*ext[:3], engine=engine)
+            q_before = jm.qddot[:1]
+            block = (t_local, *motion, _joint_slice(jm, slice(1, None)))
         qd, qdd = block[-1].qdot, block[-1].qddot
         if keep is not None:
             keep.append(block)
@@ -139,7 +151,7 @@ def _ratio_rows(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, lim: L
                   1.0 / lim.ang_accel, np.ascontiguousarray(1.0 / lim.joint_speed, dtype=float),
                   np.ascontiguousarray(1.0 / lim.joint_accel, dtype=float), out)
     keys = _RATIOS[:out.shape[0]]
-    jerk = _jerk_rows(ps, t_local, Acc, qdd if joints else None, kin, lim, rate_hz, engine, t_before)
+    jerk = _jerk_rows(ps, t_local, Acc, qdd if joints else None, kin, lim, rate_hz, engine, t_before, before, q_before)
     if jerk:
         keys = keys + tuple(jerk)
         out = np.concatenate([out, np.array(list(jerk.values()))])
@@ -157,9 +169,19 @@ def _at_rest(law) -> tuple[bool, bool]:
     return float(law.x[0]) == 0.0, float(law.x[-1]) == 0.0
 
 
+def _time_before(ps: PlannedStretch, t_local: np.ndarray, rate_hz: float, t_before: float | None) -> float:
+    """The local time of the sample :func:`_jerk_rows` measures the first one's change from."""
+    dt = 1.0 / rate_hz
+    t_first = float(t_local[0])
+    if _at_rest(ps.law)[0] and t_first - dt < 0.0:
+        return 0.0
+    return t_first - dt if t_before is None else t_before
+
+
 def _jerk_rows(ps: PlannedStretch, t_local: np.ndarray, Acc: np.ndarray, qdd: np.ndarray | None, kin: Kinematics,
                lim: Limits, rate_hz: float | None, engine: str = "auto",
-               t_before: float | None = None) -> dict[Ratio, np.ndarray]:
+               t_before: float | None = None, before: tuple | None = None,
+               q_before: np.ndarray | None = None) -> dict[Ratio, np.ndarray]:
     """The jerk shares at the samples (empty without ``lim.jerk_limited`` or ``rate_hz``): the
     change of the tip's, the angles' and (``qdd`` given) each joint's acceleration from the
     sample one period before to this one, over the period, against its jerk limit.
@@ -171,7 +193,8 @@ def _jerk_rows(ps: PlannedStretch, t_local: np.ndarray, Acc: np.ndarray, qdd: np
     the limit too (each is within its limit times its part of the period). The sample before the
     first is at ``t_before`` if given (a block's first sample inside a stretch: the sample before
     it, at its own time, so that a check in blocks gives the values of a check whole), else one
-    period before."""
+    period before. ``before``, ``q_before``: that sample's motion and (with ``qdd``) its joints'
+    accelerations, if sampled already (at :func:`_time_before`)."""
     if not (lim.jerk_limited and rate_hz is not None and t_local.size):
         return {}
     dt = 1.0 / rate_hz
@@ -179,11 +202,13 @@ def _jerk_rows(ps: PlannedStretch, t_local: np.ndarray, Acc: np.ndarray, qdd: np
     t_first = float(t_local[0])
     from_rest = rest_before and t_first - dt < 0.0
     t_prev = t_first - dt if t_before is None else t_before
-    before = sample_motion(ps, np.array([0.0 if from_rest else t_prev]), engine)
+    if before is None:
+        before = sample_motion(ps, np.array([0.0 if from_rest else t_prev]), engine)
     span = np.full(t_local.size, dt)
     if from_rest:
         span[0] = max(t_first, 1e-300)  # (a sample at the very start: no change from the rest)
-    q_before = None if qdd is None else kin.joint_motion(*before[:3], engine=engine).qddot
+    if qdd is not None and q_before is None:
+        q_before = kin.joint_motion(*before[:3], engine=engine).qddot
     if use_compiled(engine, jerk_kernel, t_local.size):
         rows = np.empty((2 if qdd is None else 3, t_local.size))
         q, q0 = (_NONE, np.zeros(5)) if qdd is None else (_f(qdd), _f(q_before[0]))

@@ -26,7 +26,7 @@ from ._grid_kernel import erode as erode_kernel
 from ._grid_kernel import jerk_worst
 from .grid import rowmax
 
-__all__ = ["erode", "jerk_speed_bound", "jerk_bounds", "ERODE_REACH", "JERK_BOUND_SHARE"]
+__all__ = ["erode", "jerk_speed_bound", "jerk_bounds", "JerkBounds", "ERODE_REACH", "JERK_BOUND_SHARE"]
 
 #: The erosion reaches this fraction of ``tf x speed`` on either side of a node (the filtered law
 #: stands about half the filter's width behind the base law; 1.0 would be the strict bound, and
@@ -93,10 +93,25 @@ def jerk_speed_bound(path: Path, u: np.ndarray, kin: Kinematics | None, lim: Lim
     differences of the second derivatives between nodes, each times udot^3 within
     :data:`JERK_BOUND_SHARE` of its jerk limit. ``engine``: the shares by the compiled kernel
     (:mod:`._grid_kernel`) or by whole arrays, the same values."""
+    return _node_bound(u, _interval_bounds(path, u, kin, lim, engine))
+
+
+def _node_bound(u: np.ndarray, per_interval: np.ndarray) -> np.ndarray:
+    """Each node's bound: the least of its intervals' (:func:`_interval_bounds`)."""
+    bound = np.full(u.size, np.inf)
+    if per_interval.size:
+        bound[:-1] = per_interval
+        bound[1:] = np.minimum(bound[1:], per_interval)
+    return bound
+
+
+def _interval_bounds(path: Path, u: np.ndarray, kin: Kinematics | None, lim: Limits, engine: str) -> np.ndarray:
+    """:func:`jerk_speed_bound`'s bound of each interval of the grid u (N - 1,): each node
+    evaluated (and projected) once."""
     du = np.diff(u)
     n = du.size
     if n == 0:
-        return np.full(u.size, np.inf)
+        return np.zeros(0)
     own = path.locate(0.5 * (u[:-1] + u[1:]))  # both ends of an interval on its own primitive
     # An interval's end is the next one's start, on the same primitive but at primitive
     # boundaries: each point evaluated (and projected) once.
@@ -104,6 +119,13 @@ def jerk_speed_bound(path: Path, u: np.ndarray, kin: Kinematics | None, lim: Lim
     end = np.arange(1, n + 1)
     end[e] = n + np.arange(e.size)
     X, D1, D2 = path.evaluate(np.concatenate([u[:-1], u[1:][e]]), np.concatenate([own, own[e]]))
+    return _bounds_of(D2, X, D1, end, du, kin, lim, engine)
+
+
+def _bounds_of(D2, X, D1, end, du, kin, lim, engine) -> np.ndarray:
+    """The intervals' bounds from the path's second derivatives at their starts (the first
+    du.size rows of D2) and ends (rows ``end``)."""
+    n = du.size
     share = JERK_BOUND_SHARE
     q2 = kin.joint_motion(X, D1, D2).qddot if kin is not None else None  # q'' along u (udot = 1, uddot = 0)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -120,15 +142,45 @@ def jerk_speed_bound(path: Path, u: np.ndarray, kin: Kinematics | None, lim: Lim
             if q2 is not None:
                 j_over_v3.append(rowmax(np.abs(q2[end] - q2[:n]) * inv[:, None] / (share * lim.joint_jerk)))
             worst = np.maximum.reduce(j_over_v3)
-        per_interval = np.where(worst > 0, worst ** (-2.0 / 3.0), np.inf)
-    bound = np.full(u.size, np.inf)
-    bound[:-1] = per_interval
-    bound[1:] = np.minimum(bound[1:], per_interval)
-    return bound
+        return np.where(worst > 0, worst ** (-2.0 / 3.0), np.inf)
+
+
+def _interval_bounds_known(path: Path, u: np.ndarray, kin: Kinematics | None, lim: Limits, engine: str,
+                           known: "JerkBounds") -> np.ndarray:
+    """:func:`_interval_bounds` of the grid u where ``known`` (those of another grid: the grid
+    before a refinement) already has some of its intervals (the same two nodes): those taken
+    over, the others computed (both ends on the interval's primitive, as there: the same values)."""
+    sa, sb = u[:-1], u[1:]
+    n = sa.size
+    out = np.empty(n)
+    ku = known.u
+    if n == 0:
+        return out
+    if ku.size >= 2:
+        j = np.clip(np.searchsorted(ku, sa), 0, ku.size - 2)
+        hit = (ku[j] == sa) & (ku[j + 1] == sb)
+        out[hit] = known.per_interval[j[hit]]
+    else:
+        hit = np.zeros(n, bool)
+    fresh = np.flatnonzero(~hit)
+    if fresh.size:
+        a, b = sa[fresh], sb[fresh]
+        own = path.locate(0.5 * (a + b))
+        X, D1, D2 = path.evaluate(np.concatenate([a, b]), np.concatenate([own, own]))
+        out[fresh] = _bounds_of(D2, X, D1, fresh.size + np.arange(fresh.size), b - a, kin, lim, engine)
+    return out
+
+
+class JerkBounds:
+    """The jerk bound of each interval of a grid from some node on (``u``: the nodes from there),
+    as :func:`jerk_bounds` computed it: for the same grid refined (:func:`jerk_bounds`'s ``known``)."""
+
+    def __init__(self, u: np.ndarray, per_interval: np.ndarray):
+        self.u, self.per_interval = u, per_interval
 
 
 def jerk_bounds(prob, path: Path, kin: Kinematics | None, lim: Limits, breaks: np.ndarray | None = None,
-                first: int = 0, rounds: int | None = None) -> None:
+                first: int = 0, rounds: int | None = None, known: JerkBounds | None = None) -> JerkBounds | None:
     """Lower a grid problem's node bounds (``prob.xmax``, just built: not already lowered) to
     what the filtered law needs: the jerk bound, then the erosion over the filter's reach (never
     across the nodes ``breaks``, see :func:`erode`).
@@ -138,12 +190,19 @@ def jerk_bounds(prob, path: Path, kin: Kinematics | None, lim: Limits, breaks: n
     are: a piece that arrives never lowers the bounds of the part planned before it, so the speed
     where the window starts (committed) stays reachable. ``rounds``: of erosion with the reach of
     the eroded bound (default :data:`ERODE_ROUNDS`; the paper's planner, whose time scaling slows
-    a whole run for one sample, takes 0: the bound eroded over the reach of the bound itself)."""
+    a whole run for one sample, takes 0: the bound eroded over the reach of the bound itself).
+
+    Returns the intervals' jerk bounds it computed (:class:`JerkBounds`), which the call for the
+    same grid refined takes as ``known``: the intervals a refinement left as they were are not
+    computed again (the same values)."""
     if not lim.jerk_limited or prob.u.size < 2 or first >= prob.u.size:
-        return
+        return None
     a = max(first - 1, 0)  # the interval into the first new node
     x = prob.xmax.copy()
-    x[a:] = np.minimum(x[a:], jerk_speed_bound(path, prob.u[a:], kin, lim))
+    ua = prob.u[a:]
+    per = (_interval_bounds(path, ua, kin, lim, "auto") if known is None
+           else _interval_bounds_known(path, ua, kin, lim, "auto", known))
+    x[a:] = np.minimum(x[a:], _node_bound(ua, per))
     if first > 0:
         x[:first] = prob.xmax[:first]
     reach = ERODE_REACH * lim.filter_time_s
@@ -152,3 +211,4 @@ def jerk_bounds(prob, path: Path, kin: Kinematics | None, lim: Limits, breaks: n
     for _ in range(ERODE_ROUNDS if rounds is None else rounds):  # the reach of the speed the law can have there, not of the bound's
         eroded = erode(prob.u, x, reach * speed(eroded), breaks)
     prob.xmax[first:] = eroded[first:]
+    return JerkBounds(ua, per)

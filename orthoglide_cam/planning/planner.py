@@ -124,9 +124,12 @@ def optimal_problem(path: Path, kin: Kinematics | None, lim: Limits, *, rests: n
     """The grid problem of a path and its fastest law, refined; ``rests`` (k,) are values of u
     (grid nodes) where the law must stand still (the ends of stretches planned together)."""
 
+    rates = None
+
     def stop(prob):
+        nonlocal rates
         at = None if rests is None else np.searchsorted(prob.u, rests)
-        jerk_bounds(prob, path, kin, lim, breaks=at)  # (nothing without jerk limits)
+        rates = jerk_bounds(prob, path, kin, lim, breaks=at, known=rates)  # (nothing without jerk limits)
         if at is not None:
             prob.xmax[at] = 0.0
         return prob
@@ -138,7 +141,7 @@ def optimal_problem(path: Path, kin: Kinematics | None, lim: Limits, *, rests: n
         finer = refine_problem(prob, x, path, kin, lim, PLAN_MARGIN, engine=engine)
         if finer is None:
             break
-        prob = stop(finer)
+        prob = stop(finer)  # (the jerk bounds of the intervals it did not split taken over)
         x = topp(prob, engine=engine)
     return prob, x
 

@@ -106,7 +106,7 @@ class RunPlanner:
         prob = new if self.prob is None else concat_problems(self.prob, new)
         path = piece if self.path is None else Path.concat(self.path, piece)
         first = n_old + 1 if n_old else 0  # the new piece's nodes (the join's bound is the old part's)
-        jerk_bounds(prob, path, self.kin if self.joints else None, self.lim, first=first)
+        rates = jerk_bounds(prob, path, self.kin if self.joints else None, self.lim, first=first)
         self.pieces += 1
         self.largest_piece = max(self.largest_piece, len(piece))
         state = Passes()  # (kept for the repairs' passes: see topp)
@@ -115,7 +115,7 @@ class RunPlanner:
                                first_interval=n_old, engine=self.engine)
         if finer is not None:  # (its node bounds are made again: the old part's are as they were)
             finer.xmax[:first] = prob.xmax[:first]
-            jerk_bounds(finer, path, self.kin if self.joints else None, self.lim, first=first)
+            jerk_bounds(finer, path, self.kin if self.joints else None, self.lim, first=first, known=rates)
             prob = finer
             state = Passes()
             x, same = self._passes(prob, last, state=state)

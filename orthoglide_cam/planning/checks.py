@@ -124,7 +124,8 @@ def _ratio_rows(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, lim: L
         r = sample_ratios_numpy(ps, t_local, kin, lim, joints, keep, rate_hz, t_before)
         return tuple(r), np.array(list(r.values())).reshape(len(r), t_local.shape[0])
     before = q_before = None
-    if lim.jerk_limited and rate_hz is not None and t_local.size:
+    jerk_on = bool(lim.jerk_limited and rate_hz is not None and t_local.size)
+    if jerk_on:
         # the sample before the first (see _jerk_rows) sampled and projected with the others
         t_ext = np.concatenate([[_time_before(ps, t_local, rate_hz, t_before)], t_local])
         ext = sample_motion(ps, t_ext, engine)
@@ -144,18 +145,16 @@ def _ratio_rows(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, lim: L
         if keep is not None:
             keep.append(block)
     path = ps.stretch.path
-    out = np.empty((7 if joints else 5, t_local.shape[0]))
+    k = 7 if joints else 5
+    out = np.empty((k + ((3 if joints else 2) if jerk_on else 0), t_local.shape[0]))  # (the jerk's rows after)
     ratios_kernel(V, Acc, qd, qdd, np.ascontiguousarray(path.feed_tip_m_s, dtype=float),
                   np.ascontiguousarray(path.feed_ang_rad_s, dtype=float), np.ascontiguousarray(idx, dtype=np.int64),
                   float(lim.speed_scale), float(lim.tip_speed), 1.0 / lim.tip_accel, 1.0 / lim.ang_speed,
                   1.0 / lim.ang_accel, np.ascontiguousarray(1.0 / lim.joint_speed, dtype=float),
-                  np.ascontiguousarray(1.0 / lim.joint_accel, dtype=float), out)
-    keys = _RATIOS[:out.shape[0]]
-    jerk = _jerk_rows(ps, t_local, Acc, qdd if joints else None, kin, lim, rate_hz, engine, t_before, before, q_before)
-    if jerk:
-        keys = keys + tuple(jerk)
-        out = np.concatenate([out, np.array(list(jerk.values()))])
-    return keys, out
+                  np.ascontiguousarray(1.0 / lim.joint_accel, dtype=float), out[:k])
+    jerk = _jerk_rows(ps, t_local, Acc, qdd if joints else None, kin, lim, rate_hz, engine, t_before, before, q_before,
+                      into=out[k:] if jerk_on else None)
+    return _RATIOS[:k] + tuple(jerk), out
 
 
 def _at_rest(law) -> tuple[bool, bool]:
@@ -181,7 +180,7 @@ def _time_before(ps: PlannedStretch, t_local: np.ndarray, rate_hz: float, t_befo
 def _jerk_rows(ps: PlannedStretch, t_local: np.ndarray, Acc: np.ndarray, qdd: np.ndarray | None, kin: Kinematics,
                lim: Limits, rate_hz: float | None, engine: str = "auto",
                t_before: float | None = None, before: tuple | None = None,
-               q_before: np.ndarray | None = None) -> dict[Ratio, np.ndarray]:
+               q_before: np.ndarray | None = None, into: np.ndarray | None = None) -> dict[Ratio, np.ndarray]:
     """The jerk shares at the samples (empty without ``lim.jerk_limited`` or ``rate_hz``): the
     change of the tip's, the angles' and (``qdd`` given) each joint's acceleration from the
     sample one period before to this one, over the period, against its jerk limit.
@@ -194,7 +193,8 @@ def _jerk_rows(ps: PlannedStretch, t_local: np.ndarray, Acc: np.ndarray, qdd: np
     first is at ``t_before`` if given (a block's first sample inside a stretch: the sample before
     it, at its own time, so that a check in blocks gives the values of a check whole), else one
     period before. ``before``, ``q_before``: that sample's motion and (with ``qdd``) its joints'
-    accelerations, if sampled already (at :func:`_time_before`)."""
+    accelerations, if sampled already (at :func:`_time_before`). ``into``: an array (k, n) the
+    rows are written in (the values returned are its rows)."""
     if not (lim.jerk_limited and rate_hz is not None and t_local.size):
         return {}
     dt = 1.0 / rate_hz
@@ -210,7 +210,7 @@ def _jerk_rows(ps: PlannedStretch, t_local: np.ndarray, Acc: np.ndarray, qdd: np
     if qdd is not None and q_before is None:
         q_before = kin.joint_motion(*before[:3], engine=engine).qddot
     if use_compiled(engine, jerk_kernel, t_local.size):
-        rows = np.empty((2 if qdd is None else 3, t_local.size))
+        rows = np.empty((2 if qdd is None else 3, t_local.size)) if into is None else into
         q, q0 = (_NONE, np.zeros(5)) if qdd is None else (_f(qdd), _f(q_before[0]))
         jerk_kernel(_f(Acc), _f(before[2][0]), q, q0, span, 1.0 / lim.tip_jerk, 1.0 / lim.ang_jerk,
                     _f(1.0 / lim.joint_jerk), rows)
@@ -226,6 +226,10 @@ def _jerk_rows(ps: PlannedStretch, t_local: np.ndarray, Acc: np.ndarray, qdd: np
             np.subtract(qdd, dq, out=dq)
             dq /= span[:, None]
             out[Ratio.JOINT_JERK] = rowmax(np.abs(dq) * (1.0 / lim.joint_jerk))
+        if into is not None:
+            for row, values in zip(into, out.values()):
+                row[:] = values
+            out = dict(zip(out, into))
     tail = rest_after and float(t_local[-1]) + dt >= ps.duration
     if tail:  # the last sample to the rest at the end
         end = sample_motion(ps, np.array([ps.duration]), engine)

@@ -74,14 +74,27 @@ class GridLaw:
     t: np.ndarray = field(init=False)
 
     def __post_init__(self):
-        du = np.diff(self.u)
-        sq = np.sqrt(np.maximum(self.x, 0.0))
-        denom = sq[:-1] + sq[1:]
-        if np.any(denom <= 0.0) and du.size:
-            bad = np.flatnonzero(denom <= 0.0)
-            raise PlanningError(f"the speed falls to zero inside the path at u = {self.u[bad[0]]:.6g} m")
-        dt = 2.0 * du / denom
-        self.t = np.concatenate([[0.0], np.cumsum(dt)])
+        self._dt = _interval_times(self.u, self.x)
+        self.t = np.concatenate([[0.0], np.cumsum(self._dt)])
+
+    def with_speeds(self, u: np.ndarray, x: np.ndarray) -> "GridLaw":
+        """The law of speeds x on the same nodes (``u``, equal to this law's): the times of the
+        intervals whose end speeds are this law's taken over, the others computed (the same
+        values as ``GridLaw(u, x)``: each interval's own arithmetic, then the same sums)."""
+        if self.k != 1.0 or u.size != self.u.size or not (u is self.u or np.array_equal(u, self.u)):
+            return GridLaw(u, x)
+        d = np.flatnonzero(x != self.x)
+        law = GridLaw.__new__(GridLaw)
+        law.u, law.x, law.k = u, x, 1.0
+        if d.size == 0:
+            law._dt, law.t = self._dt, self.t
+            return law
+        n = u.size - 1
+        iv = np.unique(np.concatenate([d[d < n], d[d > 0] - 1]))  # the intervals either side
+        law._dt = self._dt.copy()
+        law._dt[iv] = _interval_times(u, x, iv)
+        law.t = np.concatenate([[0.0], np.cumsum(law._dt)])
+        return law
 
     @property
     def duration(self) -> float:
@@ -105,7 +118,24 @@ class GridLaw:
     def scaled(self, k: float) -> "GridLaw":
         law = GridLaw.__new__(GridLaw)
         law.u, law.x, law.k, law.t = self.u, self.x, self.k * k, self.t
+        law._dt = self._dt
         return law
+
+
+def _interval_times(u: np.ndarray, x: np.ndarray, iv: np.ndarray | None = None) -> np.ndarray:
+    """The time of each interval of a grid law (of the intervals ``iv``, if given) at constant
+    uddot between its ends' speeds; refuses a speed that falls to zero inside the path."""
+    if iv is None:
+        du = np.diff(u)
+        sq = np.sqrt(np.maximum(x, 0.0))
+        denom = sq[:-1] + sq[1:]
+    else:
+        du = u[iv + 1] - u[iv]
+        denom = np.sqrt(np.maximum(x[iv], 0.0)) + np.sqrt(np.maximum(x[iv + 1], 0.0))
+    if np.any(denom <= 0.0) and du.size:
+        bad = np.flatnonzero(denom <= 0.0)[0]
+        raise PlanningError(f"the speed falls to zero inside the path at u = {u[bad if iv is None else iv[bad]]:.6g} m")
+    return 2.0 * du / denom
 
 
 def _grid_area(g: GridLaw) -> np.ndarray:

@@ -46,11 +46,13 @@ GROUP_STRETCHES = 64
 GROUP_PRIMITIVES = 4096
 
 
-def grid_law(u: np.ndarray, x: np.ndarray, lim: Limits) -> GridLaw | FilteredLaw:
+def grid_law(u: np.ndarray, x: np.ndarray, lim: Limits, like: GridLaw | FilteredLaw | None = None) -> GridLaw | FilteredLaw:
     """The law of a grid solution ``x`` on nodes ``u`` of a rest-to-rest stretch: as it is, or,
     with ``lim.jerk_limited``, through the moving average of ``lim.filter_time_s`` that makes it
-    jerk-limited (:class:`~.laws.FilteredLaw`)."""
-    law = GridLaw(u, x)
+    jerk-limited (:class:`~.laws.FilteredLaw`). ``like``: the law it repairs (on the same nodes:
+    what did not change taken over, :meth:`~.laws.GridLaw.with_speeds`)."""
+    base = like.base if isinstance(like, FilteredLaw) else like
+    law = GridLaw(u, x) if base is None else base.with_speeds(u, x)
     tf = lim.filter_time_s
     return FilteredLaw(law, tf) if tf > 0.0 else law
 
@@ -190,7 +192,7 @@ def _checked(stretch: Stretch, prob: GridProblem, x: np.ndarray, check, engine: 
     while chk.bad_t.size and rounds < REPAIR_ROUNDS:
         scale = scale * repair_factors(law, u, chk)
         rounds, partial = (rounds + 1, partial) if chk.complete else (rounds, partial + 1)
-        law = grid_law(u, topp(prob, scale=scale, engine=engine, state=passes), lim)
+        law = grid_law(u, topp(prob, scale=scale, engine=engine, state=passes), lim, like=law)
         ps = PlannedStretch(stretch, law, law.duration, repairs=rounds + partial)
         chk = check(ps, previous=chk, stop_after=stop_after(rounds, partial))
     gamma_scale(ps, check, first=chk)

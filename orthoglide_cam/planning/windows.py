@@ -210,9 +210,10 @@ class RunPlanner:
         seg = self._segment_stretch(own, last)
         scale = np.ones(prob.du.size)
         rounds = partial = 0
-        chk = None
+        chk = base = None
         while True:
-            law = self._law(GridLaw(prob.u[:jc + 1], x[:jc + 1]), last)
+            base = GridLaw(prob.u[:jc + 1], x[:jc + 1]) if base is None else base.with_speeds(prob.u[:jc + 1], x[:jc + 1])
+            law = self._law(base, last)
             guard_duration(seg, law.duration)
             ps = PlannedStretch(seg, law, law.duration, repairs=rounds + partial)
             chk = self._check(ps, self.t0, chk, None if chk is None else stop_after(rounds, partial))
@@ -265,14 +266,15 @@ class RunPlanner:
             raise PlanningError("the planner could not slow this run enough at its start",
                                 line=int(self.path.line[0]) if self.path is not None else None)
         rounds = partial = 0
-        chk = None
+        chk = base = None
         state = Passes()
         while True:
             x = topp(seg.prob, seg.x_start, x_end, scale=seg.scale, engine=self.engine, state=state)
             if x[0] < seg.x_start * (1.0 - 1e-12):
                 raise PlanningError("the planner could not slow this run enough where one planning window joins "
                                     "the next", line=int(seg.stretch.path.line[-1]))
-            law = self._law(GridLaw(seg.prob.u, x), False, pending=False)
+            base = GridLaw(seg.prob.u, x) if base is None else base.with_speeds(seg.prob.u, x)
+            law = self._law(base, False, pending=False)
             guard_duration(seg.stretch, law.duration)
             ps = PlannedStretch(seg.stretch, law, law.duration, repairs=seg.ps.repairs + rounds + partial)
             chk = self._check(ps, seg.t0, chk, None if chk is None else stop_after(rounds, partial))

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from orthoglide_cam.planning import GridLaw, QuinticLaw, sample_index
-from orthoglide_cam.planning.laws import sample_times
+from orthoglide_cam.planning.laws import PlanningError, sample_times
 
 
 def test_quintic_law_peaks_and_ends():
@@ -48,3 +48,26 @@ def test_samples_fall_on_the_controller_clock():
         ticks.append(np.round((sample_times(t0, d, rate) + t0) * rate).astype(int))
         t0 += d
     assert np.array_equal(np.concatenate(ticks), np.arange(sample_index(t0, rate)))
+
+
+def test_a_law_with_new_speeds_takes_over_the_times_of_the_intervals_it_keeps():
+    """GridLaw.with_speeds (a repair's law on the same nodes) is GridLaw made whole, bit for bit."""
+    rng = np.random.default_rng(5)
+    u = np.cumsum(rng.uniform(1e-4, 2e-3, 500))
+    x = rng.uniform(1e-4, 0.05, 500)
+    x[0] = 0.0
+    law = GridLaw(u, x)
+    for _ in range(5):
+        x = x.copy()
+        a = int(rng.integers(0, 490))
+        x[a:a + int(rng.integers(1, 10))] *= 0.9
+        x[-1] = 0.0 if rng.uniform() < 0.5 else x[-1]
+        new = law.with_speeds(u.copy(), x)
+        whole = GridLaw(u, x)
+        assert np.array_equal(new.t, whole.t) and new.duration == whole.duration
+        for got, ref in zip(new.sample(np.linspace(0, whole.duration, 301)), whole.sample(np.linspace(0, whole.duration, 301))):
+            np.testing.assert_array_equal(got, ref)
+        law = new
+    assert law.with_speeds(u, x).t is law.t  # nothing changed: the same times
+    with pytest.raises(PlanningError):
+        law.with_speeds(u, np.where(np.arange(u.size) % 2 == 0, 0.0, x))  # stands still inside

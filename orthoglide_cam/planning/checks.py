@@ -372,7 +372,8 @@ def check_samples(ps: PlannedStretch, t0: float, rate_hz: float, kin: Kinematics
     changes, the new law's samples are the old one's to the bit (:func:`_same_start`), so their
     shares, and their kept motion, are taken from ``previous`` (whole chunks of
     :data:`CHECK_CHUNK`), and only the rest are computed: the same check as one made whole, the
-    same blocks kept.
+    same blocks kept. ``previous`` is spent: a kept block of it that this check takes over is
+    written over from where the laws differ (no copy of what stays, no memory for it).
 
     ``stop_after`` [s]: the check may stop once it has checked that long past its first new
     sample over a limit (in pieces of :data:`STOP_PIECE` samples): the law is to be repaired
@@ -406,7 +407,9 @@ def check_samples(ps: PlannedStretch, t0: float, rate_hz: float, kin: Kinematics
         old = old_blocks[a // CHECK_BLOCK] if b and a // CHECK_BLOCK < len(old_blocks) else None
         kept = z - a <= room and (b == 0 or old is not None)  # whole blocks, the first ones only
         room = room - (z - a) if kept else -1
-        parts: list | None = _prefix(old, b) if kept and b else ([] if kept else None)
+        # the previous check's block, whole and as long: its samples from b on written over
+        over = old if kept and b and isinstance(old, tuple) and old[0].size == z - a else None
+        parts: list | None = None if over is not None else (_prefix(old, b) if kept and b else ([] if kept else None))
         for s in range(a + b, z, piece):
             if t_all[s] > stop_at:
                 end = s
@@ -415,7 +418,9 @@ def check_samples(ps: PlannedStretch, t0: float, rate_hz: float, kin: Kinematics
             part: list | None = [] if kept else None
             keys, rows = _ratio_rows(ps, t_all[s:e], kin, lim, joints, part, engine, rate_hz,
                                      None if s == 0 else float(t_all[s - 1]))
-            if kept:
+            if over is not None:
+                _write(over, part[0], s - a)
+            elif kept:
                 parts.append(part[0])
             chunks.append(np.maximum.reduceat(rows, np.arange(0, e - s, CHECK_CHUNK), axis=1).T)
             worst = rows.max(axis=0)
@@ -425,7 +430,9 @@ def check_samples(ps: PlannedStretch, t0: float, rate_hz: float, kin: Kinematics
                 bad_w.append(worst[bad])
                 if stop_after is not None and stop_at == math.inf:
                     stop_at = float(bad_t[-1][0]) + stop_after
-        if kept:
+        if over is not None:
+            keep.append(over)
+        elif kept:
             keep.append(parts[0] if len(parts) == 1 and parts[0][0].size == z - a else parts)
         if end < n:
             break
@@ -450,6 +457,16 @@ def _prefix(block, n: int) -> list:
         left -= m
     held = sum(_held(p) for p in out)
     return [_joined(out)] if held > 2 * n and len(out) > 0 else out
+
+
+def _write(block: tuple, piece: tuple, r: int) -> None:
+    """A piece of sampled motion written into a whole block from its row r (the times, the same
+    samples', are the block's already)."""
+    m = piece[0].size
+    for dst, src in zip(block[1:-1], piece[1:-1]):
+        dst[r:r + m] = src
+    for f in ("q", "qdot", "qddot", "wrist_centre"):
+        getattr(block[-1], f)[r:r + m] = getattr(piece[-1], f)
 
 
 def _held(piece: tuple) -> int:

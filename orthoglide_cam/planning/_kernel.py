@@ -201,16 +201,22 @@ def _node_bound_one(A, B, C, p0, R, xm, c, b, kind):  # pragma: no cover - compi
     return xm if xm > 0.0 else 0.0
 
 
-def _back_from(A, B, C, ptr, du, xmax, x_end, K, top, bottom):  # pragma: no cover - compiled
-    """:func:`_backward`'s K updated in place where nodes ``bottom..top`` changed (their bounds
-    or their intervals' rows): from ``top`` down, until below ``bottom`` a node's K is what it
-    was (and so are all before it). Returns that node (-1 if none)."""
+def _back_marked(A, B, C, ptr, du, xmax, x_end, K, mark, changed):  # pragma: no cover - compiled
+    """:func:`_backward`'s K updated in place where the nodes ``mark``-ed changed (their bounds or
+    their intervals' rows): a node is computed again where it is marked or where the K after it
+    changed; ``changed`` (N,) is set where K changed."""
     n1 = ptr.size - 1
-    if top >= n1:
-        K[n1] = x_end if x_end < xmax[n1] else xmax[n1]
-        top = n1 - 1
-    k = K[top + 1]
-    for i in range(top, -1, -1):
+    carry = False
+    if mark[n1]:
+        k = x_end if x_end < xmax[n1] else xmax[n1]
+        carry = k != K[n1]
+        K[n1] = k
+    changed[n1] = carry
+    for i in range(n1 - 1, -1, -1):
+        if not (mark[i] or carry):
+            changed[i] = False
+            continue
+        k = K[i + 1]
         best = xmax[i]
         two = 2.0 * du[i]
         for r in range(ptr[i], ptr[i + 1]):
@@ -224,20 +230,19 @@ def _back_from(A, B, C, ptr, du, xmax, x_end, K, top, bottom):  # pragma: no cov
                     if v < best:
                         best = v
         k = best if best > 0.0 else 0.0
-        if i < bottom and k == K[i]:
-            return i
+        carry = k != K[i]
+        changed[i] = carry
         K[i] = k
-    return -1
 
 
 def _passes_update(A, B, C, ptr, du, xmax_in, x_start, x_end, window, xmax, K0, K1, x,
                    nodes):  # pragma: no cover - compiled
     """:func:`_passes` again after the rows of some intervals and the bounds ``xmax_in`` of the
-    nodes ``nodes`` (increasing: those intervals' ends) changed, updating its outputs xmax, K0,
-    K1 and x in place: only the node bounds of those nodes, the backward passes from the last
-    of them back to where K is what it was, the forward pass from there to where x is what it
-    was past them. The same values as :func:`_passes` from scratch, bit for bit (the same
-    operations on the same inputs; what is not recomputed would come out the same)."""
+    nodes ``nodes`` (those intervals' ends) changed, updating its outputs xmax, K0, K1 and x in
+    place: only the node bounds of those nodes, and in each pass only the nodes whose inputs
+    changed (marked, or after a node whose value changed). The same values as :func:`_passes`
+    from scratch, bit for bit (the same operations on the same inputs; a node whose inputs are
+    the same would come out the same)."""
     n1 = ptr.size - 1
     R = 0
     for i in range(n1):
@@ -246,27 +251,30 @@ def _passes_update(A, B, C, ptr, du, xmax_in, x_start, x_end, window, xmax, K0, 
     c = np.empty(R)
     b = np.empty(R)
     kind = np.zeros(R, np.int8)
+    mark = np.zeros(n1 + 1, np.bool_)
     for j in nodes:
+        mark[j] = True
         if j < n1:
             xmax[j] = _node_bound_one(A, B, C, ptr[j], ptr[j + 1] - ptr[j], xmax_in[j], c, b, kind)
         else:
             xmax[j] = xmax_in[j] if xmax_in[j] >= 0.0 else 0.0
-    bottom, top = nodes[0], nodes[nodes.size - 1]
+    changed = np.zeros(n1 + 1, np.bool_)
     if window:
-        s0 = _back_from(A, B, C, ptr, du, xmax, 0.0, K0, top, bottom)
-        _back_from(A, B, C, ptr, du, xmax, xmax[n1], K1, top, bottom)
+        spare = np.zeros(n1 + 1, np.bool_)
+        _back_marked(A, B, C, ptr, du, xmax, 0.0, K0, mark, changed)
+        _back_marked(A, B, C, ptr, du, xmax, xmax[n1], K1, mark, spare)
     else:
-        s0 = _back_from(A, B, C, ptr, du, xmax, x_end, K0, top, bottom)
-    # forward: x[j] needs x[j - 1], interval j - 1's rows and K0[j]; unchanged up to node s0
-    if s0 < 0:
-        xv = x_start if x_start < K0[0] else K0[0]
-        x[0] = xv
-        i0 = 0
-    else:
-        xv = x[s0]
-        i0 = s0
-    last = top + 1
-    for i in range(i0, n1):
+        _back_marked(A, B, C, ptr, du, xmax, x_end, K0, mark, changed)
+    # forward: x[i + 1] needs x[i], interval i's rows (marked with node i) and K0[i + 1]
+    carry = False
+    if changed[0]:
+        v = x_start if x_start < K0[0] else K0[0]
+        carry = v != x[0]
+        x[0] = v
+    for i in range(n1):
+        if not (mark[i] or changed[i + 1] or carry):
+            continue
+        xv = x[i]
         two = 2.0 * du[i]
         best = K0[i + 1]
         for r in range(ptr[i], ptr[i + 1]):
@@ -275,10 +283,9 @@ def _passes_update(A, B, C, ptr, du, xmax_in, x_start, x_end, window, xmax, K0, 
                 v = xv + two * (C[r] - B[r] * xv) / a
                 if v < best:
                     best = v
-        xv = best if best > 0.0 else 0.0
-        if i + 1 > last and xv == x[i + 1]:
-            break
-        x[i + 1] = xv
+        v = best if best > 0.0 else 0.0
+        carry = v != x[i + 1]
+        x[i + 1] = v
 
 
 def _compact_one(ar, br, cr, R, xflat, xs_i, xe_i, du_i, c, b, kind, v, G, H, outA, outB, outC, pos):  # pragma: no cover
@@ -533,14 +540,14 @@ _KERNELS = Kernels(globals(), {
     "_kernel_window": f"({_A}, {_A}, {_A}, {_I}, {_A}, {_A}, float64)",
     "_passes": f"({_A}, {_A}, {_A}, {_I}, {_A}, {_A}, float64, float64, boolean)",
     "_node_bound_one": f"({_A}, {_A}, {_A}, int64, int64, float64, {_A}, {_A}, int8[::1])",
-    "_back_from": f"({_A}, {_A}, {_A}, {_I}, {_A}, {_A}, float64, {_A}, int64, int64)",
+    "_back_marked": f"({_A}, {_A}, {_A}, {_I}, {_A}, {_A}, float64, {_A}, boolean[::1], boolean[::1])",
     "_passes_update": f"({_A}, {_A}, {_A}, {_I}, {_A}, {_A}, float64, float64, boolean, {_A}, {_A}, {_A}, {_A}, {_I})",
 }, "the planner's kernels", calls={
     "_compact_points": ("_newton_mvc", "_compact_one", "_put_row", "_put_pair"),
     "_kernel": ("_newton_mvc", "_node_bounds", "_backward", "_forward"),
     "_kernel_window": ("_newton_mvc", "_node_bounds", "_backward", "_forward"),
     "_passes": ("_newton_mvc", "_node_bounds", "_backward", "_forward"),
-    "_passes_update": ("_newton_mvc", "_node_bound_one", "_back_from"),
+    "_passes_update": ("_newton_mvc", "_node_bound_one", "_back_marked"),
 }, tiers={"_compact_points": 4.5e5})  # (bit for bit compact_rows: compiled once 450,000 intervals
 # went through the reference, about the 3 s its compilation costs (2 s before the point quantities
 # were made in it); the TOPP passes are not tiered: their reference agrees to 1e-10 only)

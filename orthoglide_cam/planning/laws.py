@@ -76,6 +76,8 @@ class GridLaw:
     def __post_init__(self):
         self._dt = _interval_times(self.u, self.x)
         self.t = np.concatenate([[0.0], np.cumsum(self._dt)])
+        self._area: np.ndarray | None = None  # (see _grid_area)
+        self._like: tuple | None = None  # (the law it was made from, and the first node changed)
 
     def with_speeds(self, u: np.ndarray, x: np.ndarray) -> "GridLaw":
         """The law of speeds x on the same nodes (``u``, equal to this law's): the times of the
@@ -86,11 +88,17 @@ class GridLaw:
         d = np.flatnonzero(x != self.x)
         law = GridLaw.__new__(GridLaw)
         law.u, law.x, law.k = u, x, 1.0
+        law._area, law._like = None, None
         if d.size == 0:
-            law._dt, law.t = self._dt, self.t
+            law._dt, law.t, law._area = self._dt, self.t, self._area
             return law
+        if self._area is not None:  # (one law back at most: its own is dropped once made)
+            law._like = (self, int(d[0]))
         n = u.size - 1
-        iv = np.unique(np.concatenate([d[d < n], d[d > 0] - 1]))  # the intervals either side
+        touched = np.zeros(n, bool)  # the intervals either side
+        touched[d[d < n]] = True
+        touched[d[d > 0] - 1] = True
+        iv = np.flatnonzero(touched)
         law._dt = self._dt.copy()
         law._dt[iv] = _interval_times(u, x, iv)
         law.t = np.concatenate([[0.0], np.cumsum(law._dt)])
@@ -118,7 +126,7 @@ class GridLaw:
     def scaled(self, k: float) -> "GridLaw":
         law = GridLaw.__new__(GridLaw)
         law.u, law.x, law.k, law.t = self.u, self.x, self.k * k, self.t
-        law._dt = self._dt
+        law._dt, law._area, law._like = self._dt, self._area, None
         return law
 
 
@@ -139,13 +147,30 @@ def _interval_times(u: np.ndarray, x: np.ndarray, iv: np.ndarray | None = None) 
 
 
 def _grid_area(g: GridLaw) -> np.ndarray:
-    """The integral of u over a grid law's time up to each node, in its own time (k = 1)."""
-    dt = np.diff(g.t)
-    du = np.diff(g.u)
-    v0 = np.sqrt(np.maximum(g.x[:-1], 0.0))
+    """The integral of u over a grid law's time up to each node, in its own time (k = 1). Made
+    once per law; a law made from another (:meth:`GridLaw.with_speeds`) takes over its values
+    up to the interval before the first node changed (the same times there) and goes on from
+    there (the same sums: elementwise terms, then the running sum continued)."""
+    if g._area is not None:
+        return g._area
+    like = g._like
+    i0 = 0
+    if like is not None and like[0]._area is not None:
+        i0 = max(like[1] - 1, 0)  # the intervals before it are the other law's
+    dt = np.diff(g.t[i0:])
+    du = np.diff(g.u[i0:])
+    xa, xb = g.x[i0:-1], g.x[i0 + 1:]
+    v0 = np.sqrt(np.maximum(xa, 0.0))
     with np.errstate(divide="ignore", invalid="ignore"):
-        a = np.where(du > 0, (g.x[1:] - g.x[:-1]) / (2.0 * du), 0.0)
-    return np.concatenate([[0.0], np.cumsum(g.u[:-1] * dt + v0 * dt * dt / 2.0 + a * dt**3 / 6.0)])
+        a = np.where(du > 0, (xb - xa) / (2.0 * du), 0.0)
+    inc = g.u[i0:-1] * dt + v0 * dt * dt / 2.0 + a * dt**3 / 6.0
+    if i0 == 0:
+        area = np.concatenate([[0.0], np.cumsum(inc)])
+    else:
+        old = like[0]._area
+        area = np.concatenate([old[:i0], np.cumsum(np.concatenate([[old[i0]], inc]))])
+    g._area, g._like = area, None
+    return area
 
 
 def _grid_state(g: GridLaw, area: np.ndarray, t: np.ndarray):

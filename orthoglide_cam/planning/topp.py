@@ -80,7 +80,10 @@ def _topp_kept(prob: GridProblem, x_start: float, x_end: float, scale, window: b
         counts = np.diff(prob.ptr)[changed]
         rows = np.repeat(prob.ptr[changed] - np.cumsum(counts) + counts, counts) + np.arange(int(counts.sum()))
         st.C[rows] = prob.C[rows] * np.repeat(scale[changed], counts)
-        nodes = np.union1d(changed, changed + 1)
+        mark = np.zeros(n1 + 1, bool)
+        mark[changed] = True
+        mark[changed + 1] = True
+        nodes = np.flatnonzero(mark)
         s2 = scale**2
         xm = prob.xmax[nodes]
         inner = nodes < n1

@@ -71,3 +71,25 @@ def test_a_law_with_new_speeds_takes_over_the_times_of_the_intervals_it_keeps():
     assert law.with_speeds(u, x).t is law.t  # nothing changed: the same times
     with pytest.raises(PlanningError):
         law.with_speeds(u, np.where(np.arange(u.size) % 2 == 0, 0.0, x))  # stands still inside
+
+
+def test_a_law_with_new_speeds_takes_over_the_integral_of_u_up_to_the_first_change():
+    """The filtered law's integral of its base (laws._grid_area) made from the law it repairs is
+    the integral made whole, bit for bit."""
+    from orthoglide_cam.planning.laws import FilteredLaw, _grid_area
+
+    rng = np.random.default_rng(9)
+    u = np.cumsum(rng.uniform(1e-4, 2e-3, 800))
+    x = rng.uniform(1e-4, 0.05, 800)
+    x[0] = x[-1] = 0.0
+    law = GridLaw(u, x)
+    FilteredLaw(law, 0.02)
+    for first in (0, 1, 2, 300, 798, 799):
+        x = x.copy()
+        x[first:first + 5] *= 0.95
+        new = law.with_speeds(u, x)
+        got = FilteredLaw(new, 0.02).area
+        whole = GridLaw(u, x)
+        np.testing.assert_array_equal(got, _grid_area(whole))
+        assert whole._like is None and new._like is None  # (nothing held once made)
+        law = new

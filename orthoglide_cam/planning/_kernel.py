@@ -236,13 +236,14 @@ def _back_marked(A, B, C, ptr, du, xmax, x_end, K, mark, changed):  # pragma: no
 
 
 def _passes_update(A, B, C, ptr, du, xmax_in, x_start, x_end, window, xmax, K0, K1, x,
-                   nodes):  # pragma: no cover - compiled
+                   nodes, restart):  # pragma: no cover - compiled
     """:func:`_passes` again after the rows of some intervals and the bounds ``xmax_in`` of the
-    nodes ``nodes`` (those intervals' ends) changed, updating its outputs xmax, K0, K1 and x in
-    place: only the node bounds of those nodes, and in each pass only the nodes whose inputs
-    changed (marked, or after a node whose value changed). The same values as :func:`_passes`
-    from scratch, bit for bit (the same operations on the same inputs; a node whose inputs are
-    the same would come out the same)."""
+    nodes ``nodes`` (those intervals' ends; the last node also where ``x_end`` changed) changed,
+    and from the start where ``x_start`` did (``restart``), updating its outputs xmax, K0, K1
+    and x in place: only the node bounds of those nodes, and in each pass only the nodes whose
+    inputs changed (marked, or after a node whose value changed). The same values as
+    :func:`_passes` from scratch, bit for bit (the same operations on the same inputs; a node
+    whose inputs are the same would come out the same)."""
     n1 = ptr.size - 1
     R = 0
     for i in range(n1):
@@ -267,7 +268,7 @@ def _passes_update(A, B, C, ptr, du, xmax_in, x_start, x_end, window, xmax, K0, 
         _back_marked(A, B, C, ptr, du, xmax, x_end, K0, mark, changed)
     # forward: x[i + 1] needs x[i], interval i's rows (marked with node i) and K0[i + 1]
     carry = False
-    if changed[0]:
+    if changed[0] or restart:
         v = x_start if x_start < K0[0] else K0[0]
         carry = v != x[0]
         x[0] = v
@@ -541,7 +542,8 @@ _KERNELS = Kernels(globals(), {
     "_passes": f"({_A}, {_A}, {_A}, {_I}, {_A}, {_A}, float64, float64, boolean)",
     "_node_bound_one": f"({_A}, {_A}, {_A}, int64, int64, float64, {_A}, {_A}, int8[::1])",
     "_back_marked": f"({_A}, {_A}, {_A}, {_I}, {_A}, {_A}, float64, {_A}, boolean[::1], boolean[::1])",
-    "_passes_update": f"({_A}, {_A}, {_A}, {_I}, {_A}, {_A}, float64, float64, boolean, {_A}, {_A}, {_A}, {_A}, {_I})",
+    "_passes_update": f"({_A}, {_A}, {_A}, {_I}, {_A}, {_A}, float64, float64, boolean, {_A}, {_A}, {_A}, {_A}, {_I}, "
+                      "boolean)",
 }, "the planner's kernels", calls={
     "_compact_points": ("_newton_mvc", "_compact_one", "_put_row", "_put_pair"),
     "_kernel": ("_newton_mvc", "_node_bounds", "_backward", "_forward"),

@@ -26,7 +26,8 @@ class Passes:
 
     def __init__(self):
         self.prob = None
-        self.key: tuple | None = None
+        self.window: bool | None = None
+        self.x_start = self.x_end = 0.0
         self.scale = self.C = self.xmax_in = self.xmax = self.K0 = self.K1 = self.x = None
         self.same = 0
         self.updates = 0  #: passes made by update (tests)
@@ -46,9 +47,9 @@ def topp(prob: GridProblem, x_start: float = 0.0, x_end: float = 0.0, scale: np.
     speeds do not depend on that end: up to there, ``x`` is the fastest law of any longer path.
 
     ``state`` (a :class:`Passes`, compiled engine): the passes are kept there, and when it holds
-    those of the same problem, ends and kind, only the intervals whose ``scale`` changed since
-    are made again (``_kernel.passes_update``): the same result as passes from scratch, bit for
-    bit.
+    those of the same problem and kind, only what the intervals whose ``scale`` changed since,
+    and a new end or start speed, change is made again (``_kernel.passes_update``): the same
+    result as passes from scratch, bit for bit.
     """
     if state is not None and use_compiled(engine, passes):
         return _topp_kept(prob, float(x_start), float(x_end), scale, window, state)
@@ -72,10 +73,11 @@ def _topp_kept(prob: GridProblem, x_start: float, x_end: float, scale, window: b
     """:func:`topp` by the compiled passes, kept in (and, where they can be, updated from) ``st``."""
     n1 = prob.du.size
     scale = np.ones(n1) if scale is None else np.asarray(scale, dtype=float)
-    key = (x_start, 0.0 if window else x_end, window)
-    if st.prob is prob and st.key == key:
+    x_end = 0.0 if window else x_end
+    if st.prob is prob and st.window == window:
         changed = np.flatnonzero(scale != st.scale)
-        if changed.size == 0:
+        new_end, restart = x_end != st.x_end, x_start != st.x_start
+        if changed.size == 0 and not new_end and not restart:
             return (st.x.copy(), st.same) if window else st.x.copy()
         counts = np.diff(prob.ptr)[changed]
         rows = np.repeat(prob.ptr[changed] - np.cumsum(counts) + counts, counts) + np.arange(int(counts.sum()))
@@ -91,9 +93,12 @@ def _topp_kept(prob: GridProblem, x_start: float, x_end: float, scale, window: b
         after = nodes > 0
         xm[after] = np.minimum(xm[after], prob.xmax[nodes[after]] * s2[nodes[after] - 1])
         st.xmax_in[nodes] = xm
+        if new_end:  # (the last node's controllable speed again, and back from it)
+            mark[n1] = True
+            nodes = np.flatnonzero(mark)
         passes_update(prob.A, prob.B, st.C, prob.ptr, prob.du, st.xmax_in, x_start, x_end, window, st.xmax, st.K0,
-                      st.K1, st.x, nodes.astype(np.int64))
-        st.scale = scale.copy()
+                      st.K1, st.x, nodes.astype(np.int64), restart)
+        st.scale, st.x_start, st.x_end = scale.copy(), x_start, x_end
         st.updates += 1
     else:
         C = prob.C * np.repeat(scale, np.diff(prob.ptr))
@@ -102,7 +107,8 @@ def _topp_kept(prob: GridProblem, x_start: float, x_end: float, scale, window: b
         xmax[:-1] = np.minimum(xmax[:-1], prob.xmax[:-1] * s2)
         xmax[1:] = np.minimum(xmax[1:], prob.xmax[1:] * s2)
         x, st.xmax, st.K0, st.K1 = passes(prob.A, prob.B, C, prob.ptr, prob.du, xmax, x_start, x_end, window)
-        st.prob, st.key, st.scale, st.C, st.xmax_in, st.x = prob, key, scale.copy(), C, xmax, x
+        st.prob, st.window, st.x_start, st.x_end = prob, window, x_start, x_end
+        st.scale, st.C, st.xmax_in, st.x = scale.copy(), C, xmax, x
     if window:
         neq = np.flatnonzero(st.K0 != st.K1)
         st.same = int(neq[0]) if neq.size else st.K0.size

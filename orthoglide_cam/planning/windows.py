@@ -43,6 +43,7 @@ class _Segment:
     t0: float
     ps: PlannedStretch
     own: Path | None = None  #: its own primitives (its stretch's path also holds those the filter reaches back to)
+    passes: Passes | None = None  #: its last passes, when planned again (see topp's state)
 
 
 class RunPlanner:
@@ -225,7 +226,8 @@ class RunPlanner:
             x = self._passes(prob, last, scale=scale, state=state)[0]
             if x[0] < self.x_start * (1.0 - 1e-12):
                 # the repair needs a lower speed at the join: end the held segment there
-                k0 = float(self._passes(prob, last, x_start=math.inf, scale=scale)[0][0])
+                k0 = (float(state.K0[0]) if state is not None and state.prob is prob  # (x from the fastest start)
+                      else float(self._passes(prob, last, x_start=math.inf, scale=scale)[0][0]))
                 self._end_pending_below(k0)
                 x = self._passes(prob, last, scale=scale, state=state)[0]
         ps.samples = chk.blocks()
@@ -267,7 +269,9 @@ class RunPlanner:
                                 line=int(self.path.line[0]) if self.path is not None else None)
         rounds = partial = 0
         chk = base = None
-        state = Passes()
+        if seg.passes is None:
+            seg.passes = Passes()
+        state = seg.passes
         while True:
             x = topp(seg.prob, seg.x_start, x_end, scale=seg.scale, engine=self.engine, state=state)
             if x[0] < seg.x_start * (1.0 - 1e-12):

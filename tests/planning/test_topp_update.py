@@ -4,6 +4,8 @@ for bit, and so the numpy reference's to round-off."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -64,17 +66,20 @@ def test_updated_passes_are_the_passes_made_whole(prob, window, x_start):
 
 
 @needs_numba
-def test_passes_of_another_problem_or_end_are_made_whole(prob):
+def test_passes_of_another_problem_or_kind_are_made_whole(prob):
     st = Passes()
     scale = next(repairs(prob.du.size, 1, 7))
     topp(prob, 0.0, 0.0, scale=scale, engine="compiled", state=st)
-    got = topp(prob, 0.0, 0.0003, scale=scale, engine="compiled", state=st)  # another end speed
-    np.testing.assert_array_equal(got, topp(prob, 0.0, 0.0003, scale=scale, engine="compiled"))
+    got = topp(prob, 0.0, scale=scale, engine="compiled", window=True, state=st)  # another kind
+    np.testing.assert_array_equal(got[0], topp(prob, 0.0, scale=scale, engine="compiled", window=True)[0])
+    other = dataclasses.replace(prob, xmax=prob.xmax.copy())  # another problem
+    got = topp(other, 0.0, 0.0003, scale=scale, engine="compiled", state=st)
+    np.testing.assert_array_equal(got, topp(other, 0.0, 0.0003, scale=scale, engine="compiled"))
     assert st.updates == 0
-    got = topp(prob, 0.0, 0.0003, scale=scale, engine="compiled", state=st)  # the same: kept as it is
-    np.testing.assert_array_equal(got, topp(prob, 0.0, 0.0003, scale=scale, engine="compiled"))
+    got = topp(other, 0.0, 0.0003, scale=scale, engine="compiled", state=st)  # the same: kept as it is
+    np.testing.assert_array_equal(got, topp(other, 0.0, 0.0003, scale=scale, engine="compiled"))
     got[:] = -1.0  # a copy: the state's own law is untouched
-    np.testing.assert_array_equal(st.x, topp(prob, 0.0, 0.0003, scale=scale, engine="compiled"))
+    np.testing.assert_array_equal(st.x, topp(other, 0.0, 0.0003, scale=scale, engine="compiled"))
 
 
 def test_the_numpy_engine_keeps_nothing(prob):
@@ -82,3 +87,32 @@ def test_the_numpy_engine_keeps_nothing(prob):
     x = topp(prob, engine="numpy", state=st)
     assert st.prob is None
     np.testing.assert_array_equal(x, topp(prob, engine="numpy"))
+
+
+@needs_numba
+@pytest.mark.parametrize("window", [False, True])
+def test_new_end_or_start_speeds_are_updated_too(prob, window):
+    """A held segment planned again to end lower, a window from a lower start: the state's
+    passes updated (not made from scratch), the passes made whole, bit for bit."""
+    st = Passes()
+    scales = list(repairs(prob.du.size, 4, 11))
+    topp(prob, 0.0004, 0.0003, scale=scales[0], engine="compiled", window=window, state=st)
+    for scale, x_start, x_end in zip(scales[1:], (0.0004, 0.0002, 0.0002), (0.0001, 0.0001, 0.0)):
+        for s in (scales[0], scale):  # the ends alone, then with the scale
+            got = topp(prob, x_start, x_end, scale=s, engine="compiled", window=window, state=st)
+            whole = topp(prob, x_start, x_end, scale=s, engine="compiled", window=window)
+            for a, b in zip(got if window else (got,), whole if window else (whole,)):
+                np.testing.assert_array_equal(a, b)
+    assert st.updates == (5 if window else 6)  # (a window ignores its end speed: one kept as it was)
+
+
+@needs_numba
+@pytest.mark.parametrize("window", [False, True])
+def test_the_kept_controllable_speed_at_the_start_is_the_fastest_start(prob, window):
+    """RunPlanner takes the speed a window can start at, after a repair, from the state's K0[0]:
+    the first speed of the passes from an unbounded start."""
+    st = Passes()
+    for scale in repairs(prob.du.size, 3, 5):
+        topp(prob, 0.0002, scale=scale, engine="compiled", window=window, state=st)
+        fastest = topp(prob, np.inf, scale=scale, engine="compiled", window=window)
+        assert float(st.K0[0]) == float((fastest[0] if window else fastest)[0])

@@ -44,6 +44,7 @@ class _Segment:
     ps: PlannedStretch
     own: Path | None = None  #: its own primitives (its stretch's path also holds those the filter reaches back to)
     passes: Passes | None = None  #: its last passes, when planned again (see topp's state)
+    chk: SampleCheck | None = None  #: the check of its law (the check of the law planned again takes it over)
 
 
 class RunPlanner:
@@ -234,7 +235,8 @@ class RunPlanner:
         released = [] if self.pending is None else [self.pending.ps]
         if self.pending is not None:
             self._keep(self.pending)
-        self.pending = _Segment(seg, slice_problem(prob, 0, jc), scale[:jc].copy(), self.x_start, self.t0, ps, own)
+        self.pending = _Segment(seg, slice_problem(prob, 0, jc), scale[:jc].copy(), self.x_start, self.t0, ps, own,
+                                chk=chk)
         self.t0 += ps.duration
         if last:
             released.append(ps)
@@ -268,7 +270,8 @@ class RunPlanner:
             raise PlanningError("the planner could not slow this run enough at its start",
                                 line=int(self.path.line[0]) if self.path is not None else None)
         rounds = partial = 0
-        chk = base = None
+        # the check of its law so far: the new law's first samples, before its end changes, are its
+        chk, base = seg.chk, (seg.ps.law.base if isinstance(seg.ps.law, FilteredLaw) else None)
         if seg.passes is None:
             seg.passes = Passes()
         state = seg.passes
@@ -287,7 +290,7 @@ class RunPlanner:
             seg.scale = seg.scale * _tightening(law, seg.prob.u, chk, rounds)
             rounds, partial = (rounds + 1, partial) if chk.complete else (rounds, partial + 1)
         ps.samples = chk.blocks()
-        seg.ps = ps
+        seg.ps, seg.chk = ps, chk
         self.t0 = seg.t0 + ps.duration
 
 

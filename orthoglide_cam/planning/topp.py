@@ -69,13 +69,17 @@ def topp(prob: GridProblem, x_start: float = 0.0, x_end: float = 0.0, scale: np.
     return topp_numpy(du, Ad, Bd, Cd, xmax, x_start, x_end, window)
 
 
+#: Kept passes are updated where at most 1/UPDATE_SHARE of the intervals changed, else made again.
+UPDATE_SHARE = 4
+
+
 def _topp_kept(prob: GridProblem, x_start: float, x_end: float, scale, window: bool, st: Passes):
     """:func:`topp` by the compiled passes, kept in (and, where they can be, updated from) ``st``."""
     n1 = prob.du.size
     scale = np.ones(n1) if scale is None else np.asarray(scale, dtype=float)
     x_end = 0.0 if window else x_end
-    if st.prob is prob and st.window == window:
-        changed = np.flatnonzero(scale != st.scale)
+    changed = np.flatnonzero(scale != st.scale) if st.prob is prob and st.window == window else None
+    if changed is not None and changed.size <= n1 // UPDATE_SHARE:  # (more: the passes from scratch are quicker)
         new_end, restart = x_end != st.x_end, x_start != st.x_start
         if changed.size == 0 and not new_end and not restart:
             return (st.x.copy(), st.same) if window else st.x.copy()

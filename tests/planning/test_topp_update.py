@@ -116,3 +116,13 @@ def test_the_kept_controllable_speed_at_the_start_is_the_fastest_start(prob, win
         topp(prob, 0.0002, scale=scale, engine="compiled", window=window, state=st)
         fastest = topp(prob, np.inf, scale=scale, engine="compiled", window=window)
         assert float(st.K0[0]) == float((fastest[0] if window else fastest)[0])
+
+
+@needs_numba
+def test_a_repair_of_most_intervals_makes_the_passes_again(prob):
+    st = Passes()
+    topp(prob, scale=None, engine="compiled", state=st)
+    scale = np.full(prob.du.size, 0.97)  # (a uniform tightening)
+    got = topp(prob, scale=scale, engine="compiled", state=st)
+    np.testing.assert_array_equal(got, topp(prob, scale=scale, engine="compiled"))
+    assert st.updates == 0 and np.array_equal(st.scale, scale)

@@ -17,7 +17,7 @@ import numpy as np
 from ..kinematics import Kinematics, UnreachableError
 from ..limits import Limits
 from ..path import Path, Stretch, StretchKind
-from .checks import SampleCheck, check_samples
+from .checks import CHECK_SLACK, SampleCheck, check_samples
 from .grid import MAX_GRID_INTERVALS, GridProblem, build_problem, make_grid, refine_problem, slice_problem
 from .jerk import jerk_bounds
 from .laws import FilteredLaw, GridLaw, PlannedStretch, guard_duration
@@ -108,7 +108,11 @@ def faster_rest(ps: PlannedStretch, lim: Limits, check) -> PlannedStretch:
     if not quintic.duration < ps.duration:
         return ps
     alt = PlannedStretch(stretch, quintic, quintic.duration)
-    gamma_scale(alt, check)
+    first = check(alt)
+    gamma = first.gamma()
+    if gamma > 1.0 + CHECK_SLACK and quintic.duration * gamma >= ps.duration:
+        return ps  # (scaled by gamma at least, it is no faster: no need to scale it and check again)
+    gamma_scale(alt, check, first=first)
     return alt if alt.duration < ps.duration else ps
 
 

@@ -90,12 +90,11 @@ def _topp_kept(prob: GridProblem, x_start: float, x_end: float, scale, window: b
         mark[changed] = True
         mark[changed + 1] = True
         nodes = np.flatnonzero(mark)
-        s2 = scale**2
         xm = prob.xmax[nodes]
-        inner = nodes < n1
-        xm[inner] = np.minimum(xm[inner], prob.xmax[nodes[inner]] * s2[nodes[inner]])
+        inner = nodes[nodes < n1]
+        xm[:inner.size] = np.minimum(xm[:inner.size], prob.xmax[inner] * scale[inner] ** 2)  # (nodes increase)
         after = nodes > 0
-        xm[after] = np.minimum(xm[after], prob.xmax[nodes[after]] * s2[nodes[after] - 1])
+        xm[after] = np.minimum(xm[after], prob.xmax[nodes[after]] * scale[nodes[after] - 1] ** 2)
         st.xmax_in[nodes] = xm
         if new_end:  # (the last node's controllable speed again, and back from it)
             mark[n1] = True

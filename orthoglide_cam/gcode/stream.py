@@ -20,8 +20,8 @@ Program. A file that changes between the two readings is an InputError naming it
 
 from __future__ import annotations
 
+import collections
 import dataclasses
-import itertools
 import os
 from pathlib import Path
 from typing import Iterator
@@ -172,7 +172,7 @@ class ProgramStream:
                 raise self.changed()
             self._stat = stat
             lines = 0
-            texts = itertools.tee(file_chunks(fh, self.chunk_bytes), len(origins))  # (in step: a chunk held)
+            texts = in_step(file_chunks(fh, self.chunk_bytes), len(origins))
             for parts in zip(*(plain_parts(t, i, fast) for t, i in zip(texts, interps))):
                 lines = parts[0][1]
                 if any("comp_side" in cols and cols["comp_side"].any() for cols, _ in parts):
@@ -189,6 +189,37 @@ class ProgramStream:
     def changed(self) -> InputError:
         return InputError("the program changed while it was read (read twice: once to check it, then to plan it)",
                           file=self.source)
+
+
+def in_step(source: Iterator, n: int) -> list[Iterator]:
+    """``n`` iterators over ``source``'s items, for consumers that take them in step (``zip``):
+    an item is held only until every one of them has taken it. (``itertools.tee`` holds its
+    items in links of 57, each link until every iterator has left it: 57 chunks of text, 15 MB,
+    even for one iterator.)"""
+    if n == 1:
+        return [iter(source)]
+    source = iter(source)
+    held: collections.deque = collections.deque()  # items taken by some but not all
+    base = [0]  # the index of held[0]
+    taken = [0] * n  # items each iterator has taken
+
+    def one(k: int) -> Iterator:
+        while True:
+            i = taken[k]
+            if i - base[0] == len(held):
+                try:
+                    held.append(next(source))
+                except StopIteration:
+                    return
+            item = held[i - base[0]]
+            taken[k] = i + 1
+            while held and min(taken) > base[0]:
+                held.popleft()
+                base[0] += 1
+            yield item
+            del item
+
+    return [one(k) for k in range(n)]
 
 
 class StreamedProgram:

@@ -184,3 +184,37 @@ def test_a_program_removed_between_the_readings_is_refused(tmp_path):
     path.unlink()
     with pytest.raises(InputError, match="changed while it was read"):
         pipe.run()
+
+
+def test_in_step_iterators_give_every_item_and_hold_only_the_current_one():
+    import gc
+    import weakref
+
+    from orthoglide_cam.gcode.stream import in_step
+
+    class Item:
+        def __init__(self, k):
+            self.k = k
+
+    made: list[weakref.ref] = []
+
+    def source():
+        for k in range(200):
+            it = Item(k)
+            made.append(weakref.ref(it))
+            yield it
+            del it
+
+    for n in (1, 2, 3):
+        made.clear()
+        got = []
+        for items in zip(*in_step(source(), n)):
+            assert len({id(i) for i in items}) == 1  # each iterator gets the same item, in step
+            got.append(items[0].k)
+            del items
+            gc.collect()
+            alive = [r for r in made if r() is not None]
+            assert len(alive) <= 2, (n, len(alive))  # (itertools.tee held up to 57)
+        assert got == list(range(200))
+    a, b = in_step(iter(range(5)), 2)  # not in step: the one behind gets what it missed
+    assert list(a) == list(range(5)) and list(b) == list(range(5))

@@ -54,8 +54,46 @@ ENGINES = ("auto", "compiled", "numpy")
 #: Multiplies every kernel's threshold [1]: 0 compiles at first use, inf never (tests).
 TIER_SCALE = 1.0
 
+#: numba's modules that its compiler imports for ``np.dot`` and ``np.linalg`` in compiled code
+#: (SciPy's BLAS and LAPACK, and with them most of ``scipy.linalg``), which no kernel here uses.
+BLAS_MODULES = ("scipy.linalg.cython_blas", "scipy.linalg.cython_lapack")
+
 _notice: Callable[[str], None] | None = None
 _lock = threading.RLock()
+_lean = False
+_target_ready = False
+
+
+def start_lean() -> None:
+    """Let numba's compiler start without SciPy's BLAS and LAPACK (``scipy.linalg``: 12 MB of
+    resident memory, every process): for a process whose only compiled code is this package's,
+    none of which calls ``np.dot`` or ``np.linalg``. The console entry point calls it; a program
+    using the Python API does not (its own compiled code may need them). Afterwards the modules
+    import as usual; only numba's linear algebra stays off in this process."""
+    global _lean
+    _lean = True
+
+
+def _start_target(numba) -> None:
+    """numba's compiler set up (its registries loaded) before the first kernel, without
+    :data:`BLAS_MODULES` when :func:`start_lean` was called (numba looks for them once, then)."""
+    global _target_ready
+    if _target_ready:
+        return
+    _target_ready = True
+    if not _lean or "numba.np.arraymath" in sys.modules:
+        return
+    from numba.core.registry import cpu_target
+
+    blocked = [m for m in BLAS_MODULES if m not in sys.modules]
+    for m in blocked:
+        sys.modules[m] = None  # (an import of it raises ImportError: numba sets linear algebra aside)
+    try:
+        cpu_target.target_context.refresh()
+    finally:
+        for m in blocked:
+            if sys.modules.get(m, 0) is None:
+                del sys.modules[m]
 
 
 def set_notice(fn: Callable[[str], None] | None) -> None:
@@ -179,6 +217,7 @@ class Kernels:
     def _compile(self, name: str) -> None:
         import numba
 
+        _start_target(numba)
         timer = threading.Timer(NOTICE_AFTER_S, _announce, (f"compiling {self._what} (once) ...",))
         timer.daemon = True
         timer.start()

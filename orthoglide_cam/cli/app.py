@@ -30,6 +30,7 @@ from .. import __version__
 from ..errors import ExitCode, OrthoglideError
 from .batch import EXIT_INTERRUPTED, batch_command
 from .commands import COMMANDS
+from .process import lean_process
 
 __all__ = ["cli", "main", "Interrupted", "SIGNALS", "exit_code_of_signal"]
 
@@ -271,6 +272,8 @@ def main(argv=None):
     the signals stay ignored to the end of the process, whose outputs are then complete."""
     global _received
     _received = None
+    if argv is None:  # this process is the command's (see .process)
+        lean_process()
     in_main_thread = threading.current_thread() is threading.main_thread()
     previous = {}
     if in_main_thread:

@@ -47,7 +47,7 @@ DIRECT = True
 #: The formatter's engine (``orthoglide_cam._numba.ENGINES``; the benchmarks' baselines set it).
 ENGINE = "auto"
 #: Bytes of text staged before they are written (one write, of whole pages with O_DIRECT).
-STAGE_BYTES = 1 << 22
+STAGE_BYTES = 1 << 20
 #: Whether a chunk's second half is formatted by a helper thread meanwhile (its text then copied
 #: in after the first half's): the formatter is most of the work, and a free core halves it.
 SPLIT = True

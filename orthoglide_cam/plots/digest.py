@@ -130,7 +130,7 @@ class TableDigest:
     (10000, True, 9.0)
     """
 
-    def __init__(self, max_bins: int = 2048):
+    def __init__(self, max_bins: int = 1024):
         self.max_bins = int(max_bins)
         self.rows = 0
         self._k = 1  # samples per new bin

@@ -57,8 +57,11 @@ def table(path: str, settings: Settings = Settings(), **tuning):
     return rows, seen, res.summary
 
 
+#: windows longer than the finishing sample's runs: each planned whole
+WHOLE = {"window_rows": 4096}
+
 CASES = [
-    ("finishing_5axis.ngc", Settings(), {}),  # whole runs, 120,605 samples (two blocks and more)
+    ("finishing_5axis.ngc", Settings(), WHOLE),  # whole runs, 120,605 samples (two blocks and more)
     ("finishing_5axis.ngc", Settings(), {"window_rows": 64}),  # windowed, one segment repaired
     ("paper_linear.ngc", Settings(planner="paper"), {}),
     ("pocket.ngc", Settings(), {"window_rows": 256}),
@@ -136,7 +139,7 @@ def _shared(name, settings, tuning, keep_max):
 
 
 @pytest.mark.xdist_group("one_pass_finishing")
-@pytest.mark.parametrize("tuning", [{}, {"window_rows": 64}])
+@pytest.mark.parametrize("tuning", [WHOLE, {"window_rows": 64}])
 def test_each_sample_is_projected_once(monkeypatch, tuning):
     """All kept: emitting the planned segments projects no sample again (every projection of a
     written sample was the check's). Keeping one block of 65,536 per stretch, the emission
@@ -148,7 +151,8 @@ def test_each_sample_is_projected_once(monkeypatch, tuning):
     _SHARED[key, None] = rows, seen, s
     # one block per stretch: the two runs of the whole-run case have 120,605 samples in all, less
     # the rests' few; a window's segment has fewer than a block, so nothing is projected again
-    set_keep(monkeypatch, pchecks.CHECK_BLOCK // (2 if tuning else 1))
+    windowed = tuning != WHOLE
+    set_keep(monkeypatch, pchecks.CHECK_BLOCK // (2 if windowed else 1))
     sizes = []
     orig = pchecks.sample_times
 
@@ -161,12 +165,12 @@ def test_each_sample_is_projected_once(monkeypatch, tuning):
     monkeypatch.setattr(pchecks, "sample_times", times)
     rows2, seen2, s2 = table(sample("finishing_5axis.ngc"), **tuning)
     assert rows2.tobytes() == rows.tobytes()
-    keep = pchecks.CHECK_BLOCK // (2 if tuning else 1)
+    keep = pchecks.CHECK_BLOCK // (2 if windowed else 1)
     _SHARED[key, keep] = rows2, seen2, s2
     beyond = sum(n - kept(n, keep) for n in sizes)
     assert c.rows["joint_motion"] == beyond
     assert c.rows["solve_inverse"] == 0
-    if not tuning:
+    if not windowed:
         assert beyond > 0  # the case does compute some samples again
 
 

@@ -208,7 +208,7 @@ def test_kept_blocks_are_released_once_written(monkeypatch):
     orig = P.Pipeline._emit_planned
     set_keep(monkeypatch, pchecks.CHECK_BLOCK)
     monkeypatch.setattr(P.Pipeline, "_emit_planned", capture)
-    P.Pipeline(prog, MACHINE, Settings()).run()
+    P.Pipeline(prog, MACHINE, Settings(), **WHOLE).run()  # (segments longer than a block)
     ids, first, sizes = seen[0]
     assert len(ids) == 1 and ids == first and len(sizes) >= 2
     assert all(n == pchecks.CHECK_BLOCK for n in sizes[:-1]) and 0 < sizes[-1] <= pchecks.CHECK_BLOCK

@@ -187,7 +187,6 @@ def test_a_program_removed_between_the_readings_is_refused(tmp_path):
 
 
 def test_in_step_iterators_give_every_item_and_hold_only_the_current_one():
-    import gc
     import weakref
 
     from orthoglide_cam.gcode.stream import in_step
@@ -211,8 +210,7 @@ def test_in_step_iterators_give_every_item_and_hold_only_the_current_one():
         for items in zip(*in_step(source(), n)):
             assert len({id(i) for i in items}) == 1  # each iterator gets the same item, in step
             got.append(items[0].k)
-            del items
-            gc.collect()
+            del items  # (no cycles: an item is freed when its last reference goes)
             alive = [r for r in made if r() is not None]
             assert len(alive) <= 2, (n, len(alive))  # (itertools.tee held up to 57)
         assert got == list(range(200))

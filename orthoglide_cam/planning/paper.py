@@ -13,7 +13,14 @@ from ..path import Stretch, tip_curvature
 from .checks import CHECK_SLACK, JOINT_SHARES, SampleCheck
 from .laws import PlannedStretch, PlanningError, QuinticLaw, guard_duration
 
-__all__ = ["quintic_duration", "paper_rest_law", "gamma_scale", "cartesian_excess"]
+__all__ = ["quintic_duration", "paper_rest_law", "gamma_scale", "cartesian_excess", "GAMMA_ROUNDS"]
+
+#: Rounds of time scaling before a stretch is given up (PlanningError). From the third round on,
+#: each overshoots by 1e-5 x 4^(round - 2) of the time, so the last ones add 4 % and 16 %: a
+#: narrow peak of jerk between samples, which each new phase of the samples meets higher, ends
+#: there. (With 8, a run of the corpus' LHchips4 planned from 512-row pieces was given up with
+#: its jerk still 0.2 % over after rounds of 8.8, 3.6, 0.2, 1.0, 0.14 and 0.07 %.)
+GAMMA_ROUNDS = 10
 
 
 def quintic_duration(D_T: float, D_R: float, kV_T: float, kA_T: float, kV_R: float, kA_R: float,
@@ -69,7 +76,7 @@ def gamma_scale(ps: PlannedStretch, check: Callable[[PlannedStretch], SampleChec
     the later rounds overshoot by a growing margin (1e-5, 4e-5, ... of the time), so that it ends.
     """
     chk = first
-    for rnd in range(8):
+    for rnd in range(GAMMA_ROUNDS):
         if chk is None:
             chk = check(ps)
         gamma = chk.gamma(joints_only)

@@ -85,6 +85,14 @@ def test_corpus_outcome(name):
         assert got[0] == kind and got[1] == line and words in got[2], got
 
 
+@pytest.mark.slow  # (each feasible program planned again, by the paper's planner: 10 s in all)
+@pytest.mark.parametrize("name", [f for f in FILES if EXPECTED.get(f) == "feasible"])
+def test_the_paper_planner_plans_every_feasible_corpus_program(name):
+    # its time scaling must end within its rounds (paper.GAMMA_ROUNDS: LHchips4 once took 9)
+    got = outcome(CORPUS / name, settings=oc.Settings(planner="paper"))
+    assert got[0] == "feasible", got
+
+
 #: the rotary-table programs read with --posted-for xyzac (M428: TCP on): judged infeasible before
 #: any planning, their first tool axis beyond the wrist's reach warned of with its line and tilt
 #: (the impeller's first move, A-71.841: acos(cos 71.841) = 71.8 deg; the boat's finishing, A-46.614

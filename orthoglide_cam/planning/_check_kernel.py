@@ -111,21 +111,37 @@ def _grid_law(t_nodes, u_nodes, x_nodes, k, k2, t_local, u0, u, ud, udd, idx):  
         idx[s] = 0 if j < 0 else (M - 1 if j > M - 1 else j)
 
 
-def _filtered_law(t_nodes, u_nodes, x_nodes, area, k, tf, lowest, t_local, u0, u, ud, udd,
+def _filtered_law(t_nodes, u_nodes, x_nodes, area, k, tf, lowest, rest, t_local, u0, u, ud, udd,
                   idx):  # pragma: no cover - compiled
-    """``FilteredLaw.sample`` at times t_local (n,) with t - tf >= 0 (the filter's window within
-    this segment's base, of two nodes or more) into u, ud, udd (n,), and ``Path.locate`` of u into
-    idx (n,) on a path starting its primitives at u0 (M + 1,): the same operations as numpy's
-    (``laws._grid_state`` at t and at t - tf, written out here: a called kernel per state took five
-    times as long). The node searches start from the last sample's (:func:`_search_from`)."""
+    """``FilteredLaw.sample`` at times t_local (n,) (the filter's window within this segment's
+    base, of two nodes or more, or, with ``rest`` not NaN, before it the base at rest at u =
+    ``rest``: a law without history) into u, ud, udd (n,), and ``Path.locate`` of u into idx (n,)
+    on a path starting its primitives at u0 (M + 1,): the same operations as numpy's
+    (``laws._grid_state`` at t and at t - tf, and ``FilteredLaw._at``'s rest before the start,
+    written out here: a called kernel per state took five times as long). The node searches start
+    from the last sample's (:func:`_search_from`); each state keeps its interval's slope and
+    start speed while it stays in it (the same values, computed once), and at k = 1 the
+    divisions and products by k are left out (exact)."""
     N, M, nt = u_nodes.size, u0.size - 1, t_nodes.size
     inv = 1.0 / tf
     top, t_end = u_nodes[N - 1], t_nodes[nt - 1]
+    at_rest = rest == rest
+    unit = k == 1.0
     h0, h1, hj = 0, 0, 0
+    c0, c1 = -1, -1  # the interval of each state's kept slope and start speed
+    a0 = a1 = v00 = v01 = 0.0
     for s in range(t_local.size):
         w0 = r0 = s0 = w1 = r1 = s1 = 0.0
         for e in range(2):  # the base's state at t (e = 0) and at t - tf (e = 1)
-            tt = (t_local[s] if e == 0 else t_local[s] - tf) / k
+            tr = t_local[s] if e == 0 else t_local[s] - tf
+            if at_rest and tr < 0.0:  # before the base: at rest (FilteredLaw._at, no history)
+                w, inside = rest, 0.0 - rest * (0.0 - tr)
+                if e == 0:
+                    w0, r0, s0 = w, 0.0, inside
+                else:
+                    w1, r1, s1 = w, 0.0, inside
+                continue
+            tt = tr if unit else tr / k
             h = _search_from(t_nodes, tt, h0 if e == 0 else h1)
             i = h - 1
             i = 0 if i < 0 else (N - 2 if i > N - 2 else i)
@@ -133,9 +149,16 @@ def _filtered_law(t_nodes, u_nodes, x_nodes, area, k, tf, lowest, t_local, u0, u
             if tau < 0.0:  # np.clip(tau, 0.0, None)
                 tau = 0.0
             ui, ui1, xi = u_nodes[i], u_nodes[i + 1], x_nodes[i]
-            du = ui1 - ui
-            a = (x_nodes[i + 1] - xi) / (2.0 * du) if du > 0 else 0.0
-            v0 = np.sqrt(xi if (xi >= 0.0 or xi != xi) else 0.0)
+            if i == (c0 if e == 0 else c1):
+                a, v0 = (a0, v00) if e == 0 else (a1, v01)
+            else:
+                du = ui1 - ui
+                a = (x_nodes[i + 1] - xi) / (2.0 * du) if du > 0 else 0.0
+                v0 = np.sqrt(xi if (xi >= 0.0 or xi != xi) else 0.0)
+                if e == 0:
+                    c0, a0, v00 = i, a, v0
+                else:
+                    c1, a1, v01 = i, a, v0
             tau2 = tau * tau
             w = ui + v0 * tau + 0.5 * a * tau2
             w = w if (w <= ui1 or w != w) else ui1  # np.minimum
@@ -145,10 +168,12 @@ def _filtered_law(t_nodes, u_nodes, x_nodes, area, k, tf, lowest, t_local, u0, u
             if tt >= t_end:
                 w, r = top, 0.0
                 inside = area[area.size - 1] + top * (tt - t_end)
+            if not unit:
+                r, inside = r / k, inside * k
             if e == 0:
-                h0, w0, r0, s0 = h, w, r / k, inside * k
+                h0, w0, r0, s0 = h, w, r, inside
             else:
-                h1, w1, r1, s1 = h, w, r / k, inside * k
+                h1, w1, r1, s1 = h, w, r, inside
         f = (s0 - s1) * inv
         f = f if (f >= lowest or f != f) else lowest  # np.clip: maximum, then minimum
         f = f if (f <= top or f != f) else top
@@ -189,7 +214,8 @@ _KERNELS = Kernels(globals(), {
                f"{_A}, {_A}, {_M})",
     "_grid_law": f"({_A}, {_A}, {_A}, float64, float64, {_A}, {_A}, {_A}, {_A}, {_A}, int64[::1])",
     "_search_from": f"int64({_A}, float64, int64)",
-    "_filtered_law": f"({_A}, {_A}, {_A}, {_A}, float64, float64, float64, {_A}, {_A}, {_A}, {_A}, {_A}, int64[::1])",
+    "_filtered_law": f"({_A}, {_A}, {_A}, {_A}, float64, float64, float64, float64, {_A}, {_A}, {_A}, {_A}, {_A}, "
+                     "int64[::1])",
     "_jerk": f"({_M}, {_A}, {_M}, {_A}, {_A}, float64, float64, {_A}, {_M})",
 }, "the sample checks' kernels", calls={"_grid_law": ("_search_from",),
                                          "_filtered_law": ("_search_from",)},

@@ -69,18 +69,23 @@ def _f(a) -> np.ndarray:
 
 def _filtered_motion(law: FilteredLaw, path, t: np.ndarray) -> tuple:
     """A filtered law's u, udot, uddot at times t and the primitives holding u: the compiled
-    kernel where the filter's window lies in this segment's own base (t >= tf), the numpy
-    reference (``FilteredLaw.sample``, ``Path.locate``) before, where it reaches into the run's
-    earlier segments or its rest; the same values bit for bit."""
+    kernel where the filter's window lies in this segment's own base (t >= tf) or, for a law
+    without history, in its rest before it; the numpy reference (``FilteredLaw.sample``,
+    ``Path.locate``) where it reaches into the run's earlier segments; the same values bit for
+    bit."""
     n = t.shape[0]
-    late = ~((t - law.tf) < 0.0)  # (the reference's test: nothing before this base)
     u, ud, udd, idx = np.empty(n), np.empty(n), np.empty(n), np.empty(n, np.int64)
     base = law.base
+    if not law._chain:  # (before its base, the law stands at its start: the kernel's rest)
+        filtered_law_kernel(_f(base.t), _f(base.u), _f(base.x), _f(law.area), float(base.k), float(law.tf),
+                            law.u_lowest, float(law._rest_u), _f(t), _f(path.u0), u, ud, udd, idx)
+        return u, ud, udd, idx
+    late = ~((t - law.tf) < 0.0)  # (the reference's test: nothing before this base)
     whole = bool(late.all())
     tl = t if whole else np.ascontiguousarray(t[late])
     out = (u, ud, udd, idx) if whole else tuple(np.empty(tl.size, dtype=a.dtype) for a in (u, ud, udd, idx))
     filtered_law_kernel(_f(base.t), _f(base.u), _f(base.x), _f(law.area), float(base.k), float(law.tf),
-                        law.u_lowest, _f(tl), _f(path.u0), *out)
+                        law.u_lowest, math.nan, _f(tl), _f(path.u0), *out)
     if not whole:
         early = ~late
         u[late], ud[late], udd[late], idx[late] = out

@@ -133,10 +133,19 @@ def test_the_filtered_law_kernel_samples_and_locates_as_the_reference(filtered):
         tl = np.ascontiguousarray(t[late])
         n = tl.size
         u, ud, udd, idx = np.empty(n), np.empty(n), np.empty(n), np.empty(n, np.int64)
-        filtered_law(b.t, b.u, b.x, law.area, float(b.k), float(law.tf), law.u_lowest, tl, path.u0, u, ud, udd, idx)
+        filtered_law(b.t, b.u, b.x, law.area, float(b.k), float(law.tf), law.u_lowest, np.nan, tl, path.u0, u, ud, udd,
+                     idx)
         for x, y in zip((u, ud, udd), law.sample(tl)):
             np.testing.assert_array_equal(x, y)
         np.testing.assert_array_equal(idx, path.locate(u))
+        if not law._chain:  # without history, also before tf (and before 0): the rest before the base
+            n = t.size
+            u, ud, udd, idx = np.empty(n), np.empty(n), np.empty(n), np.empty(n, np.int64)
+            filtered_law(b.t, b.u, b.x, law.area, float(b.k), float(law.tf), law.u_lowest, law._rest_u, t, path.u0,
+                         u, ud, udd, idx)
+            for x, y in zip((u, ud, udd), law.sample(t)):
+                np.testing.assert_array_equal(x, y)
+            np.testing.assert_array_equal(idx, path.locate(u))
         seg = PlannedStretch(ps.stretch, law, law.duration)  # through sample_motion: both parts, in order
         for x, y in zip(sample_motion(seg, t, "compiled"), sample_stretch(seg, t)):
             np.testing.assert_array_equal(x, y)

@@ -14,7 +14,6 @@ running (a distributed ``Event`` that each checks as it goes) before the client 
 
 from __future__ import annotations
 
-import asyncio
 import time
 import uuid
 from collections.abc import Callable, Sequence
@@ -39,6 +38,8 @@ def probe_scheduler(address: str, timeout_s: float = DASK_CONNECT_TIMEOUT_S) -> 
     within the time), "ADDRESS does not answer as a Dask scheduler" (another server), "ADDRESS
     is a Dask Worker, not a scheduler".
     """
+    import asyncio  # (here: asyncio and the ssl it loads are 10 MB that no other command needs)
+
     from distributed.comm import connect
     from distributed.security import Security
 

@@ -7,8 +7,8 @@ Each program is one blended run of short G01 moves along a smooth curve inside t
 the tool tilting (like CAM finishing output): 0.05 mm steps at F1500 for the line counts, 0.7 mm
 steps at F600 for the "hour" program (36 m at 10 mm/s: 5.4 million samples at 1.5 kHz). Each
 convert writes a csv table and no plots, in a temporary folder. Printed next to each run: the
-resident memory of the same interpreter after importing the package and numba's kernels, doing
-nothing (what every run pays); up to --whole-max lines, the same convert with the run planned
+peak resident memory of a `check` of the paper's 3-move linear test (numba and the kernels
+loaded: what every run pays); up to --whole-max lines, the same convert with the run planned
 whole (the windows made longer than the program: the planner before windows); and the same
 convert with its figures (png), as `convert` writes them by default.
 """
@@ -22,6 +22,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -110,8 +111,8 @@ def main(argv=None) -> int:
         print(f"{TIME} not found (Debian package 'time'): cannot measure peak memory")
         return 1
     exe = [sys.executable, "-m", "orthoglide_cam"]
-    base, _, _ = peak_rss_mb([sys.executable, "-c", "import orthoglide_cam.cli, orthoglide_cam.planning as p, "
-                              "orthoglide_cam.planning._kernel as k; import numpy as np"])
+    tiny = str(resources.files("orthoglide_cam") / "samples" / "paper_linear.ngc")
+    base, _, _ = peak_rss_mb([*exe, "check", tiny, "-q"])  # (numba and the kernels loaded, a 3-move program)
     whole = [sys.executable, "-c", WHOLE_RUN]
     print(f"{'program':34s} {'lines':>9s} {'samples':>10s} {'peak RSS MB':>12s} {'wall s':>8s} "
           f"{'baseline MB':>12s} {'whole run MB':>13s} {'wall s':>8s} {'with figures MB':>16s}")

@@ -129,13 +129,17 @@ def _ratio_rows(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, lim: L
     if not use_compiled(engine, ratios_kernel, t_local.shape[0]):
         r = sample_ratios_numpy(ps, t_local, kin, lim, joints, keep, rate_hz, t_before)
         return tuple(r), np.array(list(r.values())).reshape(len(r), t_local.shape[0])
-    before = q_before = None
+    before = q_before = end = q_end = None
     jerk_on = bool(lim.jerk_limited and rate_hz is not None and t_local.size)
     if jerk_on:
-        # the sample before the first (see _jerk_rows) sampled and projected with the others
-        t_ext = np.concatenate([[_time_before(ps, t_local, rate_hz, t_before)], t_local])
+        # the sample before the first (see _jerk_rows) sampled and projected with the others, and
+        # so is the end of a law at rest after it, where the last sample is near it
+        tail = _at_rest(ps.law)[1] and float(t_local[-1]) + 1.0 / rate_hz >= ps.duration
+        t_ext = np.concatenate([[_time_before(ps, t_local, rate_hz, t_before)], t_local, [ps.duration] if tail else []])
         ext = sample_motion(ps, t_ext, engine)
-        before, motion = tuple(a[:1] for a in ext), tuple(a[1:] for a in ext)
+        inner = slice(1, -1 if tail else None)
+        before, motion = tuple(a[:1] for a in ext), tuple(a[inner] for a in ext)
+        end = tuple(a[-1:] for a in ext) if tail else None
     else:
         motion = sample_motion(ps, t_local, engine)
     _, V, Acc, _, idx = motion
@@ -146,7 +150,8 @@ def _ratio_rows(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, lim: L
         else:
             jm = kin.joint_motion(*ext[:3], engine=engine)
             q_before = jm.qddot[:1]
-            block = (t_local, *motion, _joint_slice(jm, slice(1, None)))
+            q_end = jm.qddot[-1] if end is not None else None
+            block = (t_local, *motion, _joint_slice(jm, inner))
         qd, qdd = block[-1].qdot, block[-1].qddot
         if keep is not None:
             keep.append(block)
@@ -159,7 +164,7 @@ def _ratio_rows(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, lim: L
                   1.0 / lim.ang_accel, np.ascontiguousarray(1.0 / lim.joint_speed, dtype=float),
                   np.ascontiguousarray(1.0 / lim.joint_accel, dtype=float), out[:k])
     jerk = _jerk_rows(ps, t_local, Acc, qdd if joints else None, kin, lim, rate_hz, engine, t_before, before, q_before,
-                      into=out[k:] if jerk_on else None)
+                      into=out[k:] if jerk_on else None, end=end, q_end=q_end)
     return _RATIOS[:k] + tuple(jerk), out
 
 
@@ -186,7 +191,8 @@ def _time_before(ps: PlannedStretch, t_local: np.ndarray, rate_hz: float, t_befo
 def _jerk_rows(ps: PlannedStretch, t_local: np.ndarray, Acc: np.ndarray, qdd: np.ndarray | None, kin: Kinematics,
                lim: Limits, rate_hz: float | None, engine: str = "auto",
                t_before: float | None = None, before: tuple | None = None,
-               q_before: np.ndarray | None = None, into: np.ndarray | None = None) -> dict[Ratio, np.ndarray]:
+               q_before: np.ndarray | None = None, into: np.ndarray | None = None, end: tuple | None = None,
+               q_end: np.ndarray | None = None) -> dict[Ratio, np.ndarray]:
     """The jerk shares at the samples (empty without ``lim.jerk_limited`` or ``rate_hz``): the
     change of the tip's, the angles' and (``qdd`` given) each joint's acceleration from the
     sample one period before to this one, over the period, against its jerk limit.
@@ -199,8 +205,9 @@ def _jerk_rows(ps: PlannedStretch, t_local: np.ndarray, Acc: np.ndarray, qdd: np
     first is at ``t_before`` if given (a block's first sample inside a stretch: the sample before
     it, at its own time, so that a check in blocks gives the values of a check whole), else one
     period before. ``before``, ``q_before``: that sample's motion and (with ``qdd``) its joints'
-    accelerations, if sampled already (at :func:`_time_before`). ``into``: an array (k, n) the
-    rows are written in (the values returned are its rows)."""
+    accelerations, if sampled already (at :func:`_time_before`); ``end``, ``q_end``: the same of
+    the law's end, where the last sample is measured to it. ``into``: an array (k, n) the rows are
+    written in (the values returned are its rows)."""
     if not (lim.jerk_limited and rate_hz is not None and t_local.size):
         return {}
     dt = 1.0 / rate_hz
@@ -238,14 +245,16 @@ def _jerk_rows(ps: PlannedStretch, t_local: np.ndarray, Acc: np.ndarray, qdd: np
             out = dict(zip(out, into))
     tail = rest_after and float(t_local[-1]) + dt >= ps.duration
     if tail:  # the last sample to the rest at the end
-        end = sample_motion(ps, np.array([ps.duration]), engine)
+        if end is None:
+            end = sample_motion(ps, np.array([ps.duration]), engine)
         left = max(ps.duration - float(t_local[-1]), 1e-300)
         dA_end = np.abs(end[2][0] - Acc[-1]) / left
         out[Ratio.TIP_JERK][-1] = max(out[Ratio.TIP_JERK][-1], float(np.linalg.norm(dA_end[:3])) / lim.tip_jerk)
         out[Ratio.ANGULAR_JERK][-1] = max(out[Ratio.ANGULAR_JERK][-1], float(dA_end[3:].max()) / lim.ang_jerk)
     if qdd is not None:
         if tail:
-            q_end = kin.joint_motion(*end[:3], engine=engine).qddot[0]
+            if q_end is None:
+                q_end = kin.joint_motion(*end[:3], engine=engine).qddot[0]
             last = float((np.abs(q_end - qdd[-1]) / left / lim.joint_jerk).max())
             out[Ratio.JOINT_JERK][-1] = max(out[Ratio.JOINT_JERK][-1], last)
     return out

@@ -23,7 +23,7 @@ from ._check_kernel import jerk as jerk_kernel
 from ._check_kernel import ratios as ratios_kernel
 from .grid import rowmax
 from .kept import _joined, _joint_slice, _prefix, _write
-from .laws import FilteredLaw, GridLaw, PlannedStretch, QuinticLaw, sample_stretch, sample_times
+from .laws import FilteredLaw, GridLaw, PlannedStretch, QuinticLaw, sample_index, sample_stretch, sample_times
 
 __all__ = ["SampleCheck", "check_samples", "sample_ratios", "sample_ratios_numpy", "sample_motion", "sample_block",
            "checked_blocks", "CHECK_SLACK", "KEEP_SAMPLES", "JOINT_SHARES"]
@@ -343,6 +343,20 @@ class _Record:
     joints: bool
     keys: tuple
     chunks: np.ndarray
+    times: np.ndarray | None = None  #: the local times of the samples (:func:`~.laws.sample_times`)
+
+
+def _times(t0: float, duration: float, rate_hz: float, rec: "_Record | None") -> np.ndarray:
+    """``sample_times(t0, duration, rate_hz)``, those of a check from the same start at the same
+    rate (``rec``) taken over where it has them (each time is its own sample's: the same values)."""
+    old = None if rec is None or rec.t0 != t0 or rec.rate_hz != rate_hz else rec.times
+    if old is None:
+        return sample_times(t0, duration, rate_hz)
+    k0 = sample_index(t0, rate_hz)
+    n = max(sample_index(t0 + duration, rate_hz), k0) - k0
+    if n <= old.size:
+        return old[:n]
+    return np.concatenate([old, np.arange(k0 + old.size, k0 + n) / rate_hz - t0])
 
 
 def _base(law):
@@ -394,9 +408,9 @@ def check_samples(ps: PlannedStretch, t0: float, rate_hz: float, kin: Kinematics
     sample over a limit (in pieces of :data:`STOP_PIECE` samples): the law is to be repaired
     anyway, and the repair moves every later sample in time, so they would be checked again. Such
     a check is not ``complete``; one that finds no sample over a limit always is."""
-    t_all = sample_times(t0, ps.duration, rate_hz)
-    n = t_all.size
     rec = None if previous is None else previous.record
+    t_all = _times(t0, ps.duration, rate_hz, rec)
+    n = t_all.size
     start = 0
     if (rec is not None and rec.path is ps.stretch.path and rec.t0 == t0 and rec.rate_hz == rate_hz
             and rec.kin is kin and rec.lim is lim and rec.joints == joints):
@@ -455,7 +469,7 @@ def check_samples(ps: PlannedStretch, t0: float, rate_hz: float, kin: Kinematics
     per_chunk = np.concatenate(chunks) if chunks else np.zeros((0, len(keys)))
     # (a chunk's NaN share, 0/0 at a standstill, is no peak: fmax passes over it)
     peak = dict(zip(keys, np.fmax.reduce(per_chunk, axis=0, initial=0.0).tolist())) if per_chunk.size else {}
-    record = _Record(ps.law, ps.stretch.path, t0, rate_hz, kin, lim, joints, tuple(keys), per_chunk)
+    record = _Record(ps.law, ps.stretch.path, t0, rate_hz, kin, lim, joints, tuple(keys), per_chunk, t_all)
     return SampleCheck(peak, cat(bad_t), cat(bad_w), keep, record, end == n)
 
 

@@ -25,6 +25,7 @@ from ..path import Path, use_compiled
 from ._grid_kernel import erode as erode_kernel
 from ._grid_kernel import jerk_worst
 from .grid import rowmax
+from .laws import filter_time
 
 __all__ = ["erode", "jerk_speed_bound", "jerk_bounds", "JerkBounds", "ERODE_REACH", "JERK_BOUND_SHARE"]
 
@@ -205,7 +206,7 @@ def jerk_bounds(prob, path: Path, kin: Kinematics | None, lim: Limits, breaks: n
     x[a:] = np.minimum(x[a:], _node_bound(ua, per))
     if first > 0:
         x[:first] = prob.xmax[:first]
-    reach = ERODE_REACH * lim.filter_time_s
+    reach = ERODE_REACH * filter_time(lim)
     speed = lambda b: np.sqrt(np.maximum(np.where(np.isfinite(b), b, 0.0), 0.0))  # noqa: E731
     eroded = erode(prob.u, x, reach * speed(x), breaks)
     for _ in range(ERODE_ROUNDS if rounds is None else rounds):  # the reach of the speed the law can have there, not of the bound's

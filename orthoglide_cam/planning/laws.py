@@ -16,6 +16,7 @@ from ..errors import InputError
 from ..path import Stretch, StretchKind
 
 __all__ = ["QuinticLaw", "GridLaw", "FilteredLaw", "PlannedStretch", "PlanningError", "MAX_STRETCH_S", "guard_duration",
+           "filter_time",
            "sample_index", "sample_times", "sample_stretch"]
 
 
@@ -27,6 +28,20 @@ class PlanningError(InputError):
 #: A stretch planned to last longer than this [s] is refused before its samples are made (a feed
 #: of 0.00001 mm/min, a dwell of years, a path grazing a singularity).
 MAX_STRETCH_S = 1e6
+
+
+#: The limits :func:`filter_time` last saw, and their filter's width.
+_LAST_FILTER: tuple = (None, 0.0)
+
+
+def filter_time(lim) -> float:
+    """``lim.filter_time_s`` (the limits are frozen), computed once for the limits of the run
+    being planned (a repair's law asks for it again every round)."""
+    global _LAST_FILTER
+    last = _LAST_FILTER  # (one read: a tuple, whichever thread wrote it)
+    if last[0] is not lim:
+        last = _LAST_FILTER = (lim, lim.filter_time_s)
+    return last[1]
 
 
 def guard_duration(stretch: Stretch, duration: float) -> None:
@@ -109,6 +124,19 @@ class GridLaw:
         return float(self.t[-1]) * self.k
 
     def sample(self, t: np.ndarray):
+        tau, a, v0, u, end = self._state(t)
+        ud = np.maximum(v0 + a * tau, 0.0)
+        ud = np.where(end, 0.0, ud)
+        a = np.where(end, 0.0, a)
+        return u, ud / self.k, a / self.k**2
+
+    def sample_u(self, t: np.ndarray) -> np.ndarray:
+        """The u of :meth:`sample` alone (the same values)."""
+        return self._state(t)[3]
+
+    def _state(self, t: np.ndarray):
+        """:meth:`sample`'s time in its interval, acceleration and start speed there (in the
+        law's own time), u, and where t is past the end."""
         tt = np.asarray(t, dtype=float) / self.k
         i = np.clip(np.searchsorted(self.t, tt, side="right") - 1, 0, self.u.size - 2)
         tau = np.clip(tt - self.t[i], 0.0, None)
@@ -116,12 +144,8 @@ class GridLaw:
         a = (self.x[i + 1] - self.x[i]) / (2.0 * du)
         v0 = np.sqrt(np.maximum(self.x[i], 0.0))
         u = np.minimum(self.u[i] + v0 * tau + 0.5 * a * tau * tau, self.u[i + 1])
-        ud = np.maximum(v0 + a * tau, 0.0)
         end = tt >= self.t[-1]
-        u = np.where(end, self.u[-1], u)
-        ud = np.where(end, 0.0, ud)
-        a = np.where(end, 0.0, a)
-        return u, ud / self.k, a / self.k**2
+        return tau, a, v0, np.where(end, self.u[-1], u), end
 
     def scaled(self, k: float) -> "GridLaw":
         law = GridLaw.__new__(GridLaw)

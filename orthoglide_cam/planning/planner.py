@@ -20,7 +20,7 @@ from ..path import Path, Stretch, StretchKind
 from .checks import CHECK_SLACK, SampleCheck, check_samples
 from .grid import MAX_GRID_INTERVALS, GridProblem, build_problem, make_grid, refine_problem, slice_problem
 from .jerk import jerk_bounds
-from .laws import FilteredLaw, GridLaw, PlannedStretch, guard_duration
+from .laws import FilteredLaw, GridLaw, PlannedStretch, filter_time, guard_duration
 from .paper import gamma_scale, paper_rest_law
 from .topp import Passes, topp
 
@@ -53,7 +53,7 @@ def grid_law(u: np.ndarray, x: np.ndarray, lim: Limits, like: GridLaw | Filtered
     what did not change taken over, :meth:`~.laws.GridLaw.with_speeds`)."""
     base = like.base if isinstance(like, FilteredLaw) else like
     law = GridLaw(u, x) if base is None else base.with_speeds(u, x)
-    tf = lim.filter_time_s
+    tf = filter_time(lim)
     return FilteredLaw(law, tf) if tf > 0.0 else law
 
 
@@ -159,9 +159,9 @@ def repair_factors(law: GridLaw | FilteredLaw, u: np.ndarray, chk: SampleCheck) 
     the factor then applies to every interval the base crosses in that time."""
     t = chk.bad_t
     factor = 1.0 / chk.bad_worst * 0.999
-    if isinstance(law, FilteredLaw):
-        hi = np.searchsorted(u, law.base.sample(t)[0], side="right") - 1
-        lo = np.searchsorted(u, law.base.sample(np.maximum(t - law.tf, 0.0))[0], side="right") - 1
+    if isinstance(law, FilteredLaw):  # (the base at t and at t - tf, sampled together)
+        at = np.searchsorted(u, law.base.sample_u(np.concatenate([t, np.maximum(t - law.tf, 0.0)])), side="right") - 1
+        hi, lo = at[:t.size], at[t.size:]
     else:
         lo = hi = np.searchsorted(u, law.sample(t)[0], side="right") - 1
     lo, hi = np.clip(lo, 0, u.size - 2), np.clip(hi, 0, u.size - 2)

@@ -17,7 +17,7 @@ from .checks import KEEP_SAMPLES, SampleCheck, check_samples
 from .grid import (MAX_GRID_INTERVALS, GridProblem, build_problem, concat_problems, make_grid, refine_problem,
                    slice_problem)
 from .jerk import jerk_bounds
-from .laws import FilteredLaw, GridLaw, PlannedStretch, PlanningError, guard_duration
+from .laws import FilteredLaw, GridLaw, PlannedStretch, PlanningError, filter_time, guard_duration
 from .planner import PLAN_MARGIN, REPAIR_ROUNDS, join_paths, plan_within_reach, repair_factors, stop_after
 from .topp import Passes, topp
 
@@ -143,7 +143,7 @@ class RunPlanner:
         the filter averages across a join is in the held segment (which can be planned again) and
         never further back: a shorter one waits for more pieces, or, forced, takes more primitives
         (never the whole window: it ends at rest)."""
-        tf = self.lim.filter_time_s
+        tf = filter_time(self.lim)
         if tf <= 0.0 or c == 0:
             return c
         t_nodes = GridLaw(prob.u, x).t
@@ -163,7 +163,7 @@ class RunPlanner:
 
     def _law(self, base: GridLaw, last: bool, pending: bool = True):
         """A segment's law: its grid law, filtered across the joins when the jerk is limited."""
-        tf = self.lim.filter_time_s
+        tf = filter_time(self.lim)
         if tf <= 0.0:
             return base
         return FilteredLaw(base, tf, history=[law for law, _ in self._history(pending)], tail=last)
@@ -171,8 +171,8 @@ class RunPlanner:
     def _segment_stretch(self, own: Path, last: bool, pending: bool = True) -> Stretch:
         """The stretch of a segment of primitives ``own``: with the jerk limited, its path also
         holds the primitives of the segments before it that its filter reaches back to."""
-        history = self._history(pending) if self.lim.filter_time_s > 0.0 else []
-        reach = _reach(history, self.lim.filter_time_s)
+        history = self._history(pending) if filter_time(self.lim) > 0.0 else []
+        reach = _reach(history, filter_time(self.lim))
         paths = [p for _, p in history[len(history) - reach:]]
         whole = Path.concat(*paths, own) if paths else own
         return Stretch(StretchKind.RUN, whole, self.tool_length_m, more=not last)
@@ -181,7 +181,7 @@ class RunPlanner:
         """Keep a settled segment in the history, as far back as a filter reaches."""
         if isinstance(seg.ps.law, FilteredLaw):
             self.history.append((seg.ps.law, seg.own))
-            n = _reach(self.history, self.lim.filter_time_s) + 1
+            n = _reach(self.history, filter_time(self.lim)) + 1
             self.history = self.history[-n:]
 
     def _passes(self, prob: GridProblem, last: bool, x_start: float | None = None, scale=None,

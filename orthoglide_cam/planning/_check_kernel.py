@@ -187,10 +187,19 @@ def _jerk(A, a_before, qdd, q_before, span, inv_tip, inv_ang, inv_joint, out):  
     """Rows of ``out`` (k, n): the tip's jerk share, the angles', and with k = 3 (qdd (n, 5)) the
     joints' (the largest of the five), from each sample's acceleration A (n, 5) and the one
     before it (a_before, q_before (5,) before the first) over span (n,) [s]: the operations of
-    ``checks._jerk_rows``'s numpy."""
+    ``checks._jerk_rows``'s numpy. Where the spans after the first are all one period (a check's
+    blocks), the changes over it are taken first, in runs of flat arrays (whole-array loops the
+    compiler vectorizes: the same divisions), then the shares."""
     n = A.shape[0]
     joints = out.shape[0] > 2
-    for i in range(n):
+    if n == 0:
+        return
+    uniform = True
+    for i in range(2, n):
+        if span[i] != span[1]:
+            uniform = False
+            break
+    for i in range(n if not uniform else 1):
         s = span[i]
         b = a_before if i == 0 else A[i - 1]
         x, y, z = (A[i, 0] - b[0]) / s, (A[i, 1] - b[1]) / s, (A[i, 2] - b[2]) / s
@@ -204,6 +213,36 @@ def _jerk(A, a_before, qdd, q_before, span, inv_tip, inv_ang, inv_joint, out):  
                 v = abs((qdd[i, j] - prev) / s) * inv_joint[j]
                 m = v if j == 0 else (m if (m >= v or m != m) else v)
             out[2, i] = m
+    if not uniform or n < 2:
+        return
+    s = span[1]
+    Af = A.reshape(-1)
+    Qf = qdd.reshape(-1)
+    run = 256  # samples per run
+    da = np.empty(5 * run)
+    dq = np.empty(5 * run)
+    i0 = 1
+    while i0 < n:
+        i1 = min(i0 + run, n)
+        m5, r5 = 5 * (i1 - i0), 5 * i0
+        for k in range(m5):
+            da[k] = (Af[r5 + k] - Af[r5 + k - 5]) / s
+        if joints:
+            for k in range(m5):
+                dq[k] = (Qf[r5 + k] - Qf[r5 + k - 5]) / s
+        for r in range(i1 - i0):
+            i, c = i0 + r, 5 * r
+            x, y, z = da[c], da[c + 1], da[c + 2]
+            p, q = abs(da[c + 3]), abs(da[c + 4])
+            out[0, i] = np.sqrt((x * x + z * z) + y * y) * inv_tip
+            out[1, i] = (p if (p >= q or p != p) else q) * inv_ang
+            if joints:
+                m = abs(dq[c]) * inv_joint[0]
+                for j in range(1, 5):
+                    v = abs(dq[c + j]) * inv_joint[j]
+                    m = m if (m >= v or m != m) else v
+                out[2, i] = m
+        i0 = i1
 
 
 #: Tiered (``_numba``): past about the samples the references do in each kernel's compile time

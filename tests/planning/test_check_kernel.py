@@ -172,3 +172,29 @@ def test_the_jerk_shares_are_the_reference_bit_for_bit(filtered, jerk_lim, joint
                                t_before=float(t[699]))]
         for k in whole:  # in blocks as whole
             np.testing.assert_array_equal(whole[k], np.concatenate([p[k] for p in parts]), err_msg=k.value)
+
+
+@pytest.mark.parametrize("uniform", [True, False])
+def test_the_jerk_kernel_is_the_reference_bit_for_bit(uniform):
+    """The kernel ``_jerk`` (in runs of flat arrays where the spans after the first are one
+    period, sample by sample where not) against ``checks._jerk_rows``'s numpy operations."""
+    from orthoglide_cam.planning._check_kernel import jerk
+
+    rng = np.random.default_rng(16)
+    n = 1000
+    A, qdd = rng.normal(0, 3.0, (n, 5)), rng.normal(0, 4.0, (n, 5))
+    A[100:110] = A[99]  # (no change: zeros)
+    a0, q0 = rng.normal(0, 3.0, 5), rng.normal(0, 4.0, 5)
+    span = np.full(n, 1 / 1500.0) if uniform else rng.uniform(1e-4, 1e-3, n)
+    span[0] = 2e-4
+    inv_tip, inv_ang, inv_joint = 1 / 50.0, 1 / 900.0, 1 / rng.uniform(10.0, 100.0, 5)
+    dA = (A - np.concatenate([a0[None], A[:-1]])) / span[:, None]
+    dq = (qdd - np.concatenate([q0[None], qdd[:-1]])) / span[:, None]
+    want = [np.sqrt(np.einsum("ij,ij->i", dA[:, :3], dA[:, :3])) * inv_tip,
+            np.abs(dA[:, 3:]).max(axis=1) * inv_ang, (np.abs(dq) * inv_joint).max(axis=1)]
+    for joints in (True, False):
+        out = np.empty((3 if joints else 2, n))
+        jerk(A, a0, qdd if joints else np.zeros((0, 5)), q0 if joints else np.zeros(5), span, inv_tip, inv_ang,
+             inv_joint, out)
+        for k in range(out.shape[0]):
+            np.testing.assert_array_equal(out[k], want[k])

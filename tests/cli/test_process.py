@@ -1,5 +1,5 @@
 """The console command's own process (cli.process): numba's compiler started without SciPy's
-linear algebra, which the package's kernels never use, and glibc's mmap threshold fixed."""
+linear algebra, which the package's kernels never use."""
 
 from __future__ import annotations
 
@@ -7,13 +7,11 @@ import subprocess
 import sys
 from importlib import resources
 
-import pytest
-
 PROGRAM = str(resources.files("orthoglide_cam") / "samples" / "paper_linear.ngc")
 
 LEAN_RUN = f"""
 import sys
-from orthoglide_cam.cli.process import lean_process, set_mmap_threshold
+from orthoglide_cam.cli.process import lean_process
 lean_process()
 from orthoglide_cam import api
 r = api.check({PROGRAM!r})
@@ -22,7 +20,7 @@ assert "scipy.linalg" not in sys.modules, "numba imported scipy.linalg"
 import scipy.linalg.cython_blas  # afterwards it imports as usual
 import scipy.linalg
 assert scipy.linalg.norm([3.0, 4.0]) == 5.0
-print("ok", set_mmap_threshold(1 << 20))
+print("ok")
 """
 
 PLAIN_RUN = f"""
@@ -33,11 +31,10 @@ print("scipy.linalg" in sys.modules)
 """
 
 
-@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="glibc's mallopt")
 def test_a_lean_process_checks_without_scipy_linalg_and_can_import_it_after():
     r = subprocess.run([sys.executable, "-c", LEAN_RUN], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
-    assert r.stdout.split() == ["ok", "True"]
+    assert r.stdout.split() == ["ok"]
 
 
 def test_the_python_api_leaves_numba_as_it_is():

@@ -20,7 +20,7 @@ MAX_LINES = 500
 KERNELS = {"planning/_kernel.py"}
 #: The imports that stay inside functions, each for a reason: optional dependencies (numba, Dask), and
 #: the heavy ones only drawing and mat files need (matplotlib, scipy.io: over a second of every command).
-LOCAL_IMPORTS_ALLOWED = {"numba", "distributed", "matplotlib", "mpl_toolkits", "scipy"}
+LOCAL_IMPORTS_ALLOWED = {"numba", "distributed", "asyncio", "matplotlib", "mpl_toolkits", "scipy"}  # (asyncio: Dask's)
 
 
 def _modules():

@@ -41,7 +41,7 @@ __all__ = ["Pipeline", "Result", "run", "build_stretches", "min_duration_s", "WI
 
 #: The program is built and planned this many rows at a time (a blended run longer than that is
 #: planned window by window: see ``planning.RunPlanner``), which bounds memory on long programs.
-WINDOW_ROWS = 1024
+WINDOW_ROWS = 2048
 #: Samples per chunk handed to the sink (a block of the planner's checks, up to 65,536, as it is);
 #: 16,384 rather than 65,536: 40 MB less at the peak of a long conversion, the same speed.
 CHUNK_SAMPLES = 8192

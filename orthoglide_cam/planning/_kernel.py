@@ -68,30 +68,7 @@ def _node_bounds(A, B, C, ptr, xmax_in):  # pragma: no cover - compiled
     b = np.empty(R)
     kind = np.zeros(R, np.int8)  # 1 upper, -1 lower, 0 flat
     for i in range(n1):
-        xm = xmax[i]
-        p0 = ptr[i]
-        R = ptr[i + 1] - p0
-        for r in range(R):
-            a = A[p0 + r]
-            if a > TINY:
-                kind[r] = 1
-                c[r] = C[p0 + r] / a
-                b[r] = B[p0 + r] / a
-            elif a < -TINY:
-                kind[r] = -1
-                c[r] = C[p0 + r] / a
-                b[r] = B[p0 + r] / a
-            else:
-                kind[r] = 0
-                if B[p0 + r] > 0.0:
-                    v = C[p0 + r] / B[p0 + r]
-                    if v < xm:
-                        xm = v
-        # x* = largest x in [0, xm] with max_lower(c - b x) <= min_upper(c - b x)
-        x, _moved = _newton_mvc(c, b, kind, R, xm if xm < 1e6 else 1e6)
-        if x < xm:
-            xm = x
-        xmax[i] = xm if xm > 0.0 else 0.0
+        xmax[i] = _node_bound_one(A, B, C, ptr[i], ptr[i + 1] - ptr[i], xmax[i], c, b, kind)
     if xmax[n - 1] < 0.0:
         xmax[n - 1] = 0.0
     return xmax
@@ -177,8 +154,9 @@ def _passes(A, B, C, ptr, du, xmax_in, x_start, x_end, window):  # pragma: no co
 
 
 def _node_bound_one(A, B, C, p0, R, xm, c, b, kind):  # pragma: no cover - compiled
-    """One interval's node bound as :func:`_node_bounds` makes it (rows ``p0:p0 + R``, the bound
-    given ``xm``), the same operations."""
+    """One interval's node bound (rows ``p0:p0 + R``, the bound given ``xm``): the rows' speed
+    limits, then x* = the largest x in [0, xm] with max_lower(c - b x) <= min_upper(c - b x);
+    ``c``, ``b``, ``kind`` are scratch of at least R."""
     for r in range(R):
         a = A[p0 + r]
         if a > TINY:
@@ -546,9 +524,9 @@ _KERNELS = Kernels(globals(), {
                       "boolean)",
 }, "the planner's kernels", calls={
     "_compact_points": ("_newton_mvc", "_compact_one", "_put_row", "_put_pair"),
-    "_kernel": ("_newton_mvc", "_node_bounds", "_backward", "_forward"),
-    "_kernel_window": ("_newton_mvc", "_node_bounds", "_backward", "_forward"),
-    "_passes": ("_newton_mvc", "_node_bounds", "_backward", "_forward"),
+    "_kernel": ("_newton_mvc", "_node_bound_one", "_node_bounds", "_backward", "_forward"),
+    "_kernel_window": ("_newton_mvc", "_node_bound_one", "_node_bounds", "_backward", "_forward"),
+    "_passes": ("_newton_mvc", "_node_bound_one", "_node_bounds", "_backward", "_forward"),
     "_passes_update": ("_newton_mvc", "_node_bound_one", "_back_marked"),
 }, tiers={"_compact_points": 4.5e5})  # (bit for bit compact_rows: compiled once 450,000 intervals
 # went through the reference, about the 3 s its compilation costs (2 s before the point quantities

@@ -101,12 +101,7 @@ def test_the_check_taken_over_is_the_check_made_whole(planned, jerk_lim, monkeyp
     np.testing.assert_array_equal(got.bad_worst, whole.bad_worst)
     np.testing.assert_array_equal(got.record.chunks, whole.record.chunks)
     assert got.complete and whole.complete
-    assert [b[0].size for b in got.blocks()] == [b[0].size for b in whole.blocks()]
-    for bg, bw in zip(got.samples, whole.samples):
-        for a, b in zip(bg[:-1], bw[:-1]):
-            np.testing.assert_array_equal(a, b)
-        for f in ("q", "qdot", "qddot", "wrist_centre"):
-            np.testing.assert_array_equal(getattr(bg[-1], f), getattr(bw[-1], f))
+    _same_blocks(got, whole)
 
 
 def test_a_check_from_elsewhere_is_not_taken_over(planned, jerk_lim):

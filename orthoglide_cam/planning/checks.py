@@ -214,9 +214,8 @@ def _jerk_rows(ps: PlannedStretch, t_local: np.ndarray, Acc: np.ndarray, qdd: np
     rest_before, rest_after = _at_rest(ps.law)
     t_first = float(t_local[0])
     from_rest = rest_before and t_first - dt < 0.0
-    t_prev = t_first - dt if t_before is None else t_before
     if before is None:
-        before = sample_motion(ps, np.array([0.0 if from_rest else t_prev]), engine)
+        before = sample_motion(ps, np.array([_time_before(ps, t_local, rate_hz, t_before)]), engine)
     span = np.full(t_local.size, dt)
     if from_rest:
         span[0] = max(t_first, 1e-300)  # (a sample at the very start: no change from the rest)

@@ -106,6 +106,7 @@ class SampleChecks:
         self.peak_v_line = np.zeros(5, dtype=np.int64)
         self.peak_a_line = np.zeros(5, dtype=np.int64)
         self._violations: dict[tuple[int, str], dict] = {}
+        self._last: tuple[int, str] | None = None  # the latest record's key, None: to be searched
         self.n_violating = 0
         self.path_length = 0.0
         self.cut_length = 0.0
@@ -139,13 +140,35 @@ class SampleChecks:
                            time_s=_time(t[i]))
                 if len(self._violations) >= MAX_VIOLATIONS:
                     # full: the earliest are kept (the first violation is what a user reads first)
-                    last = max(self._violations, key=lambda k: _order(self._violations[k]))
+                    last = self._last_key()
                     if _order(new) >= _order(self._violations[last]):
                         continue
                     del self._violations[last]
+                    self._last = None
                 self._violations[key] = new
+                self._follow_last(key, None)
             elif abs(v - limit) > abs(rec["value"] - limit):
+                before = _order(rec)
                 rec["value"], rec["time_s"] = v, _time(t[i])
+                self._follow_last(key, before)
+
+    def _last_key(self) -> tuple[int, str]:
+        """The key of the latest record kept (by :func:`_order`), the one a full set gives up first."""
+        if self._last is None:
+            self._last = max(self._violations, key=lambda k: _order(self._violations[k]))
+        return self._last
+
+    def _follow_last(self, key: tuple[int, str], before: tuple | None) -> None:
+        """Keep :meth:`_last_key`'s answer known after record ``key`` was added (``before`` None) or
+        had its order changed from ``before``: known only where it follows without a search."""
+        if self._last is None:
+            return
+        now = _order(self._violations[key])
+        if key == self._last:
+            if before is not None and now < before:
+                self._last = None  # moved earlier: another may be the latest now
+        elif now > _order(self._violations[self._last]):
+            self._last = key
 
     def _flag_range(self, ok, quantity, value, lo, hi, scale, unit, lines, t):
         """Samples (where ``ok``) of ``value`` outside [lo, hi], reported in ``unit`` (value x scale)."""

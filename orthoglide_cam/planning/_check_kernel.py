@@ -186,63 +186,49 @@ def _filtered_law(t_nodes, u_nodes, x_nodes, area, k, tf, lowest, rest, t_local,
 def _jerk(A, a_before, qdd, q_before, span, inv_tip, inv_ang, inv_joint, out):  # pragma: no cover - compiled
     """Rows of ``out`` (k, n): the tip's jerk share, the angles', and with k = 3 (qdd (n, 5)) the
     joints' (the largest of the five), from each sample's acceleration A (n, 5) and the one
-    before it (a_before, q_before (5,) before the first) over span (n,) [s]: the operations of
-    ``checks._jerk_rows``'s numpy. Where the spans after the first are all one period (a check's
-    blocks), the changes over it are taken first, in runs of flat arrays (whole-array loops the
-    compiler vectorizes: the same divisions), then the shares."""
+    before it (a_before, q_before (5,) before the first) over span (n,) [s]: the values of
+    ``checks._jerk_rows``'s numpy, with fewer divisions. Dividing by a span s > 0 and multiplying
+    by a limit's inverse keep the order of the values (rounded or not), so the larger of two
+    changes' shares against the same limit is the share of the larger change: the angles' share
+    is max(|d alpha''|, |d beta''|) / s x inv (one division, not two), and the joints' that of each
+    group of joints with the same limit (the machine's: the two angles, the three legs)."""
     n = A.shape[0]
     joints = out.shape[0] > 2
     if n == 0:
         return
-    uniform = True
-    for i in range(2, n):
-        if span[i] != span[1]:
-            uniform = False
-            break
-    for i in range(n if not uniform else 1):
+    g = np.empty(5, np.int64)  # g[j]: the first joint with joint j's limit
+    for j in range(5):
+        g[j] = j
+        for h in range(j):
+            if inv_joint[h] == inv_joint[j]:
+                g[j] = g[h]
+                break
+    big = np.empty(5)  # each group's largest change (at its first joint)
+    for i in range(n):
         s = span[i]
-        b = a_before if i == 0 else A[i - 1]
-        x, y, z = (A[i, 0] - b[0]) / s, (A[i, 1] - b[1]) / s, (A[i, 2] - b[2]) / s
-        p, q = abs((A[i, 3] - b[3]) / s), abs((A[i, 4] - b[4]) / s)
+        if i == 0:
+            b0, b1, b2, b3, b4 = a_before[0], a_before[1], a_before[2], a_before[3], a_before[4]
+        else:
+            b0, b1, b2, b3, b4 = A[i - 1, 0], A[i - 1, 1], A[i - 1, 2], A[i - 1, 3], A[i - 1, 4]
+        x, y, z = (A[i, 0] - b0) / s, (A[i, 1] - b1) / s, (A[i, 2] - b2) / s
+        p, q = abs(A[i, 3] - b3), abs(A[i, 4] - b4)
         out[0, i] = np.sqrt((x * x + z * z) + y * y) * inv_tip  # einsum's order
-        out[1, i] = (p if (p >= q or p != p) else q) * inv_ang
+        out[1, i] = ((p if (p >= q or p != p) else q) / s) * inv_ang  # np.maximum: NaN stays
         if joints:
+            for j in range(5):
+                v = abs(qdd[i, j] - (q_before[j] if i == 0 else qdd[i - 1, j]))
+                k = g[j]
+                if k == j:
+                    big[j] = v
+                else:
+                    w = big[k]
+                    big[k] = w if (w >= v or w != w) else v
             m = 0.0
             for j in range(5):
-                prev = q_before[j] if i == 0 else qdd[i - 1, j]
-                v = abs((qdd[i, j] - prev) / s) * inv_joint[j]
-                m = v if j == 0 else (m if (m >= v or m != m) else v)
+                if g[j] == j:
+                    v = (big[j] / s) * inv_joint[j]
+                    m = v if j == 0 else (m if (m >= v or m != m) else v)
             out[2, i] = m
-    if not uniform or n < 2:
-        return
-    s = span[1]
-    Af = A.reshape(-1)
-    Qf = qdd.reshape(-1)
-    run = 256  # samples per run
-    da = np.empty(5 * run)
-    dq = np.empty(5 * run)
-    i0 = 1
-    while i0 < n:
-        i1 = min(i0 + run, n)
-        m5, r5 = 5 * (i1 - i0), 5 * i0
-        for k in range(m5):
-            da[k] = (Af[r5 + k] - Af[r5 + k - 5]) / s
-        if joints:
-            for k in range(m5):
-                dq[k] = (Qf[r5 + k] - Qf[r5 + k - 5]) / s
-        for r in range(i1 - i0):
-            i, c = i0 + r, 5 * r
-            x, y, z = da[c], da[c + 1], da[c + 2]
-            p, q = abs(da[c + 3]), abs(da[c + 4])
-            out[0, i] = np.sqrt((x * x + z * z) + y * y) * inv_tip
-            out[1, i] = (p if (p >= q or p != p) else q) * inv_ang
-            if joints:
-                m = abs(dq[c]) * inv_joint[0]
-                for j in range(1, 5):
-                    v = abs(dq[c + j]) * inv_joint[j]
-                    m = m if (m >= v or m != m) else v
-                out[2, i] = m
-        i0 = i1
 
 
 #: Tiered (``_numba``): past about the samples the references do in each kernel's compile time

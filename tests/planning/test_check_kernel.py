@@ -175,19 +175,28 @@ def test_the_jerk_shares_are_the_reference_bit_for_bit(filtered, jerk_lim, joint
 
 
 @pytest.mark.parametrize("uniform", [True, False])
-def test_the_jerk_kernel_is_the_reference_bit_for_bit(uniform):
-    """The kernel ``_jerk`` (in runs of flat arrays where the spans after the first are one
-    period, sample by sample where not) against ``checks._jerk_rows``'s numpy operations."""
+@pytest.mark.parametrize("limits", ["distinct", "grouped", "unlimited"])
+def test_the_jerk_kernel_is_the_reference_bit_for_bit(uniform, limits):
+    """The kernel ``_jerk`` (one division per group of joints with the same limit: the
+    machine's two angles and three legs; every limit its own; a joint without a limit, inverse
+    0) against ``checks._jerk_rows``'s numpy operations, with changes of every size, none, and
+    NaN."""
     from orthoglide_cam.planning._check_kernel import jerk
 
     rng = np.random.default_rng(16)
     n = 1000
     A, qdd = rng.normal(0, 3.0, (n, 5)), rng.normal(0, 4.0, (n, 5))
+    A *= 10.0 ** rng.integers(-6, 6, (n, 5))
+    qdd *= 10.0 ** rng.integers(-6, 6, (n, 5))
     A[100:110] = A[99]  # (no change: zeros)
+    qdd[200:205, 2:] = qdd[199, 2:]
+    A[300, 3], A[350, 1], qdd[301, 4], qdd[400, 0] = np.nan, np.nan, np.nan, np.nan
     a0, q0 = rng.normal(0, 3.0, 5), rng.normal(0, 4.0, 5)
     span = np.full(n, 1 / 1500.0) if uniform else rng.uniform(1e-4, 1e-3, n)
     span[0] = 2e-4
-    inv_tip, inv_ang, inv_joint = 1 / 50.0, 1 / 900.0, 1 / rng.uniform(10.0, 100.0, 5)
+    inv_tip, inv_ang = 1 / 50.0, 1 / 900.0
+    inv_joint = {"distinct": 1 / rng.uniform(10.0, 100.0, 5), "grouped": 1 / np.array([13500.0, 13500.0, 650.0, 650.0, 650.0]),
+                 "unlimited": np.array([1 / 13500.0, 0.0, 1 / 650.0, 0.0, 1 / 650.0])}[limits]
     dA = (A - np.concatenate([a0[None], A[:-1]])) / span[:, None]
     dq = (qdd - np.concatenate([q0[None], qdd[:-1]])) / span[:, None]
     want = [np.sqrt(np.einsum("ij,ij->i", dA[:, :3], dA[:, :3])) * inv_tip,
@@ -198,3 +207,4 @@ def test_the_jerk_kernel_is_the_reference_bit_for_bit(uniform):
              inv_joint, out)
         for k in range(out.shape[0]):
             np.testing.assert_array_equal(out[k], want[k])
+            assert np.isnan(out[k]).any()

@@ -38,6 +38,7 @@ from .io.outputs import check_names, refuse_inputs, remove_outputs, sha256_of, s
 from .machine import Machine, default_machine, load_machine
 from .machine.posted_keys import POSTED_KINDS
 from .plots import FIGURES, TableDigest, start_plots, write_plots
+from .plots.digest import SLICE_ROWS
 from .run import Pipeline, Result, Settings, Summary, run
 from .run.pipeline import Sink
 from .run.placement import DELTA_M, PlacementError, moved_share, place, place_blocks
@@ -58,7 +59,7 @@ AUTO = "auto"
 PLACEMENT_ROWS = 65536
 #: Rows of a table chunk handed to the figures' digest at a time (its temporaries scale with
 #: them: 19 MB less at the peak of a converted million-line program with its figures).
-DIGEST_SLICE = 8192
+DIGEST_SLICE = SLICE_ROWS
 #: ``posted_for=`` (``--posted-for``): the kinematics a program may have been posted for, which
 #: the reader re-posts for this machine: rotary tables A+C, B+C, A+B, or a B/C or A/B head
 #: (:data:`~orthoglide_cam.machine.posted_keys.POSTED_KINDS`).
@@ -347,19 +348,21 @@ def convert_files(program: str | os.PathLike | bytes, outdir: str | os.PathLike,
     check_names(out, stem, names, source=src)
     refuse_inputs(out, names, _inputs_of(program, name, inputs))
     table = out / f"{stem}.{format}"
-    digest = TableDigest() if plots != "none" else None  # what the figures need, in bounded memory
-    # the process that draws them, started now: matplotlib's import overlaps the conversion
+    # the process that draws the figures, started now: matplotlib's import overlaps the conversion,
+    # and it digests the table's chunks as they are made (what the figures need, in bounded
+    # memory, held there); where none can be forked, the digest is made here
     early = start_plots(plots)
+    digest = TableDigest() if plots != "none" and early is None else None
     try:
         writer = None
         reading = True  # (an OSError then is the program's)
 
         def sink(chunk: Table) -> None:
             writer.write(chunk, owned=True)  # (the pipeline hands each chunk over: a fresh array, never changed)
-            if digest is not None:  # (the figures read the 32 columns; in slices: smaller temporaries,
-                rows = chunk.contract.data  # the same bins whatever the slices, see TableDigest.add)
-                for a in range(0, rows.shape[0], DIGEST_SLICE):
-                    digest.add(rows[a:a + DIGEST_SLICE])
+            if early is not None:  # (the figures read the 32 columns)
+                early.add(chunk.contract.data)
+            elif digest is not None:
+                digest.add(chunk.contract.data)
 
         try:
             prog = _read(program, m, origin_m=origin_m, name=name, units=units, ignore_m=ignore_m,
@@ -387,14 +390,16 @@ def convert_files(program: str | os.PathLike | bytes, outdir: str | os.PathLike,
         figures = ()
         try:
             sha = {}
-            if digest is not None and digest.rows:
+            if (early.rows if early is not None else digest is not None and digest.rows):
                 if not result.feasible:  # (a feasible run's is the table's: the same dict, not made twice)
                     summary = result.summary.to_dict()
-                rows, digest = digest.take(), None  # (its rows handed over, not copied)
+                rows = None  # (the drawing process's digest)
                 if early is not None:
-                    early.send(rows, summary)
+                    early.send(None, summary)
                     if result.feasible:  # (hashed while the figures are drawn)
                         sha[table] = sha256_of(table)
+                else:
+                    rows, digest = digest.take(), None  # (its rows handed over, not copied)
                 figures = tuple(write_plots(rows, summary, out, stem, plots, drawn_by=early))
             written = ([table] if result.feasible else []) + list(figures)
             removed = remove_outputs(out, [n for n in names if n not in {p.name for p in written} | {summary_name(stem)}])

@@ -137,8 +137,9 @@ class CsvStream:
     def _format_side(self, rows: np.ndarray) -> int:
         """The helper thread's work: the text of rows into the side buffer; returns its length."""
         need = rows.shape[0] * rows.shape[1] * FIELD_BYTES
-        if self._side is None or self._side.size < need:
-            self._side = np.empty(need, dtype=np.uint8)
+        if self._side is None or self._side.size < need:  # (in pages of its own: no hole left when it grows)
+            self._side = None
+            self._side = page_aligned((need,), np.uint8)
             self._side_scratch = np.empty(2 * KERNEL_BLOCK_ROWS * rows.shape[1], dtype=np.int64)
         end = 0
         for i in range(0, rows.shape[0], KERNEL_BLOCK_ROWS):

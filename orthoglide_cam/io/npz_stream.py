@@ -24,6 +24,7 @@ import ctypes
 import ctypes.util
 import errno
 import functools
+import mmap
 import os
 import sys
 import zlib
@@ -141,11 +142,14 @@ def _probe(folder: Path) -> bool:
 
 
 def page_aligned(shape: tuple[int, ...], dtype) -> np.ndarray:
-    """An empty array whose data starts on a page (for O_DIRECT writes)."""
+    """An array of zeros whose data starts on a page (for O_DIRECT writes), in pages of its own
+    (an anonymous map): the buffers of a writer, held for the whole run, then stay out of the
+    allocator's heap, where they would leave a hole when freed (docs/performance.md, "Memory")."""
     nbytes = int(np.prod(shape)) * np.dtype(dtype).itemsize
-    raw = np.empty(nbytes + _DIRECT_ALIGN, dtype=np.uint8)
-    skip = -raw.ctypes.data % _DIRECT_ALIGN
-    return raw[skip:skip + nbytes].view(dtype).reshape(shape)
+    if not nbytes:
+        return np.zeros(shape, dtype)
+    private = {"flags": mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS} if hasattr(mmap, "MAP_ANONYMOUS") else {}
+    return np.frombuffer(mmap.mmap(-1, nbytes, **private), dtype=dtype).reshape(shape)
 
 
 def pwrite_all(fd: int, data, offset: int) -> None:

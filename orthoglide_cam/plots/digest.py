@@ -12,7 +12,7 @@ import numpy as np
 
 from ..table import JOINTS_DDOT, N_COLUMNS, Table
 
-__all__ = ["decimate", "decimate_indices", "TableDigest", "DigestTable", "accel_change", "MAX_POINTS"]
+__all__ = ["decimate", "decimate_indices", "TableDigest", "DigestTable", "accel_change", "MAX_POINTS", "SLICE_ROWS"]
 
 #: Most points drawn per curve; longer series keep each bin's min and max (2 points per bin).
 MAX_POINTS = 4000
@@ -22,6 +22,8 @@ MAX_POINTS = 4000
 _WIDTH = N_COLUMNS + 5
 #: Rows moved at a time when the kept rows are compacted (the temporary's size).
 _MOVE_ROWS = 4096
+#: Rows of a chunk digested at a time (:meth:`TableDigest.add`; the bins do not depend on it).
+SLICE_ROWS = 8192
 
 
 def decimate_indices(y: np.ndarray, max_points: int = MAX_POINTS) -> np.ndarray:
@@ -148,11 +150,16 @@ class TableDigest:
         self._pending = np.zeros((0, _WIDTH))  # rows not yet binned (fewer than a block)
 
     def add(self, chunk) -> None:
-        """Take the next rows: a Table or a float64 array (n, 32) in column order."""
+        """Take the next rows: a Table or a float64 array (n, 32) in column order (taken
+        :data:`SLICE_ROWS` at a time: the temporaries stay that size, the bins the same)."""
         self._unspent()
         a = np.asarray(chunk, dtype=np.float64)
         if a.ndim != 2 or a.shape[1] != N_COLUMNS:
             raise ValueError(f"a table chunk has shape (n, {N_COLUMNS}); got {a.shape}")
+        for i in range(0, max(1, a.shape[0]), SLICE_ROWS):
+            self._add(a[i:i + SLICE_ROWS])
+
+    def _add(self, a: np.ndarray) -> None:
         self.rows += a.shape[0]
         if not a.shape[0]:
             return

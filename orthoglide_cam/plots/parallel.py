@@ -36,6 +36,13 @@ import threading
 from pathlib import Path
 from typing import Callable, Mapping
 
+import numpy as np
+
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - not on Windows
+    fcntl = None
+
 from ..io import atomic_path
 from ..io.atomic import signals_held
 
@@ -45,7 +52,10 @@ __all__ = ["write_figures", "render_split", "Drawer", "can_fork", "split", "COST
 COST = {"tip": 3.0, "joints": 2.0, "limits": 1.5, "path": 2.0}
 #: Seconds between two checks for an interrupt while waiting for the child [s].
 POLL_S = 0.05
+#: The pipe's size asked for a drawer that is fed arrays (Linux's default most a process may ask).
+PIPE_BYTES = 1 << 20
 _PR_SET_PDEATHSIG = 1
+_ROWS, _JOB = 1, 2  # the kinds of frames of a drawer that is fed arrays (Drawer.feed)
 _SIGNALS = tuple(s for s in (getattr(signal, n, None) for n in ("SIGINT", "SIGTERM", "SIGHUP")) if s is not None)
 
 
@@ -123,22 +133,34 @@ class Drawer:
     """A process, forked now, that runs ``prepare()`` at once, then waits for a job (:meth:`run`)
     and returns ``render(job)`` (a picklable value: the files' bytes) to this process.
 
+    With ``take``, the process is also fed arrays before the job (:meth:`feed`: a conversion's
+    table, chunk by chunk), which a thread of its own hands to ``take(array)`` while ``prepare()``
+    runs: what the job needs is then gathered there, not in this process (the figures' digest).
+
     Use it as a context manager, or call :meth:`close` on every path: it kills and reaps the
     process (a no-op once it has answered). The process ignores SIGINT, SIGTERM and SIGHUP and
     dies with this one, as :func:`write_figures`' child does.
     """
 
-    def __init__(self, prepare: Callable[[], object], render: Callable[[object], object]):
-        r, w = os.pipe()  # the job, from here to the process
+    def __init__(self, prepare: Callable[[], object], render: Callable[[object], object],
+                 take: Callable[[np.ndarray], object] | None = None):
+        r, w = os.pipe()  # the job, from here to the process (and the arrays fed before it)
+        if take is not None:  # (a larger pipe: fewer wake-ups per array, where Linux allows it)
+            with contextlib.suppress(AttributeError, OSError):
+                fcntl.fcntl(w, fcntl.F_SETPIPE_SZ, PIPE_BYTES)
 
         def work():
             os.close(w)
-            prepare()
-            data = _read_all(r)
+            if take is None:
+                prepare()
+                data = _read_all(r)
+                os.close(r)
+                return render(_unframed(data)) if data else None  # (closed without a job: nothing to draw)
+            fed = _Fed(r, take)  # (the arrays taken by a thread of its own while prepare() runs;
+            prepare()  # an error there ends the process at once, the thread with it)
+            data = fed.wait()
             os.close(r)
-            if not data:  # closed without a job: nothing to draw
-                return None
-            return render(_unframed(data))
+            return render(_unframed(data)) if data is not None else None
 
         try:
             self._child = _Child(work)
@@ -148,6 +170,30 @@ class Drawer:
         finally:
             os.close(r)
         self._job = w
+        self._feeds = take is not None
+        self._broken = False
+
+    def feed(self, rows: np.ndarray) -> None:
+        """Send a 2-D float64 array to the process's ``take`` (in order, before the job: a
+        conversion's table, chunk by chunk, for its figures' digest). Blocks while the process has
+        not taken the one before; after the process has ended (an error while preparing, its
+        answer says why) a no-op."""
+        if not self._feeds:
+            raise RuntimeError("this drawer takes no arrays (no take= given)")
+        if self._job is None:
+            raise RuntimeError("the job was sent: no more arrays")
+        if self._broken:
+            return
+        a = np.ascontiguousarray(rows, dtype=np.float64)
+        if a.ndim != 2:
+            raise ValueError(f"feed takes a 2-D array; got {a.ndim} dimensions")
+        if not a.size:
+            return
+        try:
+            _write_all(self._job, struct.pack("<3Q", _ROWS, a.nbytes, a.shape[1]))
+            _write_all(self._job, a)
+        except BrokenPipeError:
+            self._broken = True
 
     def run(self, job: object) -> object:
         """:meth:`send` then :meth:`wait`."""
@@ -157,10 +203,11 @@ class Drawer:
     def send(self, job: object) -> None:
         """Send ``job`` (picklable), once; this process is then free until :meth:`wait`."""
         try:
-            for part in _framed(job):
-                view = memoryview(part).cast("B")
-                while view:
-                    view = view[os.write(self._job, view):]
+            parts = _framed(job)
+            if self._feeds:  # (after the arrays: a frame saying the job follows, and its length)
+                _write_all(self._job, struct.pack("<3Q", _JOB, sum(memoryview(p).nbytes for p in parts), 0))
+            for part in parts:
+                _write_all(self._job, part)
         except BrokenPipeError:  # it has ended (an error while preparing): its answer says why
             pass
         finally:
@@ -204,6 +251,63 @@ def _unframed(data: bytearray) -> object:
         parts.append(view[at:at + size])
         at += size
     return pickle.loads(parts[0], buffers=parts[1:])
+
+
+def _write_all(fd: int, data) -> None:
+    view = memoryview(data).cast("B")
+    while view:
+        view = view[os.write(fd, view):]
+
+
+def _read_exactly(fd: int, view: memoryview) -> bool:
+    """Fill ``view`` from ``fd``; False at the end of the pipe before any byte, an EOFError
+    within it."""
+    got = 0
+    while got < view.nbytes:
+        k = os.readv(fd, [view[got:]])
+        if not k:
+            if got:
+                raise EOFError("the pipe closed within a frame")
+            return False
+        got += k
+    return True
+
+
+class _Fed:
+    """In a drawing process: a thread that reads the frames of :meth:`Drawer.feed` from ``fd``
+    and calls ``take`` with each array (in a buffer reused from one to the next: ``take`` keeps
+    a copy of what it needs), until the job's frame, which :meth:`wait` returns (its bytes, for
+    :func:`_unframed`; None if the pipe closed without a job)."""
+
+    def __init__(self, fd: int, take: Callable[[np.ndarray], object]):
+        self._fd, self._take = fd, take
+        self._job: bytearray | None = None
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._run, name="figures-feed", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        try:
+            head, buf = bytearray(24), np.empty(0, dtype=np.uint8)
+            while _read_exactly(self._fd, memoryview(head)):
+                kind, nbytes, ncol = struct.unpack("<3Q", head)
+                if kind == _JOB:
+                    self._job = bytearray(nbytes)
+                    _read_exactly(self._fd, memoryview(self._job))
+                    return
+                if buf.size < nbytes:
+                    buf = np.empty(nbytes, dtype=np.uint8)
+                if nbytes:
+                    _read_exactly(self._fd, memoryview(buf[:nbytes]))
+                self._take(buf[:nbytes].view(np.float64).reshape(-1, ncol))
+        except BaseException as e:  # noqa: BLE001 - raised by wait(), in the process's thread
+            self._error = e
+
+    def wait(self) -> bytearray | None:
+        self._thread.join()
+        if self._error is not None:
+            raise self._error
+        return self._job
 
 
 def _read_all(fd: int) -> bytearray:

@@ -23,6 +23,7 @@ if TYPE_CHECKING:
 from ..io import atomic_path, read_summary, read_table
 from ..io.outputs import figure_name
 from ..machine import JOINT_NAMES
+from .digest import TableDigest
 from .draw import AT_REST_SHARE, JOINT_LABELS, TableLike, column, fmt_g, joint_ratios, line_name, machine_limits, new_figure
 from .figures import figure_joints, figure_tip
 from .limits_figure import figure_limits
@@ -256,21 +257,39 @@ def _render(job: tuple) -> dict[str, bytes]:
 
 class EarlyPlots:
     """The figures of a conversion, drawn by a process started before the conversion ran
-    (:func:`start_plots`): :meth:`write` once the table is known; :meth:`close` on every path."""
+    (:func:`start_plots`): :meth:`write` once the table is known; :meth:`close` on every path.
+
+    Or :meth:`add` the table's chunks as they are made, then :meth:`send` None for the table: the
+    process digests them (:class:`TableDigest`, in a thread of its own while it imports
+    matplotlib) and draws the figures of its digest, which this process never holds."""
 
     def __init__(self, fmt: str, parallel: bool | None):
         self.fmt = fmt
+        self.rows = 0  #: rows sent with :meth:`add`
         self._fork = can_fork() if parallel is None else bool(parallel)
-        self._drawer = Drawer(lambda: _prepare(fmt), _render)
+        self._digest = TableDigest()  # (the drawing process's copy takes the rows added)
+        self._drawer = Drawer(lambda: _prepare(fmt), self._render, take=self._digest.add)
+
+    def add(self, rows: np.ndarray) -> None:
+        """Send the table's next rows (n, 32) to the drawing process's digest."""
+        self._drawer.feed(rows)
+        self.rows += rows.shape[0]
+
+    def _render(self, job: tuple) -> dict[str, bytes]:
+        fmt, table, summary, fork = job
+        if table is None:  # (in the drawing process: the digest of the rows added)
+            table = self._digest.take()
+        return _render((fmt, table, summary, fork))
 
     def write(self, table: TableLike, summary: Mapping | None, out_dir: str | os.PathLike, stem: str) -> list[Path]:
         """What :func:`write_plots` writes, byte for byte: :meth:`send` then :meth:`finish`."""
         self.send(table, summary)
         return self.finish(out_dir, stem)
 
-    def send(self, table: TableLike, summary: Mapping | None) -> None:
-        """Hand the table (a Table or other picklable TableLike) and the summary to the drawing
-        process; this one is free until :meth:`finish`."""
+    def send(self, table: TableLike | None, summary: Mapping | None) -> None:
+        """Hand the table (a Table or other picklable TableLike; None: the digest of the rows
+        sent with :meth:`add`) and the summary to the drawing process; this one is free until
+        :meth:`finish`."""
         self._drawer.send((self.fmt, table, summary, self._fork))
 
     def finish(self, out_dir: str | os.PathLike, stem: str) -> list[Path]:

@@ -150,3 +150,55 @@ def test_convert_files_draws_the_same_figures_either_way(tmp_path, monkeypatch):
     for a, b in zip(early.figures, here.figures):
         assert a.read_bytes() == b.read_bytes()
     assert early.summary.outputs == here.summary.outputs  # (the sha256 of every file: the same)
+
+
+def test_a_drawer_fed_arrays_takes_them_in_order_before_its_job():
+    """Drawer(take=...): each fed array reaches ``take`` in the drawing process, whole and in
+    order (one larger than the pipe, one fed while it still prepares), before the job."""
+    import numpy as np
+
+    seen = []
+    arrays = [np.arange(12.0).reshape(3, 4), np.full((70_000, 32), 0.5), np.arange(64.0).reshape(2, 32)]
+    with Drawer(lambda: time.sleep(0.3), lambda job: (job, seen), take=lambda a: seen.append(a.copy())) as d:
+        for a in arrays:
+            d.feed(a)
+        d.feed(np.zeros((0, 32)))  # (nothing sent)
+        job, got = d.run("the job")
+    assert job == "the job" and len(got) == len(arrays)
+    for a, b in zip(arrays, got):
+        assert a.shape == b.shape and np.array_equal(a, b)
+
+
+def test_a_drawer_that_failed_while_preparing_ignores_what_it_is_fed():
+    import numpy as np
+
+    def broken():
+        raise ImportError("no matplotlib here")
+
+    with Drawer(broken, lambda job: job, take=lambda a: None) as d:
+        time.sleep(0.2)  # (it has failed and exited: the arrays meet a closed pipe)
+        for _ in range(3):
+            d.feed(np.ones((50_000, 32)))
+        with pytest.raises(ImportError, match="no matplotlib here"):
+            d.run("the job")
+
+
+@pytest.mark.parametrize("fmt", ["png", "pdf"])
+def test_the_figures_of_rows_added_are_those_of_their_digest(tmp_path, synthetic, full_summary, fmt):
+    """EarlyPlots.add, chunk by chunk, then send(None): the drawing process draws its digest of
+    the rows added, the same files as write_plots of the digest made here."""
+    from orthoglide_cam.plots import TableDigest
+
+    rows = synthetic(30_000).contract.data
+    here = TableDigest()
+    here.add(rows)
+    want = write_plots(here.take(), full_summary, tmp_path / "here", "p", fmt, parallel=False)
+    with start_plots(fmt, parallel=True) as early:
+        for a in range(0, rows.shape[0], 7_000):
+            early.add(rows[a:a + 7_000])
+        assert early.rows == rows.shape[0]
+        early.send(None, full_summary)
+        got = early.finish(tmp_path / "early", "p")
+    assert [p.name for p in got] == [p.name for p in want]
+    for a, b in zip(want, got):
+        assert a.read_bytes() == b.read_bytes()

@@ -15,12 +15,34 @@ from .._numba import Kernels
 
 
 def _ratios(V, A, qd, qdd, feed_tip, feed_ang, idx, speed_scale, tip_speed, inv_tip_accel, inv_ang_speed,
-            inv_ang_accel, inv_joint_speed, inv_joint_accel, out):  # pragma: no cover - compiled
+            inv_ang_accel, inv_joint_speed, inv_joint_accel, a_before, q_before, span, inv_tip_jerk, inv_ang_jerk,
+            inv_joint_jerk, out):  # pragma: no cover - compiled
     """Rows of ``out`` (k, n): the feed's share, the tip's acceleration, the angular feed, the
-    angular speed and acceleration, and with k = 7 (qd, qdd (n, 5)) the joints' speed and
-    acceleration (the largest share of the five)."""
+    angular speed and acceleration, with the joints (qd, qdd (n, 5)) their speed and
+    acceleration (the largest share of the five), and with ``span`` (n,) [s] (empty: none) the
+    jerks' after them: the tip's, the angles' and with the joints theirs (the largest of the
+    five), from each sample's acceleration A (n, 5) and the one before it (a_before, q_before (5,)
+    before the first) over its span. k = 5 or 7 (the joints) without the jerks, 7 or 10 with them.
+    One pass over the samples, the operations of ``checks``' numpy references (each sample's
+    motion read once: a pass of the jerks after that of the ratios took a third longer).
+
+    The jerks with fewer divisions: dividing by a span s > 0 and multiplying by a limit's inverse
+    keep the order of the values (rounded or not), so the larger of two changes' shares against
+    the same limit is the share of the larger change: the angles' share is max(|d alpha''|,
+    |d beta''|) / s x inv (one division, not two), and the joints' that of each group of joints
+    with the same limit (the machine's: the two angles, the three legs)."""
     n = V.shape[0]
-    joints = out.shape[0] > 5
+    jerks = span.size > 0
+    joints = out.shape[0] > (7 if jerks else 5)
+    r = 7 if joints else 5  # the first jerk row
+    g = np.empty(5, np.int64)  # g[j]: the first joint with joint j's jerk limit
+    for j in range(5):
+        g[j] = j
+        for h in range(j):
+            if inv_joint_jerk[h] == inv_joint_jerk[j]:
+                g[j] = g[h]
+                break
+    big = np.empty(5)  # each group's largest change (at its first joint)
     for i in range(n):
         p = idx[i]
         f = feed_tip[p] * speed_scale
@@ -49,7 +71,32 @@ def _ratios(V, A, qd, qdd, feed_tip, feed_ang, idx, speed_scale, tip_speed, inv_
                 a = a if (a >= y or a != a) else y
             out[5, i] = s
             out[6, i] = a
-
+        if not jerks:
+            continue
+        s = span[i]
+        if i == 0:
+            b0, b1, b2, b3, b4 = a_before[0], a_before[1], a_before[2], a_before[3], a_before[4]
+        else:
+            b0, b1, b2, b3, b4 = A[i - 1, 0], A[i - 1, 1], A[i - 1, 2], A[i - 1, 3], A[i - 1, 4]
+        x, y, z = (A[i, 0] - b0) / s, (A[i, 1] - b1) / s, (A[i, 2] - b2) / s
+        a, b = abs(A[i, 3] - b3), abs(A[i, 4] - b4)
+        out[r, i] = np.sqrt((x * x + z * z) + y * y) * inv_tip_jerk  # einsum's order
+        out[r + 1, i] = ((a if (a >= b or a != a) else b) / s) * inv_ang_jerk
+        if joints:
+            for j in range(5):
+                v = abs(qdd[i, j] - (q_before[j] if i == 0 else qdd[i - 1, j]))
+                h = g[j]
+                if h == j:
+                    big[j] = v
+                else:
+                    w = big[h]
+                    big[h] = w if (w >= v or w != w) else v
+            m = 0.0
+            for j in range(5):
+                if g[j] == j:
+                    v = (big[j] / s) * inv_joint_jerk[j]
+                    m = v if j == 0 else (m if (m >= v or m != m) else v)
+            out[r + 2, i] = m
 
 
 def _search_from(a, x, h):  # pragma: no cover - compiled
@@ -183,69 +230,19 @@ def _filtered_law(t_nodes, u_nodes, x_nodes, area, k, tf, lowest, rest, t_local,
         idx[s] = 0 if j < 0 else (M - 1 if j > M - 1 else j)
 
 
-def _jerk(A, a_before, qdd, q_before, span, inv_tip, inv_ang, inv_joint, out):  # pragma: no cover - compiled
-    """Rows of ``out`` (k, n): the tip's jerk share, the angles', and with k = 3 (qdd (n, 5)) the
-    joints' (the largest of the five), from each sample's acceleration A (n, 5) and the one
-    before it (a_before, q_before (5,) before the first) over span (n,) [s]: the values of
-    ``checks._jerk_rows``'s numpy, with fewer divisions. Dividing by a span s > 0 and multiplying
-    by a limit's inverse keep the order of the values (rounded or not), so the larger of two
-    changes' shares against the same limit is the share of the larger change: the angles' share
-    is max(|d alpha''|, |d beta''|) / s x inv (one division, not two), and the joints' that of each
-    group of joints with the same limit (the machine's: the two angles, the three legs)."""
-    n = A.shape[0]
-    joints = out.shape[0] > 2
-    if n == 0:
-        return
-    g = np.empty(5, np.int64)  # g[j]: the first joint with joint j's limit
-    for j in range(5):
-        g[j] = j
-        for h in range(j):
-            if inv_joint[h] == inv_joint[j]:
-                g[j] = g[h]
-                break
-    big = np.empty(5)  # each group's largest change (at its first joint)
-    for i in range(n):
-        s = span[i]
-        if i == 0:
-            b0, b1, b2, b3, b4 = a_before[0], a_before[1], a_before[2], a_before[3], a_before[4]
-        else:
-            b0, b1, b2, b3, b4 = A[i - 1, 0], A[i - 1, 1], A[i - 1, 2], A[i - 1, 3], A[i - 1, 4]
-        x, y, z = (A[i, 0] - b0) / s, (A[i, 1] - b1) / s, (A[i, 2] - b2) / s
-        p, q = abs(A[i, 3] - b3), abs(A[i, 4] - b4)
-        out[0, i] = np.sqrt((x * x + z * z) + y * y) * inv_tip  # einsum's order
-        out[1, i] = ((p if (p >= q or p != p) else q) / s) * inv_ang  # np.maximum: NaN stays
-        if joints:
-            for j in range(5):
-                v = abs(qdd[i, j] - (q_before[j] if i == 0 else qdd[i - 1, j]))
-                k = g[j]
-                if k == j:
-                    big[j] = v
-                else:
-                    w = big[k]
-                    big[k] = w if (w >= v or w != w) else v
-            m = 0.0
-            for j in range(5):
-                if g[j] == j:
-                    v = (big[j] / s) * inv_joint[j]
-                    m = v if j == 0 else (m if (m >= v or m != m) else v)
-            out[2, i] = m
-
-
 #: Tiered (``_numba``): past about the samples the references do in each kernel's compile time
 #: (0.5 s each at 0.17 and 0.05 us a sample, measured together).
 _A, _M = "float64[::1]", "float64[:, ::1]"
 _KERNELS = Kernels(globals(), {
     "_ratios": f"({_M}, {_M}, {_M}, {_M}, {_A}, {_A}, int64[::1], float64, float64, float64, float64, float64, "
-               f"{_A}, {_A}, {_M})",
+               f"{_A}, {_A}, {_A}, {_A}, {_A}, float64, float64, {_A}, {_M})",
     "_grid_law": f"({_A}, {_A}, {_A}, float64, float64, {_A}, {_A}, {_A}, {_A}, {_A}, int64[::1])",
     "_search_from": f"int64({_A}, float64, int64)",
     "_filtered_law": f"({_A}, {_A}, {_A}, {_A}, float64, float64, float64, float64, {_A}, {_A}, {_A}, {_A}, {_A}, "
                      "int64[::1])",
-    "_jerk": f"({_M}, {_A}, {_M}, {_A}, {_A}, float64, float64, {_A}, {_M})",
 }, "the sample checks' kernels", calls={"_grid_law": ("_search_from",),
                                          "_filtered_law": ("_search_from",)},
-    tiers={"_ratios": 3e6, "_grid_law": 9e6, "_filtered_law": 3e6, "_jerk": 3e6})
+    tiers={"_ratios": 3e6, "_grid_law": 9e6, "_filtered_law": 3e6})
 ratios = _KERNELS.get("_ratios")
 grid_law = _KERNELS.get("_grid_law")
 filtered_law = _KERNELS.get("_filtered_law")
-jerk = _KERNELS.get("_jerk")

@@ -19,7 +19,6 @@ from ..path import StretchKind
 from ..path.primitives import use_compiled
 from ._check_kernel import filtered_law as filtered_law_kernel
 from ._check_kernel import grid_law as grid_law_kernel
-from ._check_kernel import jerk as jerk_kernel
 from ._check_kernel import ratios as ratios_kernel
 from .grid import rowmax
 from .kept import _joined, _joint_slice, _prefix, _write
@@ -107,6 +106,8 @@ def sample_block(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, motio
 _RATIOS = (Ratio.FEED, Ratio.TIP_ACCEL, Ratio.ANGULAR_FEED, Ratio.ANGULAR_SPEED, Ratio.ANGULAR_ACCEL,
            Ratio.JOINT_SPEED, Ratio.JOINT_ACCEL)
 _NONE = np.zeros((0, 5))
+_ZERO5 = np.zeros(5)
+_NO_SPAN = np.zeros(0)
 
 
 def sample_ratios(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, lim: Limits, joints: bool = True,
@@ -158,13 +159,20 @@ def _ratio_rows(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, lim: L
     path = ps.stretch.path
     k = 7 if joints else 5
     out = np.empty((k + ((3 if joints else 2) if jerk_on else 0), t_local.shape[0]))  # (the jerk's rows after)
+    if jerk_on:  # (the jerks in the same pass, from the sample before the first over each one's span)
+        span, a0 = _spans(ps, t_local, rate_hz), _f(before[2][0])
+        q0 = _f(q_before[0]) if joints else _ZERO5
+        jerk_args = (span, 1.0 / lim.tip_jerk, 1.0 / lim.ang_jerk, _f(1.0 / lim.joint_jerk))
+    else:
+        a0 = q0 = _ZERO5
+        jerk_args = (_NO_SPAN, 0.0, 0.0, _ZERO5)
     ratios_kernel(V, Acc, qd, qdd, np.ascontiguousarray(path.feed_tip_m_s, dtype=float),
                   np.ascontiguousarray(path.feed_ang_rad_s, dtype=float), np.ascontiguousarray(idx, dtype=np.int64),
                   float(lim.speed_scale), float(lim.tip_speed), 1.0 / lim.tip_accel, 1.0 / lim.ang_speed,
                   1.0 / lim.ang_accel, np.ascontiguousarray(1.0 / lim.joint_speed, dtype=float),
-                  np.ascontiguousarray(1.0 / lim.joint_accel, dtype=float), out[:k])
+                  np.ascontiguousarray(1.0 / lim.joint_accel, dtype=float), a0, q0, *jerk_args, out)
     jerk = _jerk_rows(ps, t_local, Acc, qdd if joints else None, kin, lim, rate_hz, engine, t_before, before, q_before,
-                      into=out[k:] if jerk_on else None, end=end, q_end=q_end)
+                      rows=out[k:] if jerk_on else None, end=end, q_end=q_end)
     return _RATIOS[:k] + tuple(jerk), out
 
 
@@ -188,10 +196,21 @@ def _time_before(ps: PlannedStretch, t_local: np.ndarray, rate_hz: float, t_befo
     return t_first - dt if t_before is None else t_before
 
 
+def _spans(ps: PlannedStretch, t_local: np.ndarray, rate_hz: float) -> np.ndarray:
+    """The time (n,) [s] over which :func:`_jerk_rows` measures each sample's change: one period,
+    but the first sample's from the rest before the law, over the time since its start."""
+    dt = 1.0 / rate_hz
+    span = np.full(t_local.size, dt)
+    t_first = float(t_local[0])
+    if _at_rest(ps.law)[0] and t_first - dt < 0.0:
+        span[0] = max(t_first, 1e-300)  # (a sample at the very start: no change from the rest)
+    return span
+
+
 def _jerk_rows(ps: PlannedStretch, t_local: np.ndarray, Acc: np.ndarray, qdd: np.ndarray | None, kin: Kinematics,
                lim: Limits, rate_hz: float | None, engine: str = "auto",
                t_before: float | None = None, before: tuple | None = None,
-               q_before: np.ndarray | None = None, into: np.ndarray | None = None, end: tuple | None = None,
+               q_before: np.ndarray | None = None, rows: np.ndarray | None = None, end: tuple | None = None,
                q_end: np.ndarray | None = None) -> dict[Ratio, np.ndarray]:
     """The jerk shares at the samples (empty without ``lim.jerk_limited`` or ``rate_hz``): the
     change of the tip's, the angles' and (``qdd`` given) each joint's acceleration from the
@@ -206,42 +225,32 @@ def _jerk_rows(ps: PlannedStretch, t_local: np.ndarray, Acc: np.ndarray, qdd: np
     it, at its own time, so that a check in blocks gives the values of a check whole), else one
     period before. ``before``, ``q_before``: that sample's motion and (with ``qdd``) its joints'
     accelerations, if sampled already (at :func:`_time_before`); ``end``, ``q_end``: the same of
-    the law's end, where the last sample is measured to it. ``into``: an array (k, n) the rows are
-    written in (the values returned are its rows)."""
+    the law's end, where the last sample is measured to it. ``rows``: the changes over the
+    period (k, n) computed already (by the compiled ratios kernel, ``_check_kernel._ratios``: the
+    same values), to which only the last sample's change to the rest at the end is added (the
+    values returned are its rows); without, numpy computes them (the reference)."""
     if not (lim.jerk_limited and rate_hz is not None and t_local.size):
         return {}
     dt = 1.0 / rate_hz
-    rest_before, rest_after = _at_rest(ps.law)
-    t_first = float(t_local[0])
-    from_rest = rest_before and t_first - dt < 0.0
-    if before is None:
-        before = sample_motion(ps, np.array([_time_before(ps, t_local, rate_hz, t_before)]), engine)
-    span = np.full(t_local.size, dt)
-    if from_rest:
-        span[0] = max(t_first, 1e-300)  # (a sample at the very start: no change from the rest)
-    if qdd is not None and q_before is None:
-        q_before = kin.joint_motion(*before[:3], engine=engine).qddot
-    if use_compiled(engine, jerk_kernel, t_local.size):
-        rows = np.empty((2 if qdd is None else 3, t_local.size)) if into is None else into
-        q, q0 = (_NONE, np.zeros(5)) if qdd is None else (_f(qdd), _f(q_before[0]))
-        jerk_kernel(_f(Acc), _f(before[2][0]), q, q0, span, 1.0 / lim.tip_jerk, 1.0 / lim.ang_jerk,
-                    _f(1.0 / lim.joint_jerk), rows)
+    rest_after = _at_rest(ps.law)[1]
+    if rows is not None:
         out = dict(zip((Ratio.TIP_JERK, Ratio.ANGULAR_JERK, Ratio.JOINT_JERK), rows))
     else:
+        if before is None:
+            before = sample_motion(ps, np.array([_time_before(ps, t_local, rate_hz, t_before)]), engine)
+        span = _spans(ps, t_local, rate_hz)
         dA = np.concatenate([before[2], Acc[:-1]])
         np.subtract(Acc, dA, out=dA)
         dA /= span[:, None]
         out = {Ratio.TIP_JERK: _norm(dA[:, :3]) * (1.0 / lim.tip_jerk),
                Ratio.ANGULAR_JERK: rowmax(np.abs(dA[:, 3:])) * (1.0 / lim.ang_jerk)}
         if qdd is not None:
+            if q_before is None:
+                q_before = kin.joint_motion(*before[:3], engine=engine).qddot
             dq = np.concatenate([q_before, qdd[:-1]])
             np.subtract(qdd, dq, out=dq)
             dq /= span[:, None]
             out[Ratio.JOINT_JERK] = rowmax(np.abs(dq) * (1.0 / lim.joint_jerk))
-        if into is not None:
-            for row, values in zip(into, out.values()):
-                row[:] = values
-            out = dict(zip(out, into))
     tail = rest_after and float(t_local[-1]) + dt >= ps.duration
     if tail:  # the last sample to the rest at the end
         if end is None:

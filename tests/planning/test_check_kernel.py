@@ -53,7 +53,8 @@ def test_the_ratios_are_the_reference_bit_for_bit(planned, lim, joints):
     lim2 = dataclasses.replace(lim, speed_scale=0.7)
     out = np.empty((7, n))
     ratios(V, A, qd, qdd, feed_tip, feed_ang, idx, 0.7, lim2.tip_speed, 1 / lim2.tip_accel, 1 / lim2.ang_speed,
-           1 / lim2.ang_accel, 1 / lim2.joint_speed, 1 / lim2.joint_accel, out)
+           1 / lim2.ang_accel, 1 / lim2.joint_speed, 1 / lim2.joint_accel, np.zeros(5), np.zeros(5), np.zeros(0), 0.0,
+           0.0, np.zeros(5), out)
     norm = (lambda a: np.sqrt(np.einsum("ij,ij->i", a, a)))
     with np.errstate(divide="ignore", invalid="ignore"):
         want = [norm(V[:, :3]) / np.minimum(feed_tip[idx] * 0.7, lim2.tip_speed),
@@ -176,13 +177,11 @@ def test_the_jerk_shares_are_the_reference_bit_for_bit(filtered, jerk_lim, joint
 
 @pytest.mark.parametrize("uniform", [True, False])
 @pytest.mark.parametrize("limits", ["distinct", "grouped", "unlimited"])
-def test_the_jerk_kernel_is_the_reference_bit_for_bit(uniform, limits):
-    """The kernel ``_jerk`` (one division per group of joints with the same limit: the
-    machine's two angles and three legs; every limit its own; a joint without a limit, inverse
-    0) against ``checks._jerk_rows``'s numpy operations, with changes of every size, none, and
-    NaN."""
-    from orthoglide_cam.planning._check_kernel import jerk
-
+def test_the_jerk_rows_of_the_ratios_kernel_are_the_reference_bit_for_bit(uniform, limits):
+    """The jerk rows of the kernel ``_ratios`` (one division per group of joints with the same
+    limit: the machine's two angles and three legs; every limit its own; a joint without a
+    limit, inverse 0) against ``checks._jerk_rows``'s numpy operations, with changes of every
+    size, none, and NaN; its other rows as without the jerks."""
     rng = np.random.default_rng(16)
     n = 1000
     A, qdd = rng.normal(0, 3.0, (n, 5)), rng.normal(0, 4.0, (n, 5))
@@ -191,6 +190,8 @@ def test_the_jerk_kernel_is_the_reference_bit_for_bit(uniform, limits):
     A[100:110] = A[99]  # (no change: zeros)
     qdd[200:205, 2:] = qdd[199, 2:]
     A[300, 3], A[350, 1], qdd[301, 4], qdd[400, 0] = np.nan, np.nan, np.nan, np.nan
+    V, qd = rng.normal(0, 0.1, (n, 5)), rng.normal(0, 0.2, (n, 5))
+    feed, idx = rng.uniform(0.01, 0.1, 3), rng.integers(0, 3, n)
     a0, q0 = rng.normal(0, 3.0, 5), rng.normal(0, 4.0, 5)
     span = np.full(n, 1 / 1500.0) if uniform else rng.uniform(1e-4, 1e-3, n)
     span[0] = 2e-4
@@ -202,9 +203,13 @@ def test_the_jerk_kernel_is_the_reference_bit_for_bit(uniform, limits):
     want = [np.sqrt(np.einsum("ij,ij->i", dA[:, :3], dA[:, :3])) * inv_tip,
             np.abs(dA[:, 3:]).max(axis=1) * inv_ang, (np.abs(dq) * inv_joint).max(axis=1)]
     for joints in (True, False):
-        out = np.empty((3 if joints else 2, n))
-        jerk(A, a0, qdd if joints else np.zeros((0, 5)), q0 if joints else np.zeros(5), span, inv_tip, inv_ang,
-             inv_joint, out)
-        for k in range(out.shape[0]):
-            np.testing.assert_array_equal(out[k], want[k])
-            assert np.isnan(out[k]).any()
+        k = 7 if joints else 5
+        q, qq = (qd, qdd) if joints else (np.zeros((0, 5)), np.zeros((0, 5)))
+        args = (V, A, q, qq, feed, feed, idx, 1.0, 0.05, 1 / 10.0, 1 / 3.0, 1 / 270.0, np.full(5, 0.5), np.full(5, 0.1))
+        out, alone = np.empty((k + (3 if joints else 2), n)), np.empty((k, n))
+        ratios(*args, a0, q0 if joints else np.zeros(5), span, inv_tip, inv_ang, inv_joint, out)
+        ratios(*args, np.zeros(5), np.zeros(5), np.zeros(0), 0.0, 0.0, np.zeros(5), alone)
+        np.testing.assert_array_equal(out[:k], alone)
+        for r in range(out.shape[0] - k):
+            np.testing.assert_array_equal(out[k + r], want[r])
+            assert np.isnan(out[k + r]).any()

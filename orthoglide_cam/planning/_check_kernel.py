@@ -230,6 +230,24 @@ def _filtered_law(t_nodes, u_nodes, x_nodes, area, k, tf, lowest, rest, t_local,
         idx[s] = 0 if j < 0 else (M - 1 if j > M - 1 else j)
 
 
+def _repair_fill(lo, hi, factor, f):  # pragma: no cover - compiled
+    """``planner.repair_factors``' numpy (its reference) on the intervals of each sample over a
+    limit: f (N - 1,) lowered to ``factor[k]`` over the intervals lo[k] to hi[k] (np.minimum.at),
+    then each interval to the square root of the one before it, then of the one after it (each
+    step from the values before it: the first pass runs backwards, the second forwards)."""
+    for k in range(lo.size):
+        c = factor[k]
+        for j in range(lo[k], hi[k] + 1):
+            w = f[j]
+            f[j] = w if (w <= c or w != w) else c  # np.minimum
+    for j in range(f.size - 1, 0, -1):
+        w, c = f[j], np.sqrt(f[j - 1])
+        f[j] = w if (w <= c or w != w) else c
+    for j in range(f.size - 1):
+        w, c = f[j], np.sqrt(f[j + 1])
+        f[j] = w if (w <= c or w != w) else c
+
+
 #: Tiered (``_numba``): past about the samples the references do in each kernel's compile time
 #: (0.5 s each at 0.17 and 0.05 us a sample, measured together).
 _A, _M = "float64[::1]", "float64[:, ::1]"
@@ -238,6 +256,7 @@ _KERNELS = Kernels(globals(), {
                f"{_A}, {_A}, {_A}, {_A}, {_A}, float64, float64, {_A}, {_M})",
     "_grid_law": f"({_A}, {_A}, {_A}, float64, float64, {_A}, {_A}, {_A}, {_A}, {_A}, int64[::1])",
     "_search_from": f"int64({_A}, float64, int64)",
+    "_repair_fill": f"(int64[::1], int64[::1], {_A}, {_A})",
     "_filtered_law": f"({_A}, {_A}, {_A}, {_A}, float64, float64, float64, float64, {_A}, {_A}, {_A}, {_A}, {_A}, "
                      "int64[::1])",
 }, "the sample checks' kernels", calls={"_grid_law": ("_search_from",),
@@ -246,3 +265,4 @@ _KERNELS = Kernels(globals(), {
 ratios = _KERNELS.get("_ratios")
 grid_law = _KERNELS.get("_grid_law")
 filtered_law = _KERNELS.get("_filtered_law")
+repair_fill = _KERNELS.get("_repair_fill")

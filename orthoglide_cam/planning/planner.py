@@ -16,7 +16,9 @@ import numpy as np
 
 from ..kinematics import Kinematics, UnreachableError
 from ..limits import Limits
-from ..path import Path, Stretch, StretchKind
+from ..path import Path, Stretch, StretchKind, use_compiled
+from ._check_kernel import grid_law as grid_law_kernel
+from ._check_kernel import repair_fill
 from .checks import CHECK_SLACK, SampleCheck, check_samples
 from .grid import MAX_GRID_INTERVALS, GridProblem, build_problem, make_grid, refine_problem, slice_problem
 from .jerk import jerk_bounds
@@ -152,15 +154,29 @@ def optimal_problem(path: Path, kin: Kinematics | None, lim: Limits, *, rests: n
     return prob, x
 
 
-def repair_factors(law: GridLaw | FilteredLaw, u: np.ndarray, chk: SampleCheck) -> np.ndarray:
+def repair_factors(law: GridLaw | FilteredLaw, u: np.ndarray, chk: SampleCheck, engine: str = "auto") -> np.ndarray:
     """Per grid interval (u.size - 1,), the factor on its limits that clears the samples over a
     limit in it (and, less, in its neighbours: a violation near a node may belong to either).
     Through a moving average, a sample depends on the base law over the filter's width before it:
-    the factor then applies to every interval the base crosses in that time."""
+    the factor then applies to every interval the base crosses in that time. ``engine``: the
+    compiled kernels (``_check_kernel``: the grid law's u and its interval in one loop, the
+    factors filled in another) give the numpy's values bit for bit."""
     t = chk.bad_t
     factor = 1.0 / chk.bad_worst * 0.999
-    if isinstance(law, FilteredLaw):  # (the base at t and at t - tf, sampled together)
-        at = np.searchsorted(u, law.base.sample_u(np.concatenate([t, np.maximum(t - law.tf, 0.0)])), side="right") - 1
+    filtered = isinstance(law, FilteredLaw)
+    base = law.base if filtered else law
+    ts = np.concatenate([t, np.maximum(t - law.tf, 0.0)]) if filtered else t  # (the base at t and at t - tf)
+    if t.size and u.size >= 2 and use_compiled(engine, repair_fill) and use_compiled(engine, grid_law_kernel, ts.size):
+        n = ts.size  # the base's u at ts and the interval of u holding it (Path.locate's, on the nodes u)
+        w, wd, wdd, at = np.empty(n), np.empty(n), np.empty(n), np.empty(n, np.int64)
+        grid_law_kernel(_f(base.t), _f(base.u), _f(base.x), float(base.k), float(base.k**2), _f(ts), _f(u),
+                        w, wd, wdd, at)
+        hi, lo = (at[:t.size], at[t.size:]) if filtered else (at, at)
+        f = np.ones(u.size - 1)
+        repair_fill(np.ascontiguousarray(lo), np.maximum(hi, lo), _f(factor), f)
+        return f
+    if filtered:
+        at = np.searchsorted(u, base.sample_u(ts), side="right") - 1
         hi, lo = at[:t.size], at[t.size:]
     else:
         lo = hi = np.searchsorted(u, law.sample(t)[0], side="right") - 1
@@ -173,6 +189,10 @@ def repair_factors(law: GridLaw | FilteredLaw, u: np.ndarray, chk: SampleCheck) 
     f[1:] = np.minimum(f[1:], f[:-1] ** 0.5)
     f[:-1] = np.minimum(f[:-1], f[1:] ** 0.5)
     return f
+
+
+def _f(a) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=float)
 
 
 def stop_after(rounds: int, partial: int, local_rounds: int = REPAIR_ROUNDS) -> float | None:

@@ -213,3 +213,29 @@ def test_the_jerk_rows_of_the_ratios_kernel_are_the_reference_bit_for_bit(unifor
         for r in range(out.shape[0] - k):
             np.testing.assert_array_equal(out[k + r], want[r])
             assert np.isnan(out[k + r]).any()
+
+
+def test_the_repair_factors_by_the_kernels_are_the_reference_bit_for_bit(filtered, planned, lim, jerk_lim):
+    """``planner.repair_factors`` (the base law's u and interval by ``_grid_law``, the factors by
+    ``_repair_fill``) against its numpy, for a filtered law, its segments with a history, a grid
+    law and one time-scaled, on the samples over limits lowered to a half, a fifth and a tenth."""
+    from orthoglide_cam.planning.planner import repair_factors
+
+    ps, segments, kin = filtered
+    grid_ps, grid_kin = planned
+    cases = [(ps, kin, jerk_lim), (grid_ps, grid_kin, lim)]
+    cases += [(dataclasses.replace(ps, law=seg, duration=seg.duration), kin, jerk_lim) for seg in segments]
+    scaled = dataclasses.replace(grid_ps, law=grid_ps.law.scaled(1.3), duration=grid_ps.law.scaled(1.3).duration)
+    cases.append((scaled, grid_kin, lim))
+    seen = 0
+    for case, k, limits in cases:
+        u = case.law.base.u if hasattr(case.law, "base") else case.law.u
+        for share in (0.5, 0.2, 0.1):
+            tight = dataclasses.replace(limits, joint_accel=share * limits.joint_accel, tip_accel=share * limits.tip_accel)
+            chk = check_samples(case, 0.0, 1500.0, k, tight, engine="numpy")
+            got = repair_factors(case.law, u, chk, engine="compiled")
+            ref = repair_factors(case.law, u, chk, engine="numpy")
+            np.testing.assert_array_equal(got, ref)
+            seen += chk.bad_t.size
+            assert got.min() < 1.0 or chk.bad_t.size == 0
+    assert seen > 1000

@@ -133,13 +133,18 @@ def build_stretches(program: Program, machine: Machine, settings: Settings = Set
 
 
 class _Chunks:
-    """Rows gathered into chunks of about CHUNK_SAMPLES for the sink."""
+    """Rows gathered into chunks of at most CHUNK_SAMPLES for the sink (a block of more, as it
+    is): a block that would take the gathered rows past it goes into the next chunk, so that a
+    block of more than half of it (the planner's checked blocks are about 7,000 rows) is handed on
+    as it is, not copied into a chunk twice its size (docs/performance.md, "Memory")."""
 
     def __init__(self, sink: Sink | None):
         self.sink, self.rows = sink, 0
         self.parts: list[np.ndarray] = []
 
     def add(self, rows: np.ndarray) -> None:
+        if self.parts and self.rows + rows.shape[0] > CHUNK_SAMPLES:
+            self.flush()
         self.parts.append(rows)
         self.rows += rows.shape[0]
         if self.rows >= CHUNK_SAMPLES:

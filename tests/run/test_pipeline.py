@@ -254,3 +254,23 @@ def test_a_stretch_too_long_to_plan_is_a_one_line_error():
     with pytest.raises(PlanningError, match="test.ngc:3: .* grid intervals"):
         convert_text("G21 G90 G17\nG00 X-20 Y-20 Z-120\nG02 X-20 Y-20 I5 J0 P200 F3000\nM30\n",
                      tuning=dict(max_grid_intervals=1000))
+
+
+def test_chunks_are_at_most_chunk_samples_and_a_large_block_goes_as_it_is(monkeypatch):
+    """The sink's chunks: blocks gathered up to CHUNK_SAMPLES rows, a block that would take them
+    past it starting the next chunk, a block of more handed on alone and uncopied; in order."""
+    from orthoglide_cam.run import pipeline as pipeline_module
+
+    monkeypatch.setattr(pipeline_module, "CHUNK_SAMPLES", 100)
+    got = []
+    chunks = pipeline_module._Chunks(lambda t: got.append(t.contract.data))
+    sizes = [30, 30, 30, 30, 70, 60, 250, 10, 100, 5]
+    blocks, at = [], 0
+    for n in sizes:
+        blocks.append(np.arange(at, at + n, dtype=float)[:, None] * np.ones((1, len(COLUMNS))))
+        at += n
+        chunks.add(blocks[-1])
+    chunks.flush()
+    assert [c.shape[0] for c in got] == [90, 100, 60, 250, 10, 100, 5]
+    assert got[3] is blocks[6] and got[5] is blocks[8]  # (as they are)
+    assert np.array_equal(np.concatenate(got), np.concatenate(blocks))

@@ -501,6 +501,25 @@ def _put_pair(ar, br, cr, c, b, kind, r, aa, bb, cc, xflat):  # pragma: no cover
     return xflat
 
 
+def _scaled(C, ptr, xmax0, scale, C_out, xmax_out):  # pragma: no cover - compiled
+    """A repair's scaled problem (``topp._topp_kept``'s numpy, its reference): each interval's
+    rows C * scale (C_out), and the node bounds xmax0 lowered to xmax0 * scale^2 of the interval
+    after each node, then of the one before it (xmax_out)."""
+    n1 = ptr.size - 1
+    for i in range(n1):
+        f = scale[i]
+        for r in range(ptr[i], ptr[i + 1]):
+            C_out[r] = C[r] * f
+    for i in range(xmax0.size):
+        xmax_out[i] = xmax0[i]
+    for i in range(n1):
+        w, c = xmax_out[i], xmax0[i] * (scale[i] * scale[i])
+        xmax_out[i] = w if (w <= c or w != w) else c  # np.minimum
+    for i in range(1, n1 + 1):
+        w, c = xmax_out[i], xmax0[i] * (scale[i - 1] * scale[i - 1])
+        xmax_out[i] = w if (w <= c or w != w) else c
+
+
 #: Each kernel's one signature (its arguments' types; numba infers the result's), and what each
 #: entry point calls (compiled first, on its first use: ``_numba.Kernels``).
 _A, _I, _F2 = "float64[::1]", "int64[::1]", "float64[:, ::1]"
@@ -518,6 +537,7 @@ _KERNELS = Kernels(globals(), {
     "_kernel": f"({_A}, {_A}, {_A}, {_I}, {_A}, {_A}, float64, float64)",
     "_kernel_window": f"({_A}, {_A}, {_A}, {_I}, {_A}, {_A}, float64)",
     "_passes": f"({_A}, {_A}, {_A}, {_I}, {_A}, {_A}, float64, float64, boolean)",
+    "_scaled": f"({_A}, {_I}, {_A}, {_A}, {_A}, {_A})",
     "_node_bound_one": f"({_A}, {_A}, {_A}, int64, int64, float64, {_A}, {_A}, int8[::1])",
     "_back_marked": f"({_A}, {_A}, {_A}, {_I}, {_A}, {_A}, float64, {_A}, boolean[::1], boolean[::1])",
     "_passes_update": f"({_A}, {_A}, {_A}, {_I}, {_A}, {_A}, float64, float64, boolean, {_A}, {_A}, {_A}, {_A}, {_I}, "
@@ -534,5 +554,6 @@ _KERNELS = Kernels(globals(), {
 kernel = _KERNELS.get("_kernel")
 kernel_window = _KERNELS.get("_kernel_window")
 passes = _KERNELS.get("_passes")
+scaled = _KERNELS.get("_scaled")
 passes_update = _KERNELS.get("_passes_update")
 compact_points = _KERNELS.get("_compact_points")

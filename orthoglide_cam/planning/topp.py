@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..path import use_compiled
-from ._kernel import kernel, kernel_window, passes, passes_update
+from ._kernel import kernel, kernel_window, passes, passes_update, scaled
 from .compaction import max_feasible_x
 from .grid import GridProblem
 
@@ -104,11 +104,7 @@ def _topp_kept(prob: GridProblem, x_start: float, x_end: float, scale, window: b
         st.scale, st.x_start, st.x_end = scale.copy(), x_start, x_end
         st.updates += 1
     else:
-        C = prob.C * np.repeat(scale, np.diff(prob.ptr))
-        xmax = prob.xmax.copy()
-        s2 = scale**2
-        xmax[:-1] = np.minimum(xmax[:-1], prob.xmax[:-1] * s2)
-        xmax[1:] = np.minimum(xmax[1:], prob.xmax[1:] * s2)
+        C, xmax = scaled_problem(prob, scale)
         x, st.xmax, st.K0, st.K1 = passes(prob.A, prob.B, C, prob.ptr, prob.du, xmax, x_start, x_end, window)
         st.prob, st.window, st.x_start, st.x_end = prob, window, x_start, x_end
         st.scale, st.C, st.xmax_in, st.x = scale.copy(), C, xmax, x
@@ -117,6 +113,23 @@ def _topp_kept(prob: GridProblem, x_start: float, x_end: float, scale, window: b
         st.same = int(neq[0]) if neq.size else st.K0.size
         return st.x.copy(), st.same
     return st.x.copy()
+
+
+def scaled_problem(prob: GridProblem, scale: np.ndarray, engine: str = "auto") -> tuple[np.ndarray, np.ndarray]:
+    """A problem's rows C and node bounds xmax tightened by a repair's ``scale`` (N - 1,) (see
+    :func:`topp`): by the compiled kernel (``_kernel._scaled``), or numpy (the reference), the
+    same values."""
+    if use_compiled(engine, scaled) and prob.du.size:
+        C, xmax = np.empty(prob.C.size), np.empty(prob.xmax.size)
+        scaled(np.ascontiguousarray(prob.C, dtype=float), np.ascontiguousarray(prob.ptr, dtype=np.int64),
+               np.ascontiguousarray(prob.xmax, dtype=float), np.ascontiguousarray(scale, dtype=float), C, xmax)
+        return C, xmax
+    C = prob.C * np.repeat(scale, np.diff(prob.ptr))
+    xmax = prob.xmax.copy()
+    s2 = scale**2
+    xmax[:-1] = np.minimum(xmax[:-1], prob.xmax[:-1] * s2)
+    xmax[1:] = np.minimum(xmax[1:], prob.xmax[1:] * s2)
+    return C, xmax
 
 
 def _dense_rows(ptr: np.ndarray, *rows: np.ndarray) -> list[np.ndarray]:

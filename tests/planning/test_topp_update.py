@@ -126,3 +126,18 @@ def test_a_repair_of_most_intervals_makes_the_passes_again(prob):
     got = topp(prob, scale=scale, engine="compiled", state=st)
     np.testing.assert_array_equal(got, topp(prob, scale=scale, engine="compiled"))
     assert st.updates == 0 and np.array_equal(st.scale, scale)
+
+
+@needs_numba
+def test_the_scaled_problem_by_the_kernel_is_the_reference_bit_for_bit(prob):
+    """A repair's rows and node bounds (``topp.scaled_problem``) by ``_kernel._scaled`` and by
+    numpy: the same values, for scales as repairs make them, none, and an interval at 0."""
+    from orthoglide_cam.planning.topp import scaled_problem
+
+    n = prob.du.size
+    scales = [np.ones(n)] + [s.copy() for s in repairs(n, 12, 7)]
+    scales[-1][n // 2] = 0.0
+    for scale in scales:
+        got, ref = scaled_problem(prob, scale, engine="compiled"), scaled_problem(prob, scale, engine="numpy")
+        for a, b in zip(got, ref):
+            np.testing.assert_array_equal(a, b)

@@ -230,6 +230,29 @@ def _filtered_law(t_nodes, u_nodes, x_nodes, area, k, tf, lowest, rest, t_local,
         idx[s] = 0 if j < 0 else (M - 1 if j > M - 1 else j)
 
 
+def _grid_area(t, u, x, dt3, i0, start, area):  # pragma: no cover - compiled
+    """``laws._grid_area``'s numpy (its reference) from node i0 on: each interval's integral of u
+    (its time's cube ``dt3`` given: numpy's power, which has no twin here) and their running sum
+    into ``area`` (N,), from 0 at node 0 (i0 = 0) or from ``start`` at node i0 (the law repaired's)."""
+    s = start
+    for k in range(u.size - 1 - i0):
+        i = i0 + k
+        dt = t[i + 1] - t[i]
+        du = u[i + 1] - u[i]
+        xa = x[i]
+        v0 = np.sqrt(xa if (xa >= 0.0 or xa != xa) else 0.0)  # np.maximum: NaN stays
+        a = (x[i + 1] - xa) / (2.0 * du) if du > 0 else 0.0
+        inc = u[i] * dt + v0 * dt * dt / 2.0 + a * dt3[k] / 6.0
+        if k == 0:
+            area[i0] = start
+            s = inc if i0 == 0 else s + inc  # (np.cumsum's first term alone)
+        else:
+            s = s + inc
+        area[i + 1] = s
+    if u.size - 1 - i0 <= 0:
+        area[i0] = start
+
+
 def _repair_fill(lo, hi, factor, f):  # pragma: no cover - compiled
     """``planner.repair_factors``' numpy (its reference) on the intervals of each sample over a
     limit: f (N - 1,) lowered to ``factor[k]`` over the intervals lo[k] to hi[k] (np.minimum.at),
@@ -257,12 +280,14 @@ _KERNELS = Kernels(globals(), {
     "_grid_law": f"({_A}, {_A}, {_A}, float64, float64, {_A}, {_A}, {_A}, {_A}, {_A}, int64[::1])",
     "_search_from": f"int64({_A}, float64, int64)",
     "_repair_fill": f"(int64[::1], int64[::1], {_A}, {_A})",
+    "_grid_area": f"({_A}, {_A}, {_A}, {_A}, int64, float64, {_A})",
     "_filtered_law": f"({_A}, {_A}, {_A}, {_A}, float64, float64, float64, float64, {_A}, {_A}, {_A}, {_A}, {_A}, "
                      "int64[::1])",
 }, "the sample checks' kernels", calls={"_grid_law": ("_search_from",),
                                          "_filtered_law": ("_search_from",)},
-    tiers={"_ratios": 3e6, "_grid_law": 9e6, "_filtered_law": 3e6})
+    tiers={"_ratios": 3e6, "_grid_law": 9e6, "_filtered_law": 3e6, "_grid_area": 2e6})
 ratios = _KERNELS.get("_ratios")
 grid_law = _KERNELS.get("_grid_law")
 filtered_law = _KERNELS.get("_filtered_law")
 repair_fill = _KERNELS.get("_repair_fill")
+grid_area = _KERNELS.get("_grid_area")

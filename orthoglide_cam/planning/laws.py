@@ -13,7 +13,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError
-from ..path import Stretch, StretchKind
+from ..path import Stretch, StretchKind, use_compiled
+from ._check_kernel import grid_area as grid_area_kernel
 
 __all__ = ["QuinticLaw", "GridLaw", "FilteredLaw", "PlannedStretch", "PlanningError", "MAX_STRETCH_S", "guard_duration",
            "filter_time",
@@ -170,17 +171,26 @@ def _interval_times(u: np.ndarray, x: np.ndarray, iv: np.ndarray | None = None) 
     return 2.0 * du / denom
 
 
-def _grid_area(g: GridLaw) -> np.ndarray:
+def _grid_area(g: GridLaw, engine: str = "auto") -> np.ndarray:
     """The integral of u over a grid law's time up to each node, in its own time (k = 1). Made
     once per law; a law made from another (:meth:`GridLaw.with_speeds`) takes over its values
     up to the interval before the first node changed (the same times there) and goes on from
-    there (the same sums: elementwise terms, then the running sum continued)."""
+    there (the same sums: elementwise terms, then the running sum continued). ``engine``: the
+    compiled kernel (``_check_kernel._grid_area``) gives numpy's values bit for bit."""
     if g._area is not None:
         return g._area
     like = g._like
     i0 = 0
     if like is not None and like[0]._area is not None:
         i0 = max(like[1] - 1, 0)  # the intervals before it are the other law's
+    if use_compiled(engine, grid_area_kernel, g.u.size - i0):  # (the same values, one pass)
+        area = np.empty(g.u.size)
+        if i0:
+            area[:i0] = like[0]._area[:i0]
+        grid_area_kernel(_f(g.t), _f(g.u), _f(g.x), np.diff(g.t[i0:]) ** 3, i0, float(like[0]._area[i0]) if i0 else 0.0,
+                         area)
+        g._area, g._like = area, None
+        return area
     dt = np.diff(g.t[i0:])
     du = np.diff(g.u[i0:])
     xa, xb = g.x[i0:-1], g.x[i0 + 1:]
@@ -195,6 +205,10 @@ def _grid_area(g: GridLaw) -> np.ndarray:
         area = np.concatenate([old[:i0], np.cumsum(np.concatenate([[old[i0]], inc]))])
     g._area, g._like = area, None
     return area
+
+
+def _f(a) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=float)
 
 
 def _grid_state(g: GridLaw, area: np.ndarray, t: np.ndarray):

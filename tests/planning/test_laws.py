@@ -93,3 +93,31 @@ def test_a_law_with_new_speeds_takes_over_the_integral_of_u_up_to_the_first_chan
         np.testing.assert_array_equal(got, _grid_area(whole))
         assert whole._like is None and new._like is None  # (nothing held once made)
         law = new
+
+
+def test_the_integral_of_u_by_the_kernel_is_numpy_s_bit_for_bit():
+    """laws._grid_area by the compiled kernel (``_check_kernel._grid_area``) and by numpy, whole
+    and taken over from the law repaired, on laws with nodes of equal u and one or two nodes."""
+    from orthoglide_cam.planning import _check_kernel
+    from orthoglide_cam.planning.laws import _grid_area
+
+    if _check_kernel.grid_area is None:
+        pytest.skip("numba not installed: only the reference")
+    rng = np.random.default_rng(10)
+    u = np.cumsum(rng.uniform(1e-4, 2e-3, 800)) - 0.3
+    x = rng.uniform(1e-4, 0.05, 800)
+    x[0] = x[-1] = 0.0
+    cases = [(u, x), (u[:2], np.array([0.0, 0.01])), (u[:1], x[:1])]
+    for uu, xx in cases:
+        a, b = GridLaw(uu, xx), GridLaw(uu, xx)
+        np.testing.assert_array_equal(_grid_area(a, "compiled"), _grid_area(b, "numpy"))
+    laws = {e: GridLaw(u, x) for e in ("compiled", "numpy")}
+    for e, law in laws.items():
+        _grid_area(law, e)
+    for first in (0, 1, 2, 300, 798, 799):
+        x = x.copy()
+        x[first:first + 5] *= 0.95
+        for e in laws:
+            laws[e] = laws[e].with_speeds(u, x)
+            _grid_area(laws[e], e)
+        np.testing.assert_array_equal(laws["compiled"]._area, laws["numpy"]._area)

@@ -117,7 +117,13 @@ class GridLaw:
         iv = np.flatnonzero(touched)
         law._dt = self._dt.copy()
         law._dt[iv] = _interval_times(u, x, iv)
-        law.t = np.concatenate([[0.0], np.cumsum(law._dt)])
+        i0 = int(iv[0])  # (the node times before it are this law's: the running sum goes on from there)
+        if i0 == 0:
+            law.t = np.concatenate([[0.0], np.cumsum(law._dt)])
+        else:
+            law.t = np.empty(u.size)
+            law.t[:i0 + 1] = self.t[:i0 + 1]
+            law.t[i0 + 1:] = np.cumsum(np.concatenate([[self.t[i0]], law._dt[i0:]]))[1:]
         return law
 
     @property

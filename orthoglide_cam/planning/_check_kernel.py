@@ -253,6 +253,12 @@ def _grid_area(t, u, x, dt3, i0, start, area):  # pragma: no cover - compiled
         area[i0] = start
 
 
+def _sample_times(k0, rate_hz, t0, out):  # pragma: no cover - compiled
+    """``laws.sample_times``' numpy (its reference): out[i] = (k0 + i) / rate_hz - t0."""
+    for i in range(out.size):
+        out[i] = float(k0 + i) / rate_hz - t0
+
+
 def _repair_fill(lo, hi, factor, f):  # pragma: no cover - compiled
     """``planner.repair_factors``' numpy (its reference) on the intervals of each sample over a
     limit: f (N - 1,) lowered to ``factor[k]`` over the intervals lo[k] to hi[k] (np.minimum.at),
@@ -280,14 +286,16 @@ _KERNELS = Kernels(globals(), {
     "_grid_law": f"({_A}, {_A}, {_A}, float64, float64, {_A}, {_A}, {_A}, {_A}, {_A}, int64[::1])",
     "_search_from": f"int64({_A}, float64, int64)",
     "_repair_fill": f"(int64[::1], int64[::1], {_A}, {_A})",
+    "_sample_times": f"(int64, float64, float64, {_A})",
     "_grid_area": f"({_A}, {_A}, {_A}, {_A}, int64, float64, {_A})",
     "_filtered_law": f"({_A}, {_A}, {_A}, {_A}, float64, float64, float64, float64, {_A}, {_A}, {_A}, {_A}, {_A}, "
                      "int64[::1])",
 }, "the sample checks' kernels", calls={"_grid_law": ("_search_from",),
                                          "_filtered_law": ("_search_from",)},
-    tiers={"_ratios": 3e6, "_grid_law": 9e6, "_filtered_law": 3e6, "_grid_area": 2e6})
+    tiers={"_ratios": 3e6, "_grid_law": 9e6, "_filtered_law": 3e6, "_grid_area": 2e6, "_sample_times": 2e6})
 ratios = _KERNELS.get("_ratios")
 grid_law = _KERNELS.get("_grid_law")
 filtered_law = _KERNELS.get("_filtered_law")
 repair_fill = _KERNELS.get("_repair_fill")
 grid_area = _KERNELS.get("_grid_area")
+sample_times = _KERNELS.get("_sample_times")

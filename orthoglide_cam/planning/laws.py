@@ -15,6 +15,7 @@ import numpy as np
 from ..errors import InputError
 from ..path import Stretch, StretchKind, use_compiled
 from ._check_kernel import grid_area as grid_area_kernel
+from ._check_kernel import sample_times as sample_times_kernel
 
 __all__ = ["QuinticLaw", "GridLaw", "FilteredLaw", "PlannedStretch", "PlanningError", "MAX_STRETCH_S", "guard_duration",
            "filter_time",
@@ -371,10 +372,16 @@ def sample_index(t_s: float, rate_hz: float) -> int:
     return math.ceil(t_s * rate_hz - 1e-9)
 
 
-def sample_times(t0: float, duration: float, rate_hz: float) -> np.ndarray:
-    """Local times of the controller samples that fall in [t0, t0 + duration)."""
+def sample_times(t0: float, duration: float, rate_hz: float, engine: str = "auto") -> np.ndarray:
+    """Local times of the controller samples that fall in [t0, t0 + duration); ``engine``: the
+    compiled kernel (``_check_kernel._sample_times``, one pass) gives numpy's values bit for bit."""
     k0 = sample_index(t0, rate_hz)
     k1 = sample_index(t0 + duration, rate_hz)
+    n = max(k1, k0) - k0
+    if use_compiled(engine, sample_times_kernel, n):
+        out = np.empty(n)
+        sample_times_kernel(int(k0), float(rate_hz), float(t0), out)
+        return out
     return np.arange(k0, max(k1, k0)) / rate_hz - t0
 
 

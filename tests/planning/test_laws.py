@@ -121,3 +121,18 @@ def test_the_integral_of_u_by_the_kernel_is_numpy_s_bit_for_bit():
             laws[e] = laws[e].with_speeds(u, x)
             _grid_area(laws[e], e)
         np.testing.assert_array_equal(laws["compiled"]._area, laws["numpy"]._area)
+
+
+def test_the_sample_times_by_the_kernel_are_numpy_s_bit_for_bit():
+    """laws.sample_times by the compiled kernel and by numpy: starts on and between samples,
+    late in a long run, none and one sample."""
+    from orthoglide_cam.planning import _check_kernel
+    from orthoglide_cam.planning.laws import sample_times
+
+    if _check_kernel.sample_times is None:
+        pytest.skip("numba not installed: only the reference")
+    for t0, d, rate in ((0.0, 3.0, 1500.0), (0.123, 7.5, 1500.0), (3600.0 + 1 / 3, 12.0, 1500.0),
+                        (2.0 / 1500.0, 1e-9, 1500.0), (0.5, 0.0, 1000.0), (1e5 + 0.7, 40.0, 1500.0)):
+        got, ref = sample_times(t0, d, rate, "compiled"), sample_times(t0, d, rate, "numpy")
+        assert got.dtype == ref.dtype and got.shape == ref.shape
+        np.testing.assert_array_equal(got.view(np.int64), ref.view(np.int64))

@@ -11,6 +11,10 @@ peak resident memory of a `check` of the paper's 3-move linear test (numba and t
 loaded: what every run pays); up to --whole-max lines, the same convert with the run planned
 whole (the windows made longer than the program: the planner before windows); and the same
 convert with its figures (png), as `convert` writes them by default.
+
+To measure another version, set PYTHONPATH to a checkout of it (`git archive COMMIT orthoglide_cam
+| tar -x -C TREE`): the conversions run from the temporary folder, so that the package found is
+TREE's, not the working tree's (from the repository's root, `python -m` imports the latter first).
 """
 
 from __future__ import annotations
@@ -93,8 +97,10 @@ def make_program(path: Path, n: int, step_mm: float, feed_mm_min: float) -> None
 
 
 def peak_rss_mb(cmd: list[str]) -> tuple[float, float, int]:
+    # (run from the temporary folder: from the repository's root, ``-m`` would import its working
+    # tree before a tree named by PYTHONPATH, which the comparisons of two versions set)
     t = time.perf_counter()
-    r = subprocess.run([TIME, "-v", *cmd], capture_output=True, text=True)
+    r = subprocess.run([TIME, "-v", *cmd], capture_output=True, text=True, cwd=tempfile.gettempdir())
     wall = time.perf_counter() - t
     m = re.search(r"Maximum resident set size \(kbytes\): (\d+)", r.stderr)
     return (int(m.group(1)) / 1024 if m else float("nan")), wall, r.returncode

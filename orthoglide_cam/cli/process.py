@@ -7,7 +7,7 @@ there, and only there (a program using the Python API keeps its process as it wa
   kernel here calls ``np.dot`` or ``np.linalg``, and loading them (most of ``scipy.linalg``) costs
   12 MB of resident memory in every process;
 - the compiler's own code (LLVM, ``libllvmlite``: about 69 MB of the file's pages resident once
-  the kernels are loaded, which the run then never executes) is let go of once a second by a
+  the kernels are loaded, which the run then never executes) is let go of every 0.2 s by a
   thread of its own (:class:`CodeShedder`): the pages are the file's, unchanged, so the kernel
   reads them again if LLVM runs again (a kernel loaded later) and nothing is lost. They stay in
   the page cache, shared with any other process that maps the file: what falls is this
@@ -32,7 +32,7 @@ from .. import _numba
 __all__ = ["lean_process", "CodeShedder", "code_ranges", "SHED_EVERY_S"]
 
 #: Seconds between two times the compiler's code pages are let go of.
-SHED_EVERY_S = 1.0
+SHED_EVERY_S = 0.2
 #: The shared library whose pages are let go of (numba's LLVM).
 LIBRARY = "libllvmlite"
 _MADV_DONTNEED = 4

@@ -158,6 +158,27 @@ def _grid_law(t_nodes, u_nodes, x_nodes, k, k2, t_local, u0, u, ud, udd, idx):  
         idx[s] = 0 if j < 0 else (M - 1 if j > M - 1 else j)
 
 
+def _quintic_law(length, tf, tf2, start, t_local, u0, u, ud, udd, idx):  # pragma: no cover - compiled
+    """``QuinticLaw.sample`` at t_local (n,) into u, ud, udd (n,) (tf2: the law's tf**2), and
+    ``Path.locate`` of u into idx (n,) on a path starting its primitives at u0 (M + 1,): the same
+    operations as numpy's."""
+    M = u0.size - 1
+    hj = 0
+    for s in range(t_local.size):
+        tau = t_local[s] / tf
+        tau = tau if (tau >= 0.0 or tau != tau) else 0.0  # np.clip(., 0, 1): NaN stays
+        tau = tau if (tau <= 1.0 or tau != tau) else 1.0
+        t2 = tau * tau
+        w = 1.0 - tau
+        r = t2 * tau * (10.0 - 15.0 * tau + 6.0 * t2)
+        u[s] = start + length * r
+        ud[s] = length * (30.0 * t2 * (w * w) / tf)
+        udd[s] = length * (60.0 * tau * w * (1.0 - 2.0 * tau) / tf2)
+        hj = _search_from(u0, u[s], hj)
+        j = hj - 1
+        idx[s] = 0 if j < 0 else (M - 1 if j > M - 1 else j)
+
+
 def _filtered_law(t_nodes, u_nodes, x_nodes, area, k, tf, lowest, rest, t_local, u0, u, ud, udd,
                   idx):  # pragma: no cover - compiled
     """``FilteredLaw.sample`` at times t_local (n,) (the filter's window within this segment's
@@ -285,17 +306,19 @@ _KERNELS = Kernels(globals(), {
                f"{_A}, {_A}, {_A}, {_A}, {_A}, float64, float64, {_A}, {_M})",
     "_grid_law": f"({_A}, {_A}, {_A}, float64, float64, {_A}, {_A}, {_A}, {_A}, {_A}, int64[::1])",
     "_search_from": f"int64({_A}, float64, int64)",
+    "_quintic_law": f"(float64, float64, float64, float64, {_A}, {_A}, {_A}, {_A}, {_A}, int64[::1])",
     "_repair_fill": f"(int64[::1], int64[::1], {_A}, {_A})",
     "_sample_times": f"(int64, float64, float64, {_A})",
     "_grid_area": f"({_A}, {_A}, {_A}, {_A}, int64, float64, {_A})",
     "_filtered_law": f"({_A}, {_A}, {_A}, {_A}, float64, float64, float64, float64, {_A}, {_A}, {_A}, {_A}, {_A}, "
                      "int64[::1])",
 }, "the sample checks' kernels", calls={"_grid_law": ("_search_from",),
-                                         "_filtered_law": ("_search_from",)},
-    tiers={"_ratios": 3e6, "_grid_law": 9e6, "_filtered_law": 3e6, "_grid_area": 2e6, "_sample_times": 2e6})
+                                         "_filtered_law": ("_search_from",), "_quintic_law": ("_search_from",)},
+    tiers={"_ratios": 3e6, "_grid_law": 9e6, "_filtered_law": 3e6, "_grid_area": 2e6, "_sample_times": 2e6, "_quintic_law": 3e6})
 ratios = _KERNELS.get("_ratios")
 grid_law = _KERNELS.get("_grid_law")
 filtered_law = _KERNELS.get("_filtered_law")
+quintic_law = _KERNELS.get("_quintic_law")
 repair_fill = _KERNELS.get("_repair_fill")
 grid_area = _KERNELS.get("_grid_area")
 sample_times = _KERNELS.get("_sample_times")

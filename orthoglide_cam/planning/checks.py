@@ -17,9 +17,8 @@ from ..kinematics import Kinematics
 from ..limits import ACCEL_RATIOS, JERK_RATIOS, SPEED_RATIOS, Limits, Ratio
 from ..path import StretchKind
 from ..path.primitives import use_compiled
-from ._check_kernel import filtered_law as filtered_law_kernel
-from ._check_kernel import grid_law as grid_law_kernel
-from ._check_kernel import ratios as ratios_kernel
+from ._check_kernel import filtered_law as filtered_law_kernel, grid_law as grid_law_kernel
+from ._check_kernel import quintic_law as quintic_law_kernel, ratios as ratios_kernel
 from .grid import rowmax
 from .kept import _joined, _joint_slice, _prefix, _write
 from .laws import FilteredLaw, GridLaw, PlannedStretch, QuinticLaw, sample_index, sample_stretch, sample_times
@@ -55,6 +54,10 @@ def sample_motion(ps: PlannedStretch, t_local: np.ndarray, engine: str = "auto")
     elif (isinstance(law, FilteredLaw) and len(path) and law.base.u.size >= 2
           and use_compiled(engine, filtered_law_kernel, n)):
         u, ud, udd, idx = _filtered_motion(law, path, np.asarray(t_local, dtype=float))
+    elif isinstance(law, QuinticLaw) and len(path) and use_compiled(engine, quintic_law_kernel, n):
+        u, ud, udd, idx = np.empty(n), np.empty(n), np.empty(n), np.empty(n, np.int64)
+        quintic_law_kernel(float(law.length), float(law.tf), float(law.tf**2), float(law.start), _f(t_local),
+                           _f(path.u0), u, ud, udd, idx)
     else:
         u, ud, udd = law.sample(t_local)
         idx = path.locate(u)
@@ -160,12 +163,10 @@ def _ratio_rows(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, lim: L
     k = 7 if joints else 5
     out = np.empty((k + ((3 if joints else 2) if jerk_on else 0), t_local.shape[0]))  # (the jerk's rows after)
     if jerk_on:  # (the jerks in the same pass, from the sample before the first over each one's span)
-        span, a0 = _spans(ps, t_local, rate_hz), _f(before[2][0])
-        q0 = _f(q_before[0]) if joints else _ZERO5
-        jerk_args = (span, 1.0 / lim.tip_jerk, 1.0 / lim.ang_jerk, _f(1.0 / lim.joint_jerk))
+        a0, q0 = _f(before[2][0]), (_f(q_before[0]) if joints else _ZERO5)
+        jerk_args = (_spans(ps, t_local, rate_hz), 1.0 / lim.tip_jerk, 1.0 / lim.ang_jerk, _f(1.0 / lim.joint_jerk))
     else:
-        a0 = q0 = _ZERO5
-        jerk_args = (_NO_SPAN, 0.0, 0.0, _ZERO5)
+        a0, q0, jerk_args = _ZERO5, _ZERO5, (_NO_SPAN, 0.0, 0.0, _ZERO5)
     ratios_kernel(V, Acc, qd, qdd, np.ascontiguousarray(path.feed_tip_m_s, dtype=float),
                   np.ascontiguousarray(path.feed_ang_rad_s, dtype=float), np.ascontiguousarray(idx, dtype=np.int64),
                   float(lim.speed_scale), float(lim.tip_speed), 1.0 / lim.tip_accel, 1.0 / lim.ang_speed,

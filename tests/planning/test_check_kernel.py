@@ -239,3 +239,18 @@ def test_the_repair_factors_by_the_kernels_are_the_reference_bit_for_bit(filtere
             seen += chk.bad_t.size
             assert got.min() < 1.0 or chk.bad_t.size == 0
     assert seen > 1000
+
+
+def test_the_quintic_law_kernel_samples_and_locates_as_the_references(planned):
+    """A rest-to-rest quintic (``_check_kernel._quintic_law``: ``QuinticLaw.sample`` and
+    ``Path.locate`` in one loop), as it is and time-scaled, at the controller's instants, at its
+    ends and beyond them: the numpy's values bit for bit."""
+    from orthoglide_cam.planning.laws import QuinticLaw
+
+    ps, _ = planned
+    path = ps.stretch.path
+    for law in (QuinticLaw(path.length, 0.7, float(path.u0[0])), QuinticLaw(path.length, 0.7, float(path.u0[0])).scaled(1.37)):
+        q = dataclasses.replace(ps, law=law, duration=law.duration)
+        t = np.concatenate([sample_times(0.123, law.duration, 1500.0), [0.0, law.duration, law.duration + 0.01]])
+        for x, y in zip(sample_motion(q, t, "compiled"), sample_stretch(q, t)):
+            np.testing.assert_array_equal(x, y)

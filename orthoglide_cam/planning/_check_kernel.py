@@ -4,7 +4,11 @@
 The same operations as :func:`orthoglide_cam.planning.checks.sample_ratios_numpy` (the reference,
 used where numba is missing, with ``engine="numpy"`` and in the tests that compare the two), in
 the same order, so the same values bit for bit, without an array per intermediate quantity;
-and :func:`_grid_law`, ``GridLaw.sample`` and ``Path.locate`` (their references) in one loop.
+and :func:`_grid_law`, ``GridLaw.sample`` and ``Path.locate`` (their references) in one loop (and
+so :func:`_quintic_law` and :func:`_filtered_law` for their laws). The small loops of the laws and
+the repairs, each the operations of its numpy reference: :func:`_sample_times`
+(``laws.sample_times``), :func:`_grid_area` (``laws._grid_area``), :func:`_repair_fill`
+(``planner.repair_factors``).
 """
 
 from __future__ import annotations
@@ -314,7 +318,8 @@ _KERNELS = Kernels(globals(), {
                      "int64[::1])",
 }, "the sample checks' kernels", calls={"_grid_law": ("_search_from",),
                                          "_filtered_law": ("_search_from",), "_quintic_law": ("_search_from",)},
-    tiers={"_ratios": 3e6, "_grid_law": 9e6, "_filtered_law": 3e6, "_grid_area": 2e6, "_sample_times": 2e6, "_quintic_law": 3e6})
+    tiers={"_ratios": 3e6, "_grid_law": 9e6, "_filtered_law": 3e6, "_grid_area": 2e6, "_sample_times": 2e6,
+           "_quintic_law": 3e6})
 ratios = _KERNELS.get("_ratios")
 grid_law = _KERNELS.get("_grid_law")
 filtered_law = _KERNELS.get("_filtered_law")

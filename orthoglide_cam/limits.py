@@ -26,7 +26,8 @@ import numpy as np
 
 from .machine import JOINT_NAMES, Machine
 
-__all__ = ["Limits", "Ratio", "joint_ratio", "JOINT_RATIOS", "JOINT_NAMES", "SPEED_RATIOS", "ACCEL_RATIOS", "JERK_RATIOS"]
+__all__ = ["Limits", "Ratio", "joint_ratio", "JOINT_RATIOS", "JOINT_NAMES", "SPEED_RATIOS", "ACCEL_RATIOS", "JERK_RATIOS",
+           "RESIDUAL_SHARE"]
 
 
 class Ratio(str, Enum):
@@ -43,6 +44,9 @@ class Ratio(str, Enum):
     TIP_JERK = "cartesian jerk"  #: |change of the tip acceleration between samples| / dt / its jerk limit
     ANGULAR_JERK = "angular jerk"  #: largest |change of alpha ddot, beta ddot| / dt / the angular jerk limit
     JOINT_JERK = "joint jerk"  #: the largest of every joint's |change of q ddot| / dt / its jerk limit
+    #: the largest, over the tip, the angles and every joint, of |change of the rate between samples
+    #: - the trapezoid of the accelerations| / (acceleration limit x dt), over RESIDUAL_SHARE
+    CONSISTENCY = "sampling consistency"
 
     def __str__(self) -> str:
         return self.value
@@ -62,6 +66,10 @@ SPEED_RATIOS = (Ratio.FEED, Ratio.ANGULAR_FEED, Ratio.ANGULAR_SPEED, Ratio.JOINT
 ACCEL_RATIOS = (Ratio.TIP_ACCEL, Ratio.ANGULAR_ACCEL, Ratio.JOINT_ACCEL)
 #: Jerk shares (the time scaling takes their cube root), measured between consecutive samples.
 JERK_RATIOS = (Ratio.TIP_JERK, Ratio.ANGULAR_JERK, Ratio.JOINT_JERK)
+#: The sampling consistency a jerk-limited table keeps at every interval: the trapezoid of its
+#: accelerations reproduces the change of its rates within this share of (the acceleration limit x
+#: dt) (issue 16; :data:`Ratio.CONSISTENCY` is the residual over it).
+RESIDUAL_SHARE = 0.02
 
 
 @dataclass(frozen=True)

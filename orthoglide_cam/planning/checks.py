@@ -14,10 +14,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..kinematics import Kinematics
-from ..limits import ACCEL_RATIOS, JERK_RATIOS, SPEED_RATIOS, Limits, Ratio
+from ..limits import ACCEL_RATIOS, JERK_RATIOS, RESIDUAL_SHARE, SPEED_RATIOS, Limits, Ratio
 from ..path import StretchKind
 from ..path.primitives import use_compiled
 from ._check_kernel import filtered_law as filtered_law_kernel
+from ._consistency_kernel import consistency as consistency_kernel
 from ._check_kernel import grid_law as grid_law_kernel
 from ._check_kernel import ratios as ratios_kernel
 from .grid import rowmax
@@ -27,6 +28,14 @@ from .laws import FilteredLaw, GridLaw, PlannedStretch, QuinticLaw, sample_index
 __all__ = ["SampleCheck", "check_samples", "sample_ratios", "sample_ratios_numpy", "sample_motion", "sample_block",
            "checked_blocks", "CHECK_SLACK", "KEEP_SAMPLES", "JOINT_SHARES"]
 
+#: A local repair of a sample whose sampling consistency is over its rule divides the limits
+#: around it by that share to this power, not by the share itself: a blend crossed between two
+#: samples leaves a residual that grows as the speed (the change of direction taken at once), but
+#: that falls away once the blend takes a sample period or two, so the share overstates the
+#: slowing needed (a repair by the share itself slows whole moves to a crawl around a 0.008 mm
+#: blend). The rounds of repairs go on until it is clear; the last resorts (time scaling, a
+#: segment's uniform tightening) take the share itself.
+CONSISTENCY_REPAIR_EXPONENT = 1.0 / 3.0
 #: Relative round-off allowed over a limit at a sample (the same as the output checks').
 CHECK_SLACK = 1e-9
 #: Samples per block when checking a stretch (bounded memory on long stretches).
@@ -145,12 +154,13 @@ def _ratio_rows(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, lim: L
         motion = sample_motion(ps, t_local, engine)
     _, V, Acc, _, idx = motion
     qd = qdd = _NONE
+    qd_before = None
     if joints:
         if before is None:
             block = sample_block(ps, t_local, kin, motion, engine)
         else:
             jm = kin.joint_motion(*ext[:3], engine=engine)
-            q_before = jm.qddot[:1]
+            q_before, qd_before = jm.qddot[:1], jm.qdot[:1]
             q_end = jm.qddot[-1] if end is not None else None
             block = (t_local, *motion, _joint_slice(jm, inner))
         qd, qdd = block[-1].qdot, block[-1].qddot
@@ -158,7 +168,9 @@ def _ratio_rows(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, lim: L
             keep.append(block)
     path = ps.stretch.path
     k = 7 if joints else 5
-    out = np.empty((k + ((3 if joints else 2) if jerk_on else 0), t_local.shape[0]))  # (the jerk's rows after)
+    nj = (3 if joints else 2) if jerk_on else 0
+    # (the jerk's rows after the ratios, the consistency's last)
+    out = np.empty((k + nj + (1 if jerk_on else 0), t_local.shape[0]))
     if jerk_on:  # (the jerks in the same pass, from the sample before the first over each one's span)
         span, a0 = _spans(ps, t_local, rate_hz), _f(before[2][0])
         q0 = _f(q_before[0]) if joints else _ZERO5
@@ -170,10 +182,14 @@ def _ratio_rows(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, lim: L
                   np.ascontiguousarray(path.feed_ang_rad_s, dtype=float), np.ascontiguousarray(idx, dtype=np.int64),
                   float(lim.speed_scale), float(lim.tip_speed), 1.0 / lim.tip_accel, 1.0 / lim.ang_speed,
                   1.0 / lim.ang_accel, np.ascontiguousarray(1.0 / lim.joint_speed, dtype=float),
-                  np.ascontiguousarray(1.0 / lim.joint_accel, dtype=float), a0, q0, *jerk_args, out)
+                  np.ascontiguousarray(1.0 / lim.joint_accel, dtype=float), a0, q0, *jerk_args, out[:k + nj])
     jerk = _jerk_rows(ps, t_local, Acc, qdd if joints else None, kin, lim, rate_hz, engine, t_before, before, q_before,
-                      rows=out[k:] if jerk_on else None, end=end, q_end=q_end)
-    return _RATIOS[:k] + tuple(jerk), out
+                      rows=out[k:k + nj] if jerk_on else None, end=end, q_end=q_end)
+    if not jerk_on:
+        return _RATIOS[:k] + tuple(jerk), out
+    out[-1] = _consistency_row(ps, t_local, V, Acc, qd if joints else None, qdd if joints else None, before,
+                               qd_before, q_before, lim, rate_hz, engine)
+    return _RATIOS[:k] + tuple(jerk) + (Ratio.CONSISTENCY,), out
 
 
 def _at_rest(law) -> tuple[bool, bool]:
@@ -290,8 +306,65 @@ def sample_ratios_numpy(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics
         out[Ratio.JOINT_ACCEL] = rowmax(np.abs(jm.qddot) * (1.0 / lim.joint_accel))
         if keep is not None:
             keep.append(block)
-    out.update(_jerk_rows(ps, t_local, Acc, block[-1].qddot if joints else None, kin, lim, rate_hz, "numpy", t_before))
+    if not (lim.jerk_limited and rate_hz is not None and t_local.size):
+        return out
+    before = sample_stretch(ps, np.array([_time_before(ps, t_local, rate_hz, t_before)]))
+    jb = kin.joint_motion(*before[:3], engine="numpy") if joints else None
+    out.update(_jerk_rows(ps, t_local, Acc, block[-1].qddot if joints else None, kin, lim, rate_hz, "numpy", t_before,
+                          before, None if jb is None else jb.qddot))
+    out[Ratio.CONSISTENCY] = _consistency_row(ps, t_local, V, Acc, block[-1].qdot if joints else None,
+                                              block[-1].qddot if joints else None, before,
+                                              None if jb is None else jb.qdot, None if jb is None else jb.qddot,
+                                              lim, rate_hz, "numpy")
     return out
+
+
+def _consistency_row(ps: PlannedStretch, t_local: np.ndarray, V: np.ndarray, Acc: np.ndarray, qd: np.ndarray | None,
+                     qdd: np.ndarray | None, before: tuple, qd_before: np.ndarray | None, qdd_before: np.ndarray | None,
+                     lim: Limits, rate_hz: float, engine: str = "auto") -> np.ndarray:
+    """The sampling consistency at each sample (:data:`Ratio.CONSISTENCY`): how far the change of
+    the tip's, the angles' and (``qd`` given) each joint's rate from the sample before (``before``,
+    ``qd_before``, ``qdd_before``: as :func:`_jerk_rows` takes them, at :func:`_time_before`) is
+    from the trapezoid of their accelerations over that time, against (the acceleration limit x
+    the period), over :data:`~orthoglide_cam.limits.RESIDUAL_SHARE`. A geometric feature crossed
+    between two samples (a short blend at speed) leaves the accelerations at both smooth, and
+    their jerk within its limit, but not this: the table must not hide an acceleration pulse
+    between its rows. At a stretch's start from rest the first sample is measured from that rest
+    over the time since (the written table's interval there holds that, the stretch before
+    standing still). ``engine``: the compiled kernel (``_consistency_kernel``) gives
+    :func:`_consistency_numpy`'s values bit for bit."""
+    dt = 1.0 / rate_hz
+    half = 0.5 * _spans(ps, t_local, rate_hz)
+    inv = (1.0 / (lim.tip_accel * dt), 1.0 / (lim.ang_accel * dt), _f(1.0 / (lim.joint_accel * dt)), 1.0 / RESIDUAL_SHARE)
+    if use_compiled(engine, consistency_kernel, t_local.size):
+        out = np.empty(t_local.size)
+        no = np.zeros(5)
+        consistency_kernel(_f(V), _f(Acc), _NONE if qd is None else _f(qd), _NONE if qdd is None else _f(qdd),
+                           _f(before[1][0]), _f(before[2][0]), no if qd is None else _f(qd_before[0]),
+                           no if qd is None else _f(qdd_before[0]), half, *inv, out)
+        return out
+    return _consistency_numpy(V, Acc, qd, qdd, before, qd_before, qdd_before, half, *inv)
+
+
+def _consistency_numpy(V, Acc, qd, qdd, before, qd_before, qdd_before, half, inv_tip, inv_ang, inv_joint, inv_rule):
+    """:func:`_consistency_row`'s shares by whole arrays (the kernel's reference)."""
+    half = half[:, None]
+
+    def residual(v, a, v0, a0):
+        dv = np.concatenate([v0, v[:-1]])
+        np.subtract(v, dv, out=dv)
+        a_mean = np.concatenate([a0, a[:-1]])
+        a_mean += a
+        a_mean *= half
+        dv -= a_mean
+        return dv
+
+    r = residual(V, Acc, before[1], before[2])
+    share = np.maximum(_norm(r[:, :3]) * inv_tip, rowmax(np.abs(r[:, 3:])) * inv_ang)
+    if qd is not None:
+        share = np.maximum(share, rowmax(np.abs(residual(qd, qdd, qd_before, qdd_before)) * inv_joint))
+    share *= inv_rule
+    return share
 
 
 #: The shares of the joints' own limits (the rest are the tip's and the orientation's).
@@ -314,6 +387,13 @@ class SampleCheck:
     #: whether every sample was checked (False: the check stopped after samples over a limit,
     #: ``stop_after`` of :func:`check_samples`; its peaks are those of the samples checked)
     complete: bool = True
+    #: the share a local repair divides each bad sample's limits by (:func:`_repair_share`;
+    #: None: ``bad_worst``)
+    bad_repair: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.bad_repair is None:
+            self.bad_repair = self.bad_worst
 
     def blocks(self) -> list | None:
         """The kept blocks of sampled motion, each whole (its pieces joined, once)."""
@@ -323,13 +403,16 @@ class SampleCheck:
 
     def gamma(self, joints_only: bool = False) -> float:
         """The paper's factor max(gamma_V, sqrt(gamma_A)) over these samples, and the cube root of
-        the jerk shares where they are checked (time scaled by k divides jerks by k^3). With
+        the jerk shares where they are checked (time scaled by k divides jerks by k^3) and the
+        sampling consistency's share (not with ``joints_only``). With
         ``joints_only``, of the joints' shares alone (the paper's own gamma: `paper-literal`)."""
         only = (lambda ks: [k for k in ks if k in JOINT_SHARES]) if joints_only else (lambda ks: ks)
         gv = max((self.peak.get(k, 0.0) for k in only(SPEED_RATIOS)), default=0.0)
         ga = max((self.peak.get(k, 0.0) for k in only(ACCEL_RATIOS)), default=0.0)
         gj = max((self.peak.get(k, 0.0) for k in only(JERK_RATIOS)), default=0.0)
-        return max(gv, math.sqrt(max(ga, 0.0)), max(gj, 0.0) ** (1.0 / 3.0))
+        # (the consistency of a kink crossed between samples falls as 1/k: like a speed, at worst)
+        gc = 0.0 if joints_only else self.peak.get(Ratio.CONSISTENCY, 0.0)
+        return max(gv, math.sqrt(max(ga, 0.0)), max(gj, 0.0) ** (1.0 / 3.0), gc)
 
 
 #: Samples per chunk of a check's record of its worst shares: the check of a repaired law starts
@@ -424,13 +507,14 @@ def check_samples(ps: PlannedStretch, t0: float, rate_hz: float, kin: Kinematics
             and rec.kin is kin and rec.lim is lim and rec.joints == joints):
         same = int(np.searchsorted(t_all, _same_start(rec.law, ps.law)))
         start = min(same // CHECK_CHUNK, rec.chunks.shape[0]) * CHECK_CHUNK
-    keys, chunks, bad_t, bad_w = (rec.keys if start else ()), [], [], []
+    keys, chunks, bad_t, bad_w, bad_r = (rec.keys if start else ()), [], [], [], []
     old_blocks = list(previous.samples or []) if start and joints else []
     if start:
         chunks.append(rec.chunks[: start // CHECK_CHUNK])
         early = previous.bad_t < t_all[start] if start < n else np.ones(previous.bad_t.size, bool)
         bad_t.append(previous.bad_t[early])
         bad_w.append(previous.bad_worst[early])
+        bad_r.append(previous.bad_repair[early])
     a0 = start // CHECK_BLOCK * CHECK_BLOCK
     keep: list | None = [] if joints else None
     if keep is not None:  # the previous check's whole blocks before the one the repair begins in
@@ -465,6 +549,7 @@ def check_samples(ps: PlannedStretch, t0: float, rate_hz: float, kin: Kinematics
             if bad.any():
                 bad_t.append(t_all[s:e][bad])
                 bad_w.append(worst[bad])
+                bad_r.append(_repair_share(keys, rows[:, bad]))
                 if stop_after is not None and stop_at == math.inf:
                     stop_at = float(bad_t[-1][0]) + stop_after
         if over is not None:
@@ -478,7 +563,17 @@ def check_samples(ps: PlannedStretch, t0: float, rate_hz: float, kin: Kinematics
     # (a chunk's NaN share, 0/0 at a standstill, is no peak: fmax passes over it)
     peak = dict(zip(keys, np.fmax.reduce(per_chunk, axis=0, initial=0.0).tolist())) if per_chunk.size else {}
     record = _Record(ps.law, ps.stretch.path, t0, rate_hz, kin, lim, joints, tuple(keys), per_chunk, t_all)
-    return SampleCheck(peak, cat(bad_t), cat(bad_w), keep, record, end == n)
+    return SampleCheck(peak, cat(bad_t), cat(bad_w), keep, record, end == n, cat(bad_r))
+
+
+def _repair_share(keys: tuple, rows: np.ndarray) -> np.ndarray:
+    """The share a local repair divides each bad sample's limits by (``rows`` (k, m): the shares
+    of those samples): the worst, with the sampling consistency's taken to
+    :data:`CONSISTENCY_REPAIR_EXPONENT` first."""
+    if Ratio.CONSISTENCY in keys:
+        c = rows[keys.index(Ratio.CONSISTENCY)]
+        np.power(c, CONSISTENCY_REPAIR_EXPONENT, out=c, where=c > 1.0)
+    return rows.max(axis=0)
 
 
 def checked_blocks(ps: PlannedStretch, t0: float, rate_hz: float, kin: Kinematics, engine: str = "auto"):

@@ -158,7 +158,7 @@ def repair_factors(law: GridLaw | FilteredLaw, u: np.ndarray, chk: SampleCheck) 
     Through a moving average, a sample depends on the base law over the filter's width before it:
     the factor then applies to every interval the base crosses in that time."""
     t = chk.bad_t
-    factor = 1.0 / chk.bad_worst * 0.999
+    factor = 1.0 / chk.bad_repair * 0.999
     if isinstance(law, FilteredLaw):  # (the base at t and at t - tf, sampled together)
         at = np.searchsorted(u, law.base.sample_u(np.concatenate([t, np.maximum(t - law.tf, 0.0)])), side="right") - 1
         hi, lo = at[:t.size], at[t.size:]

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..limits import Limits
+from ..limits import RESIDUAL_SHARE, Limits
 from ..machine import JOINT_NAMES
 from ..path.primitives import use_compiled
 from ..table import JOINTS, JOINTS_DDOT, JOINTS_DOT, N_COLUMNS, POSE, POSE_DDOT, POSE_DOT
@@ -40,9 +40,6 @@ LIMIT_SLACK = 1e-9
 #: Absolute slack on positions [m, rad] (round-off).
 POSITION_SLACK = 1e-12
 DEG = 180.0 / math.pi
-#: An interval whose sampling residual is above this share of (acceleration limit x dt) counts as
-#: inconsistent (issue 16, point 4).
-RESIDUAL_SHARE = 0.02
 
 
 @dataclass

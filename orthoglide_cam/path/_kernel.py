@@ -7,7 +7,8 @@ Horner's rule, reading each blend's coefficients in place instead of gathering t
 (n, 6, 5) array first. Blends are most of what the planner and the sample checks evaluate on CAM
 finishing programs. Each kernel's numpy reference: ``blends.size_blends`` (``_size_corners``: the
 blends' sizing, a window's corners in one call), ``blends.blend_curvature_numpy`` and
-``blends.blend_derivatives_numpy`` (the blends' probes), the same values bit for bit.
+``blends.blend_derivatives_numpy`` (the blends' probes), ``blends.polyline_deviation_numpy`` (a
+blend's distance from its two lines), the same values bit for bit.
 """
 
 from __future__ import annotations
@@ -148,6 +149,35 @@ def _blend_derivatives(coef, w, dX, ddX):  # pragma: no cover - compiled
                 dX[i, j, c] = c1 + ww * (2 * c2 + ww * (3 * c3 + ww * (4 * c4 + ww * 5 * c5)))
                 ddX[i, j, c] = 2 * c2 + ww * (6 * c3 + ww * (12 * c4 + ww * 20 * c5))
 
+def _polyline_deviation(coef, corner, ua, ub, w, out):  # pragma: no cover - compiled
+    """The largest distance of the tip of each blend (coef (n, 6, 5)) over the points w (k,) of
+    its parameter from the half-lines back from ``corner`` (n, 3) along ``-ua`` and forward along
+    ``ub`` (unit (n, 3)), into out (n,): ``blends.polyline_deviation_numpy``'s operations in its
+    order (Horner's positions, the sums of three products from the first, the square roots)."""
+    rel = np.empty(3)
+    for i in range(coef.shape[0]):
+        best = 0.0
+        for j in range(w.size):
+            ww = w[j]
+            for k in range(3):
+                x = coef[i, 0, k] + ww * (coef[i, 1, k] + ww * (coef[i, 2, k] + ww * (coef[i, 3, k] + ww * (
+                    coef[i, 4, k] + ww * coef[i, 5, k]))))
+                rel[k] = x - corner[i, k]
+            dist = 0.0
+            for side in range(2):
+                if side == 0:
+                    u0, u1, u2 = -ua[i, 0], -ua[i, 1], -ua[i, 2]
+                else:
+                    u0, u1, u2 = ub[i, 0], ub[i, 1], ub[i, 2]
+                sp = (rel[0] * u0 + rel[1] * u1) + rel[2] * u2
+                sp = sp if sp > 0.0 else 0.0
+                e0, e1, e2 = rel[0] - sp * u0, rel[1] - sp * u1, rel[2] - sp * u2
+                d = np.sqrt((e0 * e0 + e1 * e1) + e2 * e2)
+                dist = d if (side == 0 or d < dist) else dist
+            best = dist if (j == 0 or dist > best) else best
+        out[i] = best
+
+
 #: blends._HERMITE (rows P0, V0, A0, P1, V1, A1; columns w^0..w^5), a constant of the kernel.
 _HERMITE = np.array([[1, 0, 0, -10, 15, -6], [0, 1, 0, -6, 8, -3], [0, 0, 0.5, -1.5, 1.5, -0.5],
                      [0, 0, 0, 10, -15, 6], [0, 0, 0, -4, 7, -3], [0, 0, 0, 0.5, -1, 0.5]], dtype=float)
@@ -270,6 +300,7 @@ _KERNELS = Kernels(globals(), {
     "_blend_derivatives": f"({_A3}, {_A1}, {_A3}, {_A3})",
     "_size_corners": f"(int8[::1], int64[::1], {_A1}, {_A3}, float64[:, ::1], int64[::1], float64[:, ::1], {_A1}, "
                      f"float64, {_A1}, {_A1}, {_A1}, {_A1}, {_A3}, {_A1}, {_A1}, {_A1})",
+    "_polyline_deviation": f"({_A3}, float64[:, ::1], float64[:, ::1], float64[:, ::1], {_A1}, {_A1})",
     "_path_eval": f"(int8[::1], int64[::1], {_A1}, {_A1}, {_A3}, {_A3}, {_A1}, float64[:, ::1], {_A1}, int64[::1], "
                   f"{_A1}, {_A1}, float64[:, ::1], float64[:, ::1], float64[:, ::1])",
 }, "the path's kernels", tiers={"_path_eval": 3e6, "_blend_derivatives": 7.5e5})
@@ -278,3 +309,4 @@ path_eval = _KERNELS.get("_path_eval")
 blend_curvature = _KERNELS.get("_blend_curvature")
 blend_derivatives = _KERNELS.get("_blend_derivatives")
 size_corners = _KERNELS.get("_size_corners")
+polyline_deviation = _KERNELS.get("_polyline_deviation")

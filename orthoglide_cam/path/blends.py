@@ -21,9 +21,10 @@ import numpy as np
 from .._numba import use_compiled
 from ._kernel import blend_curvature as blend_curvature_kernel
 from ._kernel import blend_derivatives as blend_derivatives_kernel
+from ._kernel import polyline_deviation as polyline_deviation_kernel
 from ._kernel import size_corners as size_corners_kernel
 
-__all__ = ["BlendResult", "BLEND_PROBE", "blend_curvature", "blend_curvature_numpy", "blend_derivatives",
+__all__ = ["BlendResult", "Blends", "BLEND_PROBE", "REACH_RATIO", "carry_corners", "polyline_deviation", "polyline_deviation_numpy", "blend_curvature", "blend_curvature_numpy", "blend_derivatives",
            "blend_derivatives_numpy", "hermite",
            "size_blends", "size_corners", "tip_curvature"]
 
@@ -199,3 +200,194 @@ def size_corners(pr, c: np.ndarray, corner_tip, v_m_s, accel_m_s2: float, tolera
     return res
 
 _RESULT_FIELDS = ("coef", "half", "deviation_m", "curvature")
+
+
+# -- Unequal reaches and the curvature carried along chains of short moves ------------------------
+
+#: A blend between two lines reaches at most this many times further along one than along the
+#: other (the longer move's side; past it the longer move keeps a straight middle).
+REACH_RATIO = 12.0
+#: Shares of the extra reach tried, in turn, until the blend keeps the tolerance (else: none).
+_REACH_TRIES = (1.0, 0.5, 0.25)
+
+
+@dataclass(frozen=True)
+class Blends:
+    """The corner blends of a run: coefficients (n, 6, 5) in w over the blend's length
+    ``d_in + d_out`` (the parameter u along it is ``(d_in + d_out) w``), how far each reaches
+    back along the move into the corner ``d_in`` and forward along the move out of it ``d_out``
+    (n,) [m], the deviation from the programmed path (n,) [m] and the largest tip curvature
+    (n,) [1/m]."""
+
+    coef: np.ndarray
+    d_in: np.ndarray
+    d_out: np.ndarray
+    deviation_m: np.ndarray
+    curvature: np.ndarray
+
+
+def _hermite_sum(P0, V0, A0, P1, V1, A1) -> np.ndarray:
+    """:func:`hermite` as a sum over its six rows in order, element by element (each corner's
+    coefficients the same whatever the other corners computed with it)."""
+    data = (P0, V0, A0, P1, V1, A1)
+    coef = np.empty((P0.shape[0], 6, 5))
+    for j in range(6):
+        acc = np.zeros_like(P0)
+        for q in range(6):
+            if _HERMITE[q, j] != 0.0:
+                acc = acc + _HERMITE[q, j] * data[q]
+        coef[:, j] = acc
+    return coef
+
+
+def polyline_deviation(coef: np.ndarray, corner: np.ndarray, ua: np.ndarray, ub: np.ndarray,
+                       engine: str = "auto") -> np.ndarray:
+    """The largest distance [m] of the tip of blends ``coef`` (n, 6, 5), over the probe points
+    :data:`BLEND_PROBE`, from the programmed corner: the half-line back from ``corner`` (n, 3)
+    along the move into it (``-ua``, unit (n, 3)) and the half-line forward along the move out
+    (``ub``). By the compiled kernel (``engine``, see ``path.ENGINES``), the values of
+    :func:`polyline_deviation_numpy` bit for bit."""
+    coef = np.ascontiguousarray(coef, dtype=float)
+    corner, ua, ub = (np.ascontiguousarray(a, dtype=float) for a in (corner, ua, ub))
+    if coef.shape[0] and use_compiled(engine, polyline_deviation_kernel, coef.shape[0] * BLEND_PROBE.size):
+        out = np.empty(coef.shape[0])
+        polyline_deviation_kernel(coef, corner, ua, ub, BLEND_PROBE, out)
+        return out
+    return polyline_deviation_numpy(coef, corner, ua, ub)
+
+
+def polyline_deviation_numpy(coef: np.ndarray, corner: np.ndarray, ua: np.ndarray, ub: np.ndarray) -> np.ndarray:
+    """:func:`polyline_deviation` by numpy (the reference)."""
+    w = BLEND_PROBE[None, :, None]
+    c = coef[:, None, :, :3]  # (n, 1, 6, 3)
+    X = c[..., 0, :] + w * (c[..., 1, :] + w * (c[..., 2, :] + w * (c[..., 3, :] + w * (c[..., 4, :] + w * c[..., 5, :]))))
+    rel = X - corner[:, None, :]
+
+    def to_ray(u):
+        u = u[:, None, :]
+        s = np.maximum((rel[..., 0] * u[..., 0] + rel[..., 1] * u[..., 1]) + rel[..., 2] * u[..., 2], 0.0)
+        e = rel - s[..., None] * u
+        return np.sqrt((e[..., 0] * e[..., 0] + e[..., 1] * e[..., 1]) + e[..., 2] * e[..., 2])
+
+    return np.minimum(to_ray(-ua), to_ray(ub)).max(axis=1)
+
+
+def carry_corners(pr, c: np.ndarray, sym: BlendResult, corner_tip: np.ndarray, v_m_s: np.ndarray,
+                  accel_m_s2: float, tolerance_m: np.ndarray, d_max: np.ndarray, d_min: np.ndarray,
+                  engine: str = "auto") -> Blends:
+    """The blends of corners after moves c (n,) of ``pr`` (``moves.Prims``, c increasing), from
+    their symmetric sizing ``sym`` (:func:`size_corners`, the other arguments as there):
+
+    1. Unequal reaches. A corner between two lines whose blend reaches half the shorter move and
+       wants more (its need: the larger of ``d_min`` and the reach its curvature asks for at the
+       feed, ``d kappa v^2 / a``, as :func:`size_blends`) reaches further along the longer move,
+       up to half of it, :data:`REACH_RATIO` times the shorter side, and ``2 need - d`` (the blend's
+       length ``d_in + d_out`` is what its curvature and jerk scale with), as long as the blend
+       keeps the tolerance (its largest distance from the two lines over its probe points) and
+       its curvature does not grow; else a smaller share (:data:`_REACH_TRIES`), else none.
+    2. The curvature carried. Where the blends of two consecutive corners meet at the middle of
+       a line (each reaching half of it), both take there, as their end second derivative
+       (with respect to u), the mean ``A`` of their average second derivatives
+       ``(t_out - t_in) / (d_in + d_out)`` with its component along the line taken out (the
+       path stays G2 and C2 in u, through the line's middle tangent to it; a chain of short
+       moves sampling an arc then has about the arc's curvature all along instead of one that
+       rises from zero and falls back within each move). A meeting point carries ``A`` only if
+       both blends keep the tolerance with it whatever their other end carries; else both keep
+       the lines' zero there.
+
+    Each blend depends on the moves two away on either side of its corner (the windows of
+    ``builder.PathBuilder.iter_stretches`` hold them); element by element, the same values
+    whatever the other corners. ``engine`` computes (see ``path.ENGINES``), never what.
+    """
+    c = np.asarray(c, np.int64)
+    n = c.size
+    d_in, d_out = sym.half.copy(), sym.half.copy()
+    coef, dev, kappa = sym.coef.copy(), sym.deviation_m.copy(), sym.curvature.copy()
+    if n == 0:
+        return Blends(coef, d_in, d_out, dev, kappa)
+    great = pr.great_circle
+    plain = (pr.kind == 0) & ~great  # lines, orientation linear in alpha, beta
+    _, t_a, _ = pr.evaluate(c, pr.length[c])
+    _, t_b, _ = pr.evaluate(c + 1, np.zeros(n))
+    na, nb = np.linalg.norm(t_a[:, :3], axis=1), np.linalg.norm(t_b[:, :3], axis=1)
+    lines = plain[c] & plain[c + 1] & (na > 1e-6) & (nb > 1e-6)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ua, ub = t_a[:, :3] / na[:, None], t_b[:, :3] / nb[:, None]
+    h_a, h_b = 0.5 * pr.length[c], 0.5 * pr.length[c + 1]
+
+    def ends(rows, di, do):
+        return pr.evaluate(c[rows], pr.length[c[rows]] - di) + pr.evaluate(c[rows] + 1, do) + ((di + do)[:, None],)
+
+    def build(rows, e, A0=None, A1=None):
+        Pa, Va, Aa, Pb, Vb, Ab, T = e
+        if A0 is not None:
+            Aa, Ab = A0, A1
+        cf = _hermite_sum(Pa, Va * T, Aa * (T * T), Pb, Vb * T, Ab * (T * T))
+        return cf, polyline_deviation(cf, corner_tip[rows], ua[rows], ub[rows], engine)
+
+    # 1. unequal reaches
+    with np.errstate(invalid="ignore"):
+        need = np.maximum(d_min, sym.half * sym.curvature * v_m_s**2 / accel_m_s2)
+    d_s = sym.half
+    room = np.minimum(np.minimum(np.maximum(h_a, h_b), REACH_RATIO * d_s), 2.0 * need - d_s)
+    ext = np.flatnonzero(lines & (sym.half == d_max) & (room > d_s) & (h_a != h_b))
+    if ext.size:
+        long_a = h_a[ext] > h_b[ext]
+        left = ext
+        for share in _REACH_TRIES:
+            if left.size == 0:
+                break
+            la = long_a[np.searchsorted(ext, left)]
+            dl = np.where(share == 1.0, room[left], d_s[left] + share * (room[left] - d_s[left]))
+            di, do = np.where(la, dl, d_s[left]), np.where(la, d_s[left], dl)
+            cf, dv = build(left, ends(left, di, do))
+            kp = blend_curvature(cf, engine)
+            ok = (dv <= tolerance_m[left]) & (kp <= kappa[left])
+            rows = left[ok]
+            coef[rows], dev[rows], kappa[rows], d_in[rows], d_out[rows] = cf[ok], dv[ok], kp[ok], di[ok], do[ok]
+            left = left[~ok]
+
+    # 2. the curvature carried where two blends meet at the middle of a line
+    M = pr.kind.shape[0]
+    pos = np.full(M + 1, -1, np.int64)
+    pos[c] = np.arange(n)
+    m = c[1:][np.diff(c) == 1]  # moves with a blend at both ends: blends pos[m - 1] (before), pos[m] (after)
+    kb, ka = pos[m - 1], pos[m]
+    h_m = 0.5 * pr.length[m]
+    cand = lines[kb] & lines[ka] & (d_out[kb] == h_m) & (d_in[ka] == h_m)
+    m, kb, ka = m[cand], kb[cand], ka[cand]
+    if m.size == 0:
+        return Blends(coef, d_in, d_out, dev, kappa)
+    T = d_in + d_out
+    mean = 0.5 * ((t_b[kb] - t_a[kb]) / T[kb, None] + (t_b[ka] - t_a[ka]) / T[ka, None])
+    t_m = t_a[ka]  # the line's direction (unit in the path metric)
+    g = np.concatenate([np.ones((m.size, 3)), np.repeat(pr.tool[m, None] ** 2, 2, axis=1)], axis=1)
+    A = mean - ((mean * t_m * g).sum(axis=1))[:, None] * t_m
+    A_start, A_end = np.zeros((n, 5)), np.zeros((n, 5))
+    has_s, has_e = np.zeros(n, bool), np.zeros(n, bool)
+    A_start[ka], has_s[ka] = A, True
+    A_end[kb], has_e[kb] = A, True
+    rows = np.flatnonzero(has_s | has_e)
+    di, do = d_in[rows], d_out[rows]
+    z = np.zeros((rows.size, 5))
+    tol = tolerance_m[rows]
+    ok_s, ok_e = ~has_s[rows], ~has_e[rows]  # (nothing to carry: nothing to refuse)
+    both = has_s[rows] & has_e[rows]
+    e = ends(rows, di, do)
+    cf_s, dv_s = build(rows, e, A_start[rows], z)
+    cf_e, dv_e = build(rows, e, z, A_end[rows])
+    cf_b, dv_b = build(rows, e, A_start[rows], A_end[rows])
+    fine_b = ~both | (dv_b <= tol)
+    ok_s = ok_s | ((dv_s <= tol) & fine_b)
+    ok_e = ok_e | ((dv_e <= tol) & fine_b)
+    good_s, good_e = np.ones(n, bool), np.ones(n, bool)
+    good_s[rows], good_e[rows] = ok_s, ok_e
+    carried = good_e[kb] & good_s[ka]
+    use_s, use_e = np.zeros(n, bool), np.zeros(n, bool)
+    use_s[ka[carried]], use_e[kb[carried]] = True, True
+    us, ue = use_s[rows], use_e[rows]  # each blend as built with what it carries
+    for pick, cf, dv in ((us & ~ue, cf_s, dv_s), (~us & ue, cf_e, dv_e), (us & ue, cf_b, dv_b)):
+        if pick.any():
+            r = rows[pick]
+            coef[r], dev[r], kappa[r] = cf[pick], dv[pick], blend_curvature(cf[pick], engine)
+    return Blends(coef, d_in, d_out, dev, kappa)

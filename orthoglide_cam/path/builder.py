@@ -18,7 +18,7 @@ from enum import IntEnum
 import numpy as np
 
 from ..gcode import PLANE_AXES, MoveKind
-from .blends import BlendResult, size_corners
+from .blends import Blends, carry_corners, size_corners
 from .moves import MIN_MOVE_M, Prims, build_prims, great_circle_extremes, great_circle_feed_ratios
 from .primitives import Path, PrimKind
 
@@ -28,6 +28,12 @@ __all__ = ["Stretch", "StretchKind", "PathBuilder"]
 REVERSAL_ANGLE_RAD = math.radians(175.0)
 #: A corner turning by less than this (rad) is tangent: no blend needed.
 TANGENT_ANGLE_RAD = 1e-6
+#: Built in windows, a window yields its moves but the last HELD_MOVES, which the next window
+#: takes with the CONTEXT_MOVES before them: a corner's blend depends on the moves two away on
+#: either side (``blends.carry_corners``), so the blends of the moves it yields are those of the
+#: program built whole.
+HELD_MOVES = 3
+CONTEXT_MOVES = 2
 
 
 class StretchKind(IntEnum):
@@ -61,7 +67,7 @@ class Stretch:
 _BLENDS_EMPTY = np.zeros((0, 6, 5))
 
 
-def _path_of(pr: Prims, idx: np.ndarray, blend_after: np.ndarray, blends: BlendResult | None,
+def _path_of(pr: Prims, idx: np.ndarray, blend_after: np.ndarray, blends: Blends | None,
              slowed: np.ndarray | None, bref: np.ndarray | None) -> Path:
     """A Path of moves idx (k,) of ``pr`` with the blends after each (``blend_after`` (k,) index
     into the blend arrays, or -1)."""
@@ -94,7 +100,7 @@ def _path_of(pr: Prims, idx: np.ndarray, blend_after: np.ndarray, blends: BlendR
         n_i = a_i + 1  # (idx is contiguous; a piece's last blend leads into the held move)
         kind[pos_blend] = PrimKind.BLEND
         line[pos_blend] = pr.line[n_i]  # a blend belongs to the block it leads into
-        length[pos_blend] = 2.0 * blends.half[b]
+        length[pos_blend] = blends.d_in[b] + blends.d_out[b]
         ftip[pos_blend] = np.minimum(pr.feed_tip[a_i], pr.feed_tip[n_i])
         fang[pos_blend] = np.minimum(pr.feed_ang[a_i], pr.feed_ang[n_i])
         cut[pos_blend] = pr.cutting[a_i] & pr.cutting[n_i]
@@ -103,7 +109,7 @@ def _path_of(pr: Prims, idx: np.ndarray, blend_after: np.ndarray, blends: BlendR
     u0 = np.concatenate([[0.0], np.cumsum(length)])
     whole = Path(kind=kind, line=line, u0=u0, s0=s0, feed_tip_m_s=ftip, feed_ang_rad_s=fang, cutting=cut, slowed=slow,
                  ref=ref, lines_p=pr.lines_p, arcs=pr.arcs, blends=_BLENDS_EMPTY if blends is None else blends.coef,
-                 blend_len=np.zeros(0) if blends is None else 2.0 * blends.half, angle_scale_m=float(pr.tool[idx[0]]))
+                 blend_len=np.zeros(0) if blends is None else blends.d_in + blends.d_out, angle_scale_m=float(pr.tool[idx[0]]))
     return whole.take(0, total)  # with only the parameters of its own primitives
 
 
@@ -219,8 +225,9 @@ class PathBuilder:
 
         With ``window_rows``, the program is built that many rows at a time (bounded memory on
         long programs): a blended run longer than a window comes as several pieces, each but
-        the last with ``more`` set; the geometry is the same as built whole (a corner blend
-        depends only on its two moves, so the last move of a window waits for the next one).
+        the last with ``more`` set; the geometry is the same as built whole (a corner's blend
+        depends on the moves two away on either side: the last :data:`HELD_MOVES` moves of a
+        window wait for the next one, which takes them with the :data:`CONTEXT_MOVES` before).
         """
         n = len(program)
         kind = np.asarray(program.kind)
@@ -232,21 +239,28 @@ class PathBuilder:
         if approach:
             yield from self._approach(program, home, first_pose, motion, first)
         window = max(int(window_rows or (n - first)), 1)
-        carry: tuple[Prims, int] | None = None  # the last move of the previous window, its row
+        carry: tuple[Prims, np.ndarray, int] | None = None  # the moves held from the window before
         dwells: deque[int] = deque()
         pose_before = first_pose
         for r0 in range(first, n, window):
             r1 = min(n, r0 + window)
-            hold = r1 < n  # keep the last move for the next window's corner
+            hold = r1 < n  # keep the last moves for the next window's corners
             rows = np.arange(r0, r1)
             dwells.extend(rows[kind[rows] == MoveKind.DWELL].tolist())
             pr, prow = self._moves(program, rows[kind[rows] != MoveKind.DWELL])
+            done = 0  # the moves at the window's start already yielded (the context of the next ones)
             if carry is not None:
-                pr, prow = carry[0].then(pr), np.concatenate([[carry[1]], prow])
+                pr, prow, done = carry[0].then(pr), np.concatenate([carry[1], prow]), carry[2]
             if prow.size == 0:
                 continue
-            pose_before = yield from self._window_stretches(program, pr, prow, r1, hold, dwells, pose_before)
-            carry = (pr.move(prow.size - 1), int(prow[-1])) if hold else None
+            M = prow.size
+            end = max(done, M - HELD_MOVES) if hold else M
+            pose_before = yield from self._window_stretches(program, pr, prow, r1, done, end, dwells, pose_before)
+            if hold:
+                k0 = max(end - CONTEXT_MOVES, 0)
+                carry = (pr.take(k0, M), prow[k0:].copy(), end - k0)
+            else:
+                carry = None
         for r in dwells:
             yield self._dwell(program, r, pose_before)
         if approach:
@@ -306,11 +320,12 @@ class PathBuilder:
         idx, s = great_circle_extremes(pr)
         return pr.evaluate(idx, s)[0], pr.line[idx], pr.tool[idx]
 
-    def _window_stretches(self, program, pr: Prims, prow: np.ndarray, r1: int, hold: bool, dwells: deque,
+    def _window_stretches(self, program, pr: Prims, prow: np.ndarray, r1: int, done: int, end: int, dwells: deque,
                           pose_before: np.ndarray):
-        """Yield the stretches of a window's moves ``pr`` (program rows ``prow``, up to row r1),
-        with the dwells before each; with ``hold``, the last move is left for the next window.
-        Returns the pose after the last stretch yielded."""
+        """Yield the stretches of a window's moves ``pr`` (program rows ``prow``, up to row r1)
+        from move ``done`` to move ``end`` (excluded; the moves before ``done`` were yielded by the
+        window before, those from ``end`` on are left for the next one), with the dwells before
+        each. Returns the pose after the last stretch yielded."""
         kind = np.asarray(program.kind)
         M = prow.size
         blended = (kind[prow] != MoveKind.RAPID) & ~np.asarray(program.exact_stop)[prow]
@@ -320,12 +335,11 @@ class PathBuilder:
         blends, slowed, bref, blend_after, split = self._blend(pr, joinable, tol)
         bounds = np.concatenate([np.flatnonzero(~joinable | split), [M]])
         bounds[0] = 0
-        for a, b in zip(bounds[:-1].tolist(), bounds[1:].tolist()):
-            more = hold and b == M
-            if more:
-                b -= 1  # the held move
-                if b == a:
-                    break
+        for a0, b0 in zip(bounds[:-1].tolist(), bounds[1:].tolist()):
+            a, b = max(a0, done), min(b0, end)
+            if b <= a:
+                continue
+            more = b0 > end  # the run goes on past this window's last move
             while dwells and dwells[0] < prow[a]:
                 yield self._dwell(program, dwells.popleft(), pose_before)
             after = blend_after[a:b].copy()
@@ -382,10 +396,11 @@ class PathBuilder:
                 np.linalg.norm(tb[:, :3] - ta[:, :3], axis=1) / self.jerk_tip,
                 dc_m / self.jerk_prismatic, dth_rad / self.jerk_wrist]))
             d_joint = np.maximum(d_joint, d_jerk)
-        res = size_corners(pr, c, corner[:, :3], v, self.accel, tol[c + 1], d_max, d_joint, engine=self.engine)
+        sym = size_corners(pr, c, corner[:, :3], v, self.accel, tol[c + 1], d_max, d_joint, engine=self.engine)
+        res = carry_corners(pr, c, sym, corner[:, :3], v, self.accel, tol[c + 1], d_max, d_joint, engine=self.engine)
         slowed = res.curvature * v**2 > self.accel * (1.0 + 1e-6)
-        pr.s1[c] = pr.length[c] - res.half
-        pr.s0[c + 1] = res.half
+        pr.s1[c] = pr.length[c] - res.d_in
+        pr.s0[c + 1] = res.d_out
         blend_after[c] = np.arange(c.size)
         return res, slowed, np.arange(c.size), blend_after, split
 

@@ -80,6 +80,20 @@ class Prims:
                      tool=self.tool[sel].copy(), lines_p=lines_p.copy(), arcs=arcs.copy(), s0=self.s0[sel].copy(),
                      s1=self.s1[sel].copy())
 
+    def take(self, i0: int, i1: int) -> "Prims":
+        """Moves i0..i1-1 (their trimmed ends kept), with only the parameters they use."""
+        sel = slice(i0, i1)
+        kind, ref = self.kind[sel], self.ref[sel].copy()
+        params = {}
+        for k, name in ((PrimKind.LINE, "lines_p"), (PrimKind.ARC, "arcs")):
+            m = kind == k
+            params[name] = getattr(self, name)[ref[m]].copy()
+            ref[m] = np.arange(int(m.sum()))
+        return Prims(kind=kind.copy(), line=self.line[sel].copy(), length=self.length[sel].copy(),
+                     feed_tip=self.feed_tip[sel].copy(), feed_ang=self.feed_ang[sel].copy(),
+                     cutting=self.cutting[sel].copy(), ref=ref, row=self.row[sel].copy(), tool=self.tool[sel].copy(),
+                     s0=self.s0[sel].copy(), s1=self.s1[sel].copy(), **params)
+
     def then(self, b: "Prims") -> "Prims":
         """These moves, then those of b."""
         a = self

@@ -287,11 +287,13 @@ def carry_corners(pr, c: np.ndarray, sym: BlendResult, corner_tip: np.ndarray, v
        its curvature does not grow; else a smaller share (:data:`_REACH_TRIES`), else none.
     2. The curvature carried. Where the blends of two consecutive corners meet at the middle of
        a line (each reaching half of it), both take there, as their end second derivative
-       (with respect to u), the mean ``A`` of their average second derivatives
-       ``(t_out - t_in) / (d_in + d_out)`` with its component along the line taken out (the
-       path stays G2 and C2 in u, through the line's middle tangent to it; a chain of short
-       moves sampling an arc then has about the arc's curvature all along instead of one that
-       rises from zero and falls back within each move). A meeting point carries ``A`` only if
+       (with respect to u), the average second derivative ``A`` of the two together: the change
+       of direction from the move before the first corner to the move after the second over the
+       two blends' length, ``(t_next - t_prev) / (T_1 + T_2)`` (``T = d_in + d_out``; a polyline
+       sampling a circle at any steps gives its curvature), its component along the line taken
+       out (the path stays G2 and C2 in u, through the line's middle tangent to it; a chain of
+       short moves sampling an arc then has about the arc's curvature all along instead of one
+       that rises from zero and falls back within each move). A meeting point carries ``A`` only if
        both blends keep the tolerance with it whatever their other end carries; else both keep
        the lines' zero there.
 
@@ -359,7 +361,7 @@ def carry_corners(pr, c: np.ndarray, sym: BlendResult, corner_tip: np.ndarray, v
     if m.size == 0:
         return Blends(coef, d_in, d_out, dev, kappa)
     T = d_in + d_out
-    mean = 0.5 * ((t_b[kb] - t_a[kb]) / T[kb, None] + (t_b[ka] - t_a[ka]) / T[ka, None])
+    mean = (t_b[ka] - t_a[kb]) / (T[kb] + T[ka])[:, None]  # the two blends' turn over their length
     t_m = t_a[ka]  # the line's direction (unit in the path metric)
     g = np.concatenate([np.ones((m.size, 3)), np.repeat(pr.tool[m, None] ** 2, 2, axis=1)], axis=1)
     A = mean - ((mean * t_m * g).sum(axis=1))[:, None] * t_m

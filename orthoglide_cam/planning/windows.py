@@ -21,7 +21,7 @@ from .laws import FilteredLaw, GridLaw, PlannedStretch, PlanningError, filter_ti
 from .planner import PLAN_MARGIN, REPAIR_ROUNDS, join_paths, plan_within_reach, repair_factors, stop_after
 from .topp import Passes, topp
 
-__all__ = ["RunPlanner", "WholeRunPlanner", "MAX_WINDOW_PIECES", "UNIFORM_ROUNDS"]
+__all__ = ["RunPlanner", "WholeRunPlanner", "MAX_WINDOW_PIECES", "UNIFORM_ROUNDS", "WIDEN_ROUNDS", "SEGMENT_ROUNDS"]
 
 #: A window that has not committed anything after this many pieces (or that has grown to this many
 #: times the largest piece) commits its first half anyway (still safe, see :class:`RunPlanner`; only
@@ -30,6 +30,16 @@ MAX_WINDOW_PIECES = 4
 #: Rounds of uniform tightening of a committed segment after the local repairs, if samples remain
 #: over a limit (a window cannot be time-scaled alone: this is its last guarantee).
 UNIFORM_ROUNDS = 12
+#: Between the local repairs and the uniform tightening, rounds that tighten the segment by its
+#: worst excess around its samples over a limit only, over WIDEN_S x 2^k seconds of its base law
+#: on either side (and the filter's width before), k = 0, 1, ...: the last few samples that the
+#: local repairs leave a little over a limit (their time shifts land a new sample on it) need a
+#: wider repair, rarely the whole segment (tens of seconds of a dense program slowed for a sample
+#: 1 % over its jerk limit).
+WIDEN_ROUNDS = 6
+WIDEN_S = 0.1
+#: All the rounds of repairs of a committed segment.
+SEGMENT_ROUNDS = REPAIR_ROUNDS + WIDEN_ROUNDS + UNIFORM_ROUNDS
 
 
 @dataclass
@@ -219,7 +229,7 @@ class RunPlanner:
             guard_duration(seg, law.duration)
             ps = PlannedStretch(seg, law, law.duration, repairs=rounds + partial)
             chk = self._check(ps, self.t0, chk, None if chk is None else stop_after(rounds, partial))
-            if chk.bad_t.size == 0 or rounds >= REPAIR_ROUNDS + UNIFORM_ROUNDS:
+            if chk.bad_t.size == 0 or rounds >= SEGMENT_ROUNDS:
                 break
             scale[:jc] *= _tightening(law, prob.u[:jc + 1], chk, rounds)
             rounds, partial = (rounds + 1, partial) if chk.complete else (rounds, partial + 1)
@@ -285,7 +295,7 @@ class RunPlanner:
             guard_duration(seg.stretch, law.duration)
             ps = PlannedStretch(seg.stretch, law, law.duration, repairs=seg.ps.repairs + rounds + partial)
             chk = self._check(ps, seg.t0, chk, None if chk is None else stop_after(rounds, partial))
-            if chk.bad_t.size == 0 or rounds >= REPAIR_ROUNDS + UNIFORM_ROUNDS:
+            if chk.bad_t.size == 0 or rounds >= SEGMENT_ROUNDS:
                 break
             seg.scale = seg.scale * _tightening(law, seg.prob.u, chk, rounds)
             rounds, partial = (rounds + 1, partial) if chk.complete else (rounds, partial + 1)
@@ -306,11 +316,24 @@ def _reach(history: list, tf: float) -> int:
 
 
 def _tightening(law: GridLaw, u: np.ndarray, chk: SampleCheck, rounds: int) -> np.ndarray:
-    """Factors on a segment's intervals: the local repair for REPAIR_ROUNDS rounds, then the whole
-    segment tightened by its worst excess (what a part of a run has instead of time scaling)."""
+    """Factors on a segment's intervals: the local repair for REPAIR_ROUNDS rounds, then the
+    segment tightened by its worst excess around its samples over a limit, wider each round
+    (WIDEN_ROUNDS), then the whole segment (what a part of a run has instead of time scaling)."""
     if rounds < REPAIR_ROUNDS:
         return repair_factors(law, u, chk)
-    return np.full(u.size - 1, 0.999 / float(chk.bad_worst.max()))
+    factor = 0.999 / float(chk.bad_worst.max())
+    if rounds >= REPAIR_ROUNDS + WIDEN_ROUNDS:
+        return np.full(u.size - 1, factor)
+    reach = WIDEN_S * 2.0 ** (rounds - REPAIR_ROUNDS)
+    tf = getattr(law, "tf", 0.0)
+    base = law.base if isinstance(law, FilteredLaw) else law
+    t = chk.bad_t
+    ends = np.concatenate([np.maximum(t - tf - reach, 0.0), np.minimum(t + reach, base.duration)])
+    at = np.clip(np.searchsorted(u, base.sample_u(ends), side="right") - 1, 0, u.size - 2)
+    marks = np.zeros(u.size, np.int64)  # (each bad sample's intervals, from lo to hi, by differences)
+    np.add.at(marks, at[:t.size], 1)
+    np.add.at(marks, np.maximum(at[t.size:], at[:t.size]) + 1, -1)
+    return np.where(np.cumsum(marks[:-1]) > 0, factor, 1.0)
 
 
 class WholeRunPlanner:

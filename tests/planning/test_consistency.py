@@ -11,6 +11,7 @@ import pytest
 
 from orthoglide_cam.limits import RESIDUAL_SHARE, Ratio
 from orthoglide_cam.machine import default_machine
+from orthoglide_cam.path import blends
 from orthoglide_cam.planning import checks
 
 from ..programs import convert_text
@@ -20,20 +21,49 @@ M = default_machine()
 
 
 def tiny_corner(feed_mm_min: float, angle_deg: float) -> str:
-    """A blended run whose corner follows a 0.004 mm move: its blend is 0.008 mm long, crossed in
-    less than a sample period at the feed."""
+    """A blended run whose corner follows a 0.004 mm move: with blends of equal reach on both
+    sides its blend is 0.008 mm long, crossed in less than a sample period at the feed."""
     dx = 5.0 * np.tan(np.radians(angle_deg))
     return (f"G21 G90 G94 G64 P0.1\nG01 X0 Y0 Z-150 F{feed_mm_min:g}\nG01 Y5\nG01 Y5.004\n"
             f"G01 X{dx:.4f} Y10.004\nG01 Y20\nM30\n")
+
+
+#: A random polyline of moves from 0.4 um to 2 mm at F1500.
+POLYLINE = """G21 G90 G94 G64 P0.1
+G01 X0 Y0 Z-150 F1500
+G01 X0.02734 Y-0.00057
+G01 X0.09286 Y-0.00669
+G01 X0.11018 Y-0.01818
+G01 X0.12849 Y-0.06407
+G01 X0.26428 Y-0.24945
+G01 X0.82418 Y-0.45166
+G01 X0.82569 Y-0.45156
+G01 X0.84350 Y-0.46392
+G01 X0.88981 Y-0.60343
+G01 X0.89021 Y-0.60455
+G01 X1.78560 Y-2.50392
+G01 X1.88278 Y-2.64937
+M30
+"""
 
 
 def worst_residual(T) -> float:
     return max(res for _, res, _ in independent(T, M, M.rate_hz).values())
 
 
-@pytest.mark.parametrize("feed, angle", [(1500.0, 12.0), (3000.0, 12.0)])
-def test_a_blend_between_two_samples_is_slowed_until_the_table_is_consistent(feed, angle):
-    res, T = convert_text(tiny_corner(feed, angle))
+@pytest.fixture(params=["unequal", "equal"])
+def reaches(request, monkeypatch):
+    """The builder's blends as they are, and with equal reaches on both sides of each corner
+    (``REACH_RATIO`` 1: a corner after a very short move gets a blend a few microns long)."""
+    if request.param == "equal":
+        monkeypatch.setattr(blends, "REACH_RATIO", 1.0)
+    return request.param
+
+
+@pytest.mark.parametrize("text", [tiny_corner(1500.0, 12.0), tiny_corner(3000.0, 12.0), POLYLINE],
+                         ids=["corner-F1500", "corner-F3000", "polyline"])
+def test_a_blend_between_two_samples_is_slowed_until_the_table_is_consistent(text, reaches):
+    res, T = convert_text(text)
     assert res.summary.feasible
     assert worst_residual(T) <= RESIDUAL_SHARE
     for name, (jerk, _, over) in independent(T, M, M.rate_hz).items():
@@ -41,12 +71,14 @@ def test_a_blend_between_two_samples_is_slowed_until_the_table_is_consistent(fee
 
 
 def test_without_the_consistency_check_the_pulse_hides_between_samples(monkeypatch):
-    """The measure can fail: without the consistency share (the jerk shares alone), the same
-    program's table changes its speeds by far more than its accelerations account for."""
+    """The measure can fail: without the consistency share (the jerk shares alone), with blends
+    of equal reach, the polyline's table changes its speeds by far more than its accelerations
+    account for."""
+    monkeypatch.setattr(blends, "REACH_RATIO", 1.0)
     real = checks._consistency_row
     monkeypatch.setattr(checks, "_consistency_row", lambda *a, **k: np.zeros_like(real(*a, **k)))
-    _, T = convert_text(tiny_corner(3000.0, 12.0))
-    assert worst_residual(T) > 10 * RESIDUAL_SHARE
+    _, T = convert_text(POLYLINE)
+    assert worst_residual(T) > 3 * RESIDUAL_SHARE
 
 
 def test_the_share_is_the_residual_over_the_rule():

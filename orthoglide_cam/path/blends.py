@@ -4,7 +4,11 @@ A blend matches position, first and second derivative of both neighbours (the pa
 size ``d`` (how far it reaches back and forward along its two neighbours) is the smallest that
 lets the corner be taken at the programmed feed ``v`` with a tip curvature radius
 ``R >= v^2 / a_max``, bounded by the path tolerance (deviation of the tip from the programmed
-corner) and by half the length of each neighbour.
+corner) and by half the length of each neighbour (:func:`size_corners`). Between two lines,
+:func:`carry_corners` then lets a blend bound by the shorter line reach further along the longer
+one (``d_in`` and ``d_out``, each at most half its own line), and where two blends meet at the
+middle of a line both carry there a common second derivative instead of the line's zero, so that
+a chain of short moves sampling a curve has about that curve's curvature all along.
 
 >>> coef = hermite(*(np.zeros((1, 5)),) * 3, np.ones((1, 5)), np.zeros((1, 5)), np.zeros((1, 5)))
 >>> dX, ddX = blend_derivatives(coef, np.array([0.0, 0.5, 1.0]))

@@ -15,17 +15,22 @@ import numpy as np
 
 from ..kinematics import Kinematics
 from ..limits import ACCEL_RATIOS, JERK_RATIOS, SPEED_RATIOS, Limits, Ratio
-from ..path import StretchKind
-from ..path.primitives import use_compiled
-from ._check_kernel import filtered_law as filtered_law_kernel, grid_law as grid_law_kernel
-from ._check_kernel import quintic_law as quintic_law_kernel, ratios as ratios_kernel
-from .grid import rowmax
-from .kept import _joined, _joint_slice, _prefix, _write
-from .laws import FilteredLaw, GridLaw, PlannedStretch, QuinticLaw, sample_index, sample_stretch, sample_times
+from .kept import _joined, _prefix, _write
+from .laws import FilteredLaw, GridLaw, PlannedStretch, sample_index, sample_times
+from .shares import (JOINT_SHARES, _ratio_rows, sample_block, sample_motion, sample_ratios,  # noqa: F401 (theirs)
+                     sample_ratios_numpy)
 
 __all__ = ["SampleCheck", "check_samples", "sample_ratios", "sample_ratios_numpy", "sample_motion", "sample_block",
            "checked_blocks", "CHECK_SLACK", "KEEP_SAMPLES", "JOINT_SHARES"]
 
+#: A local repair of a sample whose sampling consistency is over its rule divides the limits
+#: around it by that share to this power, not by the share itself: a blend crossed between two
+#: samples leaves a residual that grows as the speed (the change of direction taken at once), but
+#: that falls away once the blend takes a sample period or two, so the share overstates the
+#: slowing needed (a repair by the share itself slows whole moves to a crawl around a 0.008 mm
+#: blend). The rounds of repairs go on until it is clear; the last resorts (time scaling, a
+#: segment's uniform tightening) take the share itself.
+CONSISTENCY_REPAIR_EXPONENT = 1.0 / 3.0
 #: Relative round-off allowed over a limit at a sample (the same as the output checks').
 CHECK_SLACK = 1e-9
 #: Samples per block when checking a stretch (bounded memory on long stretches).
@@ -34,269 +39,6 @@ CHECK_BLOCK = 65536
 #: most), for the output, so that they are not computed twice; the rest are computed again, in the
 #: same blocks and by the same function (:func:`sample_block`), so bit for bit the same.
 KEEP_SAMPLES = 4 * CHECK_BLOCK
-
-
-def _norm(a: np.ndarray) -> np.ndarray:
-    return np.sqrt(np.einsum("ij,ij->i", a, a))
-
-
-def sample_motion(ps: PlannedStretch, t_local: np.ndarray, engine: str = "auto") -> tuple:
-    """:func:`~.laws.sample_stretch`'s values, bit for bit: with the compiled engine (see
-    ``path.ENGINES``), the path's pose and its time derivatives in one pass (``Path.motion``)."""
-    if engine == "numpy" or ps.stretch.kind == StretchKind.DWELL:
-        return sample_stretch(ps, t_local)
-    path, law = ps.stretch.path, ps.law
-    n = t_local.shape[0]
-    if isinstance(law, GridLaw) and len(path) and use_compiled(engine, grid_law_kernel, n):
-        u, ud, udd, idx = np.empty(n), np.empty(n), np.empty(n), np.empty(n, np.int64)
-        grid_law_kernel(_f(law.t), _f(law.u), _f(law.x), float(law.k), float(law.k**2), _f(t_local), _f(path.u0),
-                        u, ud, udd, idx)
-    elif (isinstance(law, FilteredLaw) and len(path) and law.base.u.size >= 2
-          and use_compiled(engine, filtered_law_kernel, n)):
-        u, ud, udd, idx = _filtered_motion(law, path, np.asarray(t_local, dtype=float))
-    elif isinstance(law, QuinticLaw) and len(path) and use_compiled(engine, quintic_law_kernel, n):
-        u, ud, udd, idx = np.empty(n), np.empty(n), np.empty(n), np.empty(n, np.int64)
-        quintic_law_kernel(float(law.length), float(law.tf), float(law.tf**2), float(law.start), _f(t_local),
-                           _f(path.u0), u, ud, udd, idx)
-    else:
-        u, ud, udd = law.sample(t_local)
-        idx = path.locate(u)
-    X, V, Acc = path.motion(u, ud, udd, idx, engine=engine)
-    return X, V, Acc, path.line[idx], idx
-
-
-def _f(a) -> np.ndarray:
-    return np.ascontiguousarray(a, dtype=float)
-
-
-def _filtered_motion(law: FilteredLaw, path, t: np.ndarray) -> tuple:
-    """A filtered law's u, udot, uddot at times t and the primitives holding u: the compiled
-    kernel where the filter's window lies in this segment's own base (t >= tf) or, for a law
-    without history, in its rest before it; the numpy reference (``FilteredLaw.sample``,
-    ``Path.locate``) where it reaches into the run's earlier segments; the same values bit for
-    bit."""
-    n = t.shape[0]
-    u, ud, udd, idx = np.empty(n), np.empty(n), np.empty(n), np.empty(n, np.int64)
-    base = law.base
-    if not law._chain:  # (before its base, the law stands at its start: the kernel's rest)
-        filtered_law_kernel(_f(base.t), _f(base.u), _f(base.x), _f(law.area), float(base.k), float(law.tf),
-                            law.u_lowest, float(law._rest_u), _f(t), _f(path.u0), u, ud, udd, idx)
-        return u, ud, udd, idx
-    late = ~((t - law.tf) < 0.0)  # (the reference's test: nothing before this base)
-    whole = bool(late.all())
-    tl = t if whole else np.ascontiguousarray(t[late])
-    out = (u, ud, udd, idx) if whole else tuple(np.empty(tl.size, dtype=a.dtype) for a in (u, ud, udd, idx))
-    filtered_law_kernel(_f(base.t), _f(base.u), _f(base.x), _f(law.area), float(base.k), float(law.tf),
-                        law.u_lowest, math.nan, _f(tl), _f(path.u0), *out)
-    if not whole:
-        early = ~late
-        u[late], ud[late], udd[late], idx[late] = out
-        ue, ude, udde = law.sample(t[early])
-        u[early], ud[early], udd[early], idx[early] = ue, ude, udde, path.locate(ue)
-    return u, ud, udd, idx
-
-
-def sample_block(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, motion=None, engine: str = "auto") -> tuple:
-    """The sampled motion of a block of samples at local times t_local (n,) [s]: (t_local, X, V,
-    A, lines, primitive index, joint motion), poses in m and rad and their rates (/s, /s^2). The
-    one computation that both the planner's check and the table use; ``motion``: the output of
-    ``sample_motion(ps, t_local)`` if already computed. Raises UnreachableError out of reach."""
-    X, V, Acc, lines, idx = sample_motion(ps, t_local, engine) if motion is None else motion
-    return (t_local, X, V, Acc, lines, idx, kin.joint_motion(X, V, Acc, engine=engine))
-
-
-#: The ratios of :func:`sample_ratios`, in the rows of the compiled kernel's output.
-_RATIOS = (Ratio.FEED, Ratio.TIP_ACCEL, Ratio.ANGULAR_FEED, Ratio.ANGULAR_SPEED, Ratio.ANGULAR_ACCEL,
-           Ratio.JOINT_SPEED, Ratio.JOINT_ACCEL)
-_NONE = np.zeros((0, 5))
-_ZERO5 = np.zeros(5)
-_NO_SPAN = np.zeros(0)
-
-
-def sample_ratios(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, lim: Limits, joints: bool = True,
-                  keep: list | None = None, engine: str = "auto", rate_hz: float | None = None,
-                  t_before: float | None = None) -> dict[Ratio, np.ndarray]:
-    """Share of each limit at the samples at local times t_local (n,): Ratio -> (n,) (the joints'
-    only with ``joints``). ``keep``, if given, receives the sampled motion (:func:`sample_block`)
-    for reuse. ``engine`` (``path.ENGINES``): the compiled kernels give the values of the numpy
-    references (:func:`sample_ratios_numpy`) bit for bit. With ``lim.jerk_limited`` and the
-    controller's ``rate_hz``, also the jerk shares (:func:`_jerk_rows`; ``t_before``: the local
-    time of the sample before the first, if not one period before it)."""
-    keys, rows = _ratio_rows(ps, t_local, kin, lim, joints, keep, engine, rate_hz, t_before)
-    return dict(zip(keys, rows))
-
-
-def _ratio_rows(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, lim: Limits, joints: bool,
-                keep: list | None, engine: str, rate_hz: float | None = None,
-                t_before: float | None = None) -> tuple[tuple[Ratio, ...], np.ndarray]:
-    """:func:`sample_ratios` as the ratios and their rows (k, n)."""
-    if not use_compiled(engine, ratios_kernel, t_local.shape[0]):
-        r = sample_ratios_numpy(ps, t_local, kin, lim, joints, keep, rate_hz, t_before)
-        return tuple(r), np.array(list(r.values())).reshape(len(r), t_local.shape[0])
-    before = q_before = end = q_end = None
-    jerk_on = bool(lim.jerk_limited and rate_hz is not None and t_local.size)
-    if jerk_on:
-        # the sample before the first (see _jerk_rows) sampled and projected with the others, and
-        # so is the end of a law at rest after it, where the last sample is near it
-        tail = _at_rest(ps.law)[1] and float(t_local[-1]) + 1.0 / rate_hz >= ps.duration
-        t_ext = np.concatenate([[_time_before(ps, t_local, rate_hz, t_before)], t_local, [ps.duration] if tail else []])
-        ext = sample_motion(ps, t_ext, engine)
-        inner = slice(1, -1 if tail else None)
-        before, motion = tuple(a[:1] for a in ext), tuple(a[inner] for a in ext)
-        end = tuple(a[-1:] for a in ext) if tail else None
-    else:
-        motion = sample_motion(ps, t_local, engine)
-    _, V, Acc, _, idx = motion
-    qd = qdd = _NONE
-    if joints:
-        if before is None:
-            block = sample_block(ps, t_local, kin, motion, engine)
-        else:
-            jm = kin.joint_motion(*ext[:3], engine=engine)
-            q_before = jm.qddot[:1]
-            q_end = jm.qddot[-1] if end is not None else None
-            block = (t_local, *motion, _joint_slice(jm, inner))
-        qd, qdd = block[-1].qdot, block[-1].qddot
-        if keep is not None:
-            keep.append(block)
-    path = ps.stretch.path
-    k = 7 if joints else 5
-    out = np.empty((k + ((3 if joints else 2) if jerk_on else 0), t_local.shape[0]))  # (the jerk's rows after)
-    if jerk_on:  # (the jerks in the same pass, from the sample before the first over each one's span)
-        a0, q0 = _f(before[2][0]), (_f(q_before[0]) if joints else _ZERO5)
-        jerk_args = (_spans(ps, t_local, rate_hz), 1.0 / lim.tip_jerk, 1.0 / lim.ang_jerk, _f(1.0 / lim.joint_jerk))
-    else:
-        a0, q0, jerk_args = _ZERO5, _ZERO5, (_NO_SPAN, 0.0, 0.0, _ZERO5)
-    ratios_kernel(V, Acc, qd, qdd, np.ascontiguousarray(path.feed_tip_m_s, dtype=float),
-                  np.ascontiguousarray(path.feed_ang_rad_s, dtype=float), np.ascontiguousarray(idx, dtype=np.int64),
-                  float(lim.speed_scale), float(lim.tip_speed), 1.0 / lim.tip_accel, 1.0 / lim.ang_speed,
-                  1.0 / lim.ang_accel, np.ascontiguousarray(1.0 / lim.joint_speed, dtype=float),
-                  np.ascontiguousarray(1.0 / lim.joint_accel, dtype=float), a0, q0, *jerk_args, out)
-    jerk = _jerk_rows(ps, t_local, Acc, qdd if joints else None, kin, lim, rate_hz, engine, t_before, before, q_before,
-                      rows=out[k:] if jerk_on else None, end=end, q_end=q_end)
-    return _RATIOS[:k] + tuple(jerk), out
-
-
-def _at_rest(law) -> tuple[bool, bool]:
-    """Whether a law stands still before it starts and after it ends (a rest-to-rest law, a
-    run's first and last segments); a segment of a run planned window by window moves across
-    its joins, where the law of the segment beside it is its own (the filter's history)."""
-    if isinstance(law, FilteredLaw):
-        return not law._chain and float(law.base.x[0]) == 0.0, law.tail
-    if isinstance(law, QuinticLaw):
-        return True, True
-    return float(law.x[0]) == 0.0, float(law.x[-1]) == 0.0
-
-
-def _time_before(ps: PlannedStretch, t_local: np.ndarray, rate_hz: float, t_before: float | None) -> float:
-    """The local time of the sample :func:`_jerk_rows` measures the first one's change from."""
-    dt = 1.0 / rate_hz
-    t_first = float(t_local[0])
-    if _at_rest(ps.law)[0] and t_first - dt < 0.0:
-        return 0.0
-    return t_first - dt if t_before is None else t_before
-
-
-def _spans(ps: PlannedStretch, t_local: np.ndarray, rate_hz: float) -> np.ndarray:
-    """The time (n,) [s] over which :func:`_jerk_rows` measures each sample's change: one period,
-    but the first sample's from the rest before the law, over the time since its start."""
-    dt = 1.0 / rate_hz
-    span = np.full(t_local.size, dt)
-    t_first = float(t_local[0])
-    if _at_rest(ps.law)[0] and t_first - dt < 0.0:
-        span[0] = max(t_first, 1e-300)  # (a sample at the very start: no change from the rest)
-    return span
-
-
-def _jerk_rows(ps: PlannedStretch, t_local: np.ndarray, Acc: np.ndarray, qdd: np.ndarray | None, kin: Kinematics,
-               lim: Limits, rate_hz: float | None, engine: str = "auto",
-               t_before: float | None = None, before: tuple | None = None,
-               q_before: np.ndarray | None = None, rows: np.ndarray | None = None, end: tuple | None = None,
-               q_end: np.ndarray | None = None) -> dict[Ratio, np.ndarray]:
-    """The jerk shares at the samples (empty without ``lim.jerk_limited`` or ``rate_hz``): the
-    change of the tip's, the angles' and (``qdd`` given) each joint's acceleration from the
-    sample one period before to this one, over the period, against its jerk limit.
-
-    Where the law stands still before it starts, the first sample is measured from that rest
-    over the time since, and the last, where it stands still after it ends, to that rest over
-    the time left: the written sample before the first (or after the last) is another stretch's,
-    which does the same on its side; so the change between the two, over the period, is within
-    the limit too (each is within its limit times its part of the period). The sample before the
-    first is at ``t_before`` if given (a block's first sample inside a stretch: the sample before
-    it, at its own time, so that a check in blocks gives the values of a check whole), else one
-    period before. ``before``, ``q_before``: that sample's motion and (with ``qdd``) its joints'
-    accelerations, if sampled already (at :func:`_time_before`); ``end``, ``q_end``: the same of
-    the law's end, where the last sample is measured to it. ``rows``: the changes over the
-    period (k, n) computed already (by the compiled ratios kernel, ``_check_kernel._ratios``: the
-    same values), to which only the last sample's change to the rest at the end is added (the
-    values returned are its rows); without, numpy computes them (the reference)."""
-    if not (lim.jerk_limited and rate_hz is not None and t_local.size):
-        return {}
-    dt = 1.0 / rate_hz
-    rest_after = _at_rest(ps.law)[1]
-    if rows is not None:
-        out = dict(zip((Ratio.TIP_JERK, Ratio.ANGULAR_JERK, Ratio.JOINT_JERK), rows))
-    else:
-        if before is None:
-            before = sample_motion(ps, np.array([_time_before(ps, t_local, rate_hz, t_before)]), engine)
-        span = _spans(ps, t_local, rate_hz)
-        dA = np.concatenate([before[2], Acc[:-1]])
-        np.subtract(Acc, dA, out=dA)
-        dA /= span[:, None]
-        out = {Ratio.TIP_JERK: _norm(dA[:, :3]) * (1.0 / lim.tip_jerk),
-               Ratio.ANGULAR_JERK: rowmax(np.abs(dA[:, 3:])) * (1.0 / lim.ang_jerk)}
-        if qdd is not None:
-            if q_before is None:
-                q_before = kin.joint_motion(*before[:3], engine=engine).qddot
-            dq = np.concatenate([q_before, qdd[:-1]])
-            np.subtract(qdd, dq, out=dq)
-            dq /= span[:, None]
-            out[Ratio.JOINT_JERK] = rowmax(np.abs(dq) * (1.0 / lim.joint_jerk))
-    tail = rest_after and float(t_local[-1]) + dt >= ps.duration
-    if tail:  # the last sample to the rest at the end
-        if end is None:
-            end = sample_motion(ps, np.array([ps.duration]), engine)
-        left = max(ps.duration - float(t_local[-1]), 1e-300)
-        dA_end = np.abs(end[2][0] - Acc[-1]) / left
-        out[Ratio.TIP_JERK][-1] = max(out[Ratio.TIP_JERK][-1], float(np.linalg.norm(dA_end[:3])) / lim.tip_jerk)
-        out[Ratio.ANGULAR_JERK][-1] = max(out[Ratio.ANGULAR_JERK][-1], float(dA_end[3:].max()) / lim.ang_jerk)
-    if qdd is not None:
-        if tail:
-            if q_end is None:
-                q_end = kin.joint_motion(*end[:3], engine=engine).qddot[0]
-            last = float((np.abs(q_end - qdd[-1]) / left / lim.joint_jerk).max())
-            out[Ratio.JOINT_JERK][-1] = max(out[Ratio.JOINT_JERK][-1], last)
-    return out
-
-
-def sample_ratios_numpy(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, lim: Limits, joints: bool = True,
-                        keep: list | None = None, rate_hz: float | None = None,
-                        t_before: float | None = None) -> dict[Ratio, np.ndarray]:
-    """:func:`sample_ratios` by numpy alone (the reference of the compiled kernels)."""
-    motion = sample_stretch(ps, t_local)
-    X, V, Acc, lines, idx = motion
-    path = ps.stretch.path
-    feed = np.minimum(path.feed_tip_m_s[idx] * lim.speed_scale, lim.tip_speed)
-    out = {
-        Ratio.FEED: _norm(V[:, :3]) / feed,
-        Ratio.TIP_ACCEL: _norm(Acc[:, :3]) * (1.0 / lim.tip_accel),
-        Ratio.ANGULAR_FEED: _norm(V[:, 3:]) / (path.feed_ang_rad_s[idx] * lim.speed_scale),
-        Ratio.ANGULAR_SPEED: rowmax(np.abs(V[:, 3:])) * (1.0 / lim.ang_speed),
-        Ratio.ANGULAR_ACCEL: rowmax(np.abs(Acc[:, 3:])) * (1.0 / lim.ang_accel),
-    }
-    if joints:
-        block = sample_block(ps, t_local, kin, motion, "numpy")
-        jm = block[-1]
-        out[Ratio.JOINT_SPEED] = rowmax(np.abs(jm.qdot) * (1.0 / lim.joint_speed))
-        out[Ratio.JOINT_ACCEL] = rowmax(np.abs(jm.qddot) * (1.0 / lim.joint_accel))
-        if keep is not None:
-            keep.append(block)
-    out.update(_jerk_rows(ps, t_local, Acc, block[-1].qddot if joints else None, kin, lim, rate_hz, "numpy", t_before))
-    return out
-
-
-#: The shares of the joints' own limits (the rest are the tip's and the orientation's).
-JOINT_SHARES = (Ratio.JOINT_SPEED, Ratio.JOINT_ACCEL, Ratio.JOINT_JERK)
 
 
 @dataclass
@@ -315,6 +57,13 @@ class SampleCheck:
     #: whether every sample was checked (False: the check stopped after samples over a limit,
     #: ``stop_after`` of :func:`check_samples`; its peaks are those of the samples checked)
     complete: bool = True
+    #: the share a local repair divides each bad sample's limits by (:func:`_repair_share`;
+    #: None: ``bad_worst``)
+    bad_repair: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.bad_repair is None:
+            self.bad_repair = self.bad_worst
 
     def blocks(self) -> list | None:
         """The kept blocks of sampled motion, each whole (its pieces joined, once)."""
@@ -324,13 +73,16 @@ class SampleCheck:
 
     def gamma(self, joints_only: bool = False) -> float:
         """The paper's factor max(gamma_V, sqrt(gamma_A)) over these samples, and the cube root of
-        the jerk shares where they are checked (time scaled by k divides jerks by k^3). With
+        the jerk shares where they are checked (time scaled by k divides jerks by k^3) and the
+        sampling consistency's share (not with ``joints_only``). With
         ``joints_only``, of the joints' shares alone (the paper's own gamma: `paper-literal`)."""
         only = (lambda ks: [k for k in ks if k in JOINT_SHARES]) if joints_only else (lambda ks: ks)
         gv = max((self.peak.get(k, 0.0) for k in only(SPEED_RATIOS)), default=0.0)
         ga = max((self.peak.get(k, 0.0) for k in only(ACCEL_RATIOS)), default=0.0)
         gj = max((self.peak.get(k, 0.0) for k in only(JERK_RATIOS)), default=0.0)
-        return max(gv, math.sqrt(max(ga, 0.0)), max(gj, 0.0) ** (1.0 / 3.0))
+        # (the consistency of a kink crossed between samples falls as 1/k: like a speed, at worst)
+        gc = 0.0 if joints_only else self.peak.get(Ratio.CONSISTENCY, 0.0)
+        return max(gv, math.sqrt(max(ga, 0.0)), max(gj, 0.0) ** (1.0 / 3.0), gc)
 
 
 #: Samples per chunk of a check's record of its worst shares: the check of a repaired law starts
@@ -425,13 +177,14 @@ def check_samples(ps: PlannedStretch, t0: float, rate_hz: float, kin: Kinematics
             and rec.kin is kin and rec.lim is lim and rec.joints == joints):
         same = int(np.searchsorted(t_all, _same_start(rec.law, ps.law)))
         start = min(same // CHECK_CHUNK, rec.chunks.shape[0]) * CHECK_CHUNK
-    keys, chunks, bad_t, bad_w = (rec.keys if start else ()), [], [], []
+    keys, chunks, bad_t, bad_w, bad_r = (rec.keys if start else ()), [], [], [], []
     old_blocks = list(previous.samples or []) if start and joints else []
     if start:
         chunks.append(rec.chunks[: start // CHECK_CHUNK])
         early = previous.bad_t < t_all[start] if start < n else np.ones(previous.bad_t.size, bool)
         bad_t.append(previous.bad_t[early])
         bad_w.append(previous.bad_worst[early])
+        bad_r.append(previous.bad_repair[early])
     a0 = start // CHECK_BLOCK * CHECK_BLOCK
     keep: list | None = [] if joints else None
     if keep is not None:  # the previous check's whole blocks before the one the repair begins in
@@ -466,6 +219,7 @@ def check_samples(ps: PlannedStretch, t0: float, rate_hz: float, kin: Kinematics
             if bad.any():
                 bad_t.append(t_all[s:e][bad])
                 bad_w.append(worst[bad])
+                bad_r.append(_repair_share(keys, rows[:, bad]))
                 if stop_after is not None and stop_at == math.inf:
                     stop_at = float(bad_t[-1][0]) + stop_after
         if over is not None:
@@ -479,7 +233,17 @@ def check_samples(ps: PlannedStretch, t0: float, rate_hz: float, kin: Kinematics
     # (a chunk's NaN share, 0/0 at a standstill, is no peak: fmax passes over it)
     peak = dict(zip(keys, np.fmax.reduce(per_chunk, axis=0, initial=0.0).tolist())) if per_chunk.size else {}
     record = _Record(ps.law, ps.stretch.path, t0, rate_hz, kin, lim, joints, tuple(keys), per_chunk, t_all)
-    return SampleCheck(peak, cat(bad_t), cat(bad_w), keep, record, end == n)
+    return SampleCheck(peak, cat(bad_t), cat(bad_w), keep, record, end == n, cat(bad_r))
+
+
+def _repair_share(keys: tuple, rows: np.ndarray) -> np.ndarray:
+    """The share a local repair divides each bad sample's limits by (``rows`` (k, m): the shares
+    of those samples): the worst, with the sampling consistency's taken to
+    :data:`CONSISTENCY_REPAIR_EXPONENT` first."""
+    if Ratio.CONSISTENCY in keys:
+        c = rows[keys.index(Ratio.CONSISTENCY)]
+        np.power(c, CONSISTENCY_REPAIR_EXPONENT, out=c, where=c > 1.0)
+    return rows.max(axis=0)
 
 
 def checked_blocks(ps: PlannedStretch, t0: float, rate_hz: float, kin: Kinematics, engine: str = "auto"):

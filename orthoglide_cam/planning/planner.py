@@ -162,7 +162,7 @@ def repair_factors(law: GridLaw | FilteredLaw, u: np.ndarray, chk: SampleCheck, 
     compiled kernels (``_check_kernel``: the grid law's u and its interval in one loop, the
     factors filled in another) give the numpy's values bit for bit."""
     t = chk.bad_t
-    factor = 1.0 / chk.bad_worst * 0.999
+    factor = 1.0 / chk.bad_repair * 0.999
     filtered = isinstance(law, FilteredLaw)
     base = law.base if filtered else law
     ts = np.concatenate([t, np.maximum(t - law.tf, 0.0)]) if filtered else t  # (the base at t and at t - tf)

@@ -17,7 +17,9 @@ child while this process draws the rest. The promises stay those of one process:
 forks a process at the *start* of the conversion, which imports matplotlib and warms it up
 (:func:`prepare`) while the conversion runs on the other CPU; at the end it is sent the data,
 draws (forking once more, after the import, to draw half of the figures: :func:`render_split`)
-and sends the files' bytes back. Only this process writes files, so that a drawing process
+and sends the files' bytes back. Fed the table's chunks as the conversion makes them
+(:meth:`Drawer.feed`), it also makes the figures' digest itself, which the converting process
+then never holds. Only this process writes files, so that a drawing process
 that outlives an interrupt by a moment can write nothing.
 """
 

@@ -20,7 +20,8 @@ from .._numba import Kernels
 
 def _ratios(V, A, qd, qdd, feed_tip, feed_ang, idx, speed_scale, tip_speed, inv_tip_accel, inv_ang_speed,
             inv_ang_accel, inv_joint_speed, inv_joint_accel, a_before, q_before, span, inv_tip_jerk, inv_ang_jerk,
-            inv_joint_jerk, out):  # pragma: no cover - compiled
+            inv_joint_jerk, v_before, qd_before, inv_tip_res, inv_ang_res, inv_joint_res, inv_rule, out,
+            consistency):  # pragma: no cover - compiled
     """Rows of ``out`` (k, n): the feed's share, the tip's acceleration, the angular feed, the
     angular speed and acceleration, with the joints (qd, qdd (n, 5)) their speed and
     acceleration (the largest share of the five), and with ``span`` (n,) [s] (empty: none) the
@@ -34,9 +35,16 @@ def _ratios(V, A, qd, qdd, feed_tip, feed_ang, idx, speed_scale, tip_speed, inv_
     keep the order of the values (rounded or not), so the larger of two changes' shares against
     the same limit is the share of the larger change: the angles' share is max(|d alpha''|,
     |d beta''|) / s x inv (one division, not two), and the joints' that of each group of joints
-    with the same limit (the machine's: the two angles, the three legs)."""
+    with the same limit (the machine's: the two angles, the three legs).
+
+    With the jerks, ``consistency`` (n,) (empty: none) receives the sampling consistency's share
+    (``shares.consistency_row``, its numpy reference ``shares._consistency_numpy``): the residual
+    of each rate's change from the sample before (v_before, qd_before (5,) before the first)
+    against the trapezoid of the accelerations over half the span, as shares (``inv_*_res``), the
+    largest, times ``inv_rule``."""
     n = V.shape[0]
     jerks = span.size > 0
+    cons = jerks and consistency.size > 0
     joints = out.shape[0] > (7 if jerks else 5)
     r = 7 if joints else 5  # the first jerk row
     g = np.empty(5, np.int64)  # g[j]: the first joint with joint j's jerk limit
@@ -101,6 +109,31 @@ def _ratios(V, A, qd, qdd, feed_tip, feed_ang, idx, speed_scale, tip_speed, inv_
                     v = (big[j] / s) * inv_joint_jerk[j]
                     m = v if j == 0 else (m if (m >= v or m != m) else v)
             out[r + 2, i] = m
+        if not cons:
+            continue
+        h = 0.5 * s
+        if i == 0:
+            c0, c1, c2, c3, c4 = v_before[0], v_before[1], v_before[2], v_before[3], v_before[4]
+        else:
+            c0, c1, c2, c3, c4 = V[i - 1, 0], V[i - 1, 1], V[i - 1, 2], V[i - 1, 3], V[i - 1, 4]
+        x = (V[i, 0] - c0) - (b0 + A[i, 0]) * h
+        y = (V[i, 1] - c1) - (b1 + A[i, 1]) * h
+        z = (V[i, 2] - c2) - (b2 + A[i, 2]) * h
+        tip = np.sqrt((x * x + z * z) + y * y) * inv_tip_res  # einsum's order
+        a = abs((V[i, 3] - c3) - (b3 + A[i, 3]) * h)
+        b = abs((V[i, 4] - c4) - (b4 + A[i, 4]) * h)
+        ang = (a if (a >= b or a != a) else b) * inv_ang_res
+        m = tip if (tip >= ang or tip != tip) else ang
+        if joints:
+            w = 0.0
+            for j in range(5):
+                if i == 0:
+                    v = abs((qd[i, j] - qd_before[j]) - (q_before[j] + qdd[i, j]) * h) * inv_joint_res[j]
+                else:
+                    v = abs((qd[i, j] - qd[i - 1, j]) - (qdd[i - 1, j] + qdd[i, j]) * h) * inv_joint_res[j]
+                w = v if j == 0 else (w if (w >= v or w != w) else v)
+            m = m if (m >= w or m != m) else w
+        consistency[i] = m * inv_rule
 
 
 def _search_from(a, x, h):  # pragma: no cover - compiled
@@ -307,7 +340,8 @@ def _repair_fill(lo, hi, factor, f):  # pragma: no cover - compiled
 _A, _M = "float64[::1]", "float64[:, ::1]"
 _KERNELS = Kernels(globals(), {
     "_ratios": f"({_M}, {_M}, {_M}, {_M}, {_A}, {_A}, int64[::1], float64, float64, float64, float64, float64, "
-               f"{_A}, {_A}, {_A}, {_A}, {_A}, float64, float64, {_A}, {_M})",
+               f"{_A}, {_A}, {_A}, {_A}, {_A}, float64, float64, {_A}, {_A}, {_A}, float64, float64, {_A}, "
+               f"float64, {_M}, {_A})",
     "_grid_law": f"({_A}, {_A}, {_A}, float64, float64, {_A}, {_A}, {_A}, {_A}, {_A}, int64[::1])",
     "_search_from": f"int64({_A}, float64, int64)",
     "_quintic_law": f"(float64, float64, float64, float64, {_A}, {_A}, {_A}, {_A}, {_A}, int64[::1])",

@@ -3,7 +3,7 @@
 A block of samples is sampled from the time law, evaluated along the path, projected through
 the inverse models, and measured against every limit (:class:`~orthoglide_cam.limits.Ratio`):
 speeds, accelerations, jerks between consecutive samples and the sampling consistency. The
-compiled kernels (``_check_kernel``, ``_consistency_kernel``) give the numpy references' values
+compiled kernels (``_check_kernel``) give the numpy references' values
 (:func:`sample_ratios_numpy`) bit for bit. :mod:`.checks` checks whole stretches with them.
 """
 
@@ -19,7 +19,6 @@ from ..path import StretchKind
 from ..path.primitives import use_compiled
 from ._check_kernel import filtered_law as filtered_law_kernel, grid_law as grid_law_kernel
 from ._check_kernel import quintic_law as quintic_law_kernel, ratios as ratios_kernel
-from ._consistency_kernel import consistency as consistency_kernel
 from .grid import rowmax
 from .kept import _joint_slice
 from .laws import FilteredLaw, GridLaw, PlannedStretch, QuinticLaw, sample_stretch
@@ -156,22 +155,23 @@ def _ratio_rows(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, lim: L
     nj = (3 if joints else 2) if jerk_on else 0
     # (the jerk's rows after the ratios, the consistency's last)
     out = np.empty((k + nj + (1 if jerk_on else 0), t_local.shape[0]))
-    if jerk_on:  # (the jerks in the same pass, from the sample before the first over each one's span)
+    if jerk_on:  # (the jerks and the consistency in the same pass, from the sample before the first)
         a0, q0 = _f(before[2][0]), (_f(q_before[0]) if joints else _ZERO5)
-        jerk_args = (_spans(ps, t_local, rate_hz), 1.0 / lim.tip_jerk, 1.0 / lim.ang_jerk, _f(1.0 / lim.joint_jerk))
+        jerk_args = (_spans(ps, t_local, rate_hz), 1.0 / lim.tip_jerk, 1.0 / lim.ang_jerk, _f(1.0 / lim.joint_jerk),
+                     _f(before[1][0]), _f(qd_before[0]) if joints else _ZERO5, *consistency_factors(lim, rate_hz))
+        cons = out[-1]
     else:
-        a0, q0, jerk_args = _ZERO5, _ZERO5, (_NO_SPAN, 0.0, 0.0, _ZERO5)
+        a0, q0, cons = _ZERO5, _ZERO5, _NO_SPAN
+        jerk_args = (_NO_SPAN, 0.0, 0.0, _ZERO5, _ZERO5, _ZERO5, 0.0, 0.0, _ZERO5, 0.0)
     ratios_kernel(V, Acc, qd, qdd, np.ascontiguousarray(path.feed_tip_m_s, dtype=float),
                   np.ascontiguousarray(path.feed_ang_rad_s, dtype=float), np.ascontiguousarray(idx, dtype=np.int64),
                   float(lim.speed_scale), float(lim.tip_speed), 1.0 / lim.tip_accel, 1.0 / lim.ang_speed,
                   1.0 / lim.ang_accel, np.ascontiguousarray(1.0 / lim.joint_speed, dtype=float),
-                  np.ascontiguousarray(1.0 / lim.joint_accel, dtype=float), a0, q0, *jerk_args, out[:k + nj])
+                  np.ascontiguousarray(1.0 / lim.joint_accel, dtype=float), a0, q0, *jerk_args, out[:k + nj], cons)
     jerk = _jerk_rows(ps, t_local, Acc, qdd if joints else None, kin, lim, rate_hz, engine, t_before, before, q_before,
                       rows=out[k:k + nj] if jerk_on else None, end=end, q_end=q_end)
     if not jerk_on:
         return _RATIOS[:k] + tuple(jerk), out
-    out[-1] = consistency_row(V, Acc, qd if joints else None, qdd if joints else None, before, qd_before, q_before,
-                              0.5 * _spans(ps, t_local, rate_hz), lim, rate_hz, engine)
     return _RATIOS[:k] + tuple(jerk) + (Ratio.CONSISTENCY,), out
 
 
@@ -298,40 +298,38 @@ def sample_ratios_numpy(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics
     out[Ratio.CONSISTENCY] = consistency_row(V, Acc, block[-1].qdot if joints else None,
                                              block[-1].qddot if joints else None, before,
                                              None if jb is None else jb.qdot, None if jb is None else jb.qddot,
-                                             0.5 * _spans(ps, t_local, rate_hz), lim, rate_hz, "numpy")
+                                             0.5 * _spans(ps, t_local, rate_hz), lim, rate_hz)
     return out
+
+
+def consistency_factors(lim: Limits, rate_hz: float) -> tuple:
+    """The consistency share's factors: 1 / (the tip's, the angles' and each joint's acceleration
+    limit x the period), and 1 / :data:`~orthoglide_cam.limits.RESIDUAL_SHARE`."""
+    dt = 1.0 / rate_hz
+    return (1.0 / (lim.tip_accel * dt), 1.0 / (lim.ang_accel * dt), _f(1.0 / (lim.joint_accel * dt)),
+            1.0 / RESIDUAL_SHARE)
 
 
 def consistency_row(V: np.ndarray, Acc: np.ndarray, qd: np.ndarray | None, qdd: np.ndarray | None, before: tuple,
                     qd_before: np.ndarray | None, qdd_before: np.ndarray | None, half: np.ndarray, lim: Limits,
-                    rate_hz: float, engine: str = "auto") -> np.ndarray:
-    """The sampling consistency at each sample (:data:`Ratio.CONSISTENCY`): how far the change of
-    the tip's, the angles' and (``qd`` given) each joint's rate from the sample before (``before``,
-    ``qd_before``, ``qdd_before``: as :func:`_jerk_rows` takes them, at :func:`_time_before`) is
-    from the trapezoid of their accelerations over that time, against (the acceleration limit x
-    the period), over :data:`~orthoglide_cam.limits.RESIDUAL_SHARE`. A geometric feature crossed
-    between two samples (a short blend at speed) leaves the accelerations at both smooth, and
-    their jerk within its limit, but not this: the table must not hide an acceleration pulse
-    between its rows. At a stretch's start from rest the first sample is measured from that rest
-    over the time since (the written table's interval there holds that, the stretch before
-    standing still): ``half`` (n,) is half of each sample's time from the one before
-    (:func:`_spans`). ``engine``: the compiled kernel (``_consistency_kernel``) gives
-    :func:`_consistency_numpy`'s values bit for bit."""
-    dt = 1.0 / rate_hz
-    n = V.shape[0]
-    inv = (1.0 / (lim.tip_accel * dt), 1.0 / (lim.ang_accel * dt), _f(1.0 / (lim.joint_accel * dt)), 1.0 / RESIDUAL_SHARE)
-    if use_compiled(engine, consistency_kernel, n):
-        out = np.empty(n)
-        no = np.zeros(5)
-        consistency_kernel(_f(V), _f(Acc), _NONE if qd is None else _f(qd), _NONE if qdd is None else _f(qdd),
-                           _f(before[1][0]), _f(before[2][0]), no if qd is None else _f(qd_before[0]),
-                           no if qd is None else _f(qdd_before[0]), half, *inv, out)
-        return out
-    return _consistency_numpy(V, Acc, qd, qdd, before, qd_before, qdd_before, half, *inv)
+                    rate_hz: float) -> np.ndarray:
+    """The sampling consistency at each sample (:data:`Ratio.CONSISTENCY`), by whole arrays: how
+    far the change of the tip's, the angles' and (``qd`` given) each joint's rate from the sample
+    before (``before``, ``qd_before``, ``qdd_before``: as :func:`_jerk_rows` takes them, at
+    :func:`_time_before`) is from the trapezoid of their accelerations over that time, against
+    (the acceleration limit x the period), over :data:`~orthoglide_cam.limits.RESIDUAL_SHARE`. A
+    geometric feature crossed between two samples (a short blend at speed) leaves the
+    accelerations at both smooth, and their jerk within its limit, but not this: the table must
+    not hide an acceleration pulse between its rows. At a stretch's start from rest the first
+    sample is measured from that rest over the time since (the written table's interval there
+    holds that, the stretch before standing still): ``half`` (n,) is half of each sample's time
+    from the one before (:func:`_spans`). The reference of the compiled ratios kernel's
+    consistency (``_check_kernel._ratios``), which gives its values bit for bit."""
+    return _consistency_numpy(V, Acc, qd, qdd, before, qd_before, qdd_before, half, *consistency_factors(lim, rate_hz))
 
 
 def _consistency_numpy(V, Acc, qd, qdd, before, qd_before, qdd_before, half, inv_tip, inv_ang, inv_joint, inv_rule):
-    """:func:`consistency_row`'s shares by whole arrays (the kernel's reference)."""
+    """:func:`consistency_row`'s shares, its factors given."""
     half = half[:, None]
 
     def residual(v, a, v0, a0):

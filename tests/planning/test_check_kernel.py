@@ -54,7 +54,7 @@ def test_the_ratios_are_the_reference_bit_for_bit(planned, lim, joints):
     out = np.empty((7, n))
     ratios(V, A, qd, qdd, feed_tip, feed_ang, idx, 0.7, lim2.tip_speed, 1 / lim2.tip_accel, 1 / lim2.ang_speed,
            1 / lim2.ang_accel, 1 / lim2.joint_speed, 1 / lim2.joint_accel, np.zeros(5), np.zeros(5), np.zeros(0), 0.0,
-           0.0, np.zeros(5), out)
+           0.0, np.zeros(5), np.zeros(5), np.zeros(5), 0.0, 0.0, np.zeros(5), 0.0, out, np.zeros(0))
     norm = (lambda a: np.sqrt(np.einsum("ij,ij->i", a, a)))
     with np.errstate(divide="ignore", invalid="ignore"):
         want = [norm(V[:, :3]) / np.minimum(feed_tip[idx] * 0.7, lim2.tip_speed),
@@ -207,8 +207,8 @@ def test_the_jerk_rows_of_the_ratios_kernel_are_the_reference_bit_for_bit(unifor
         q, qq = (qd, qdd) if joints else (np.zeros((0, 5)), np.zeros((0, 5)))
         args = (V, A, q, qq, feed, feed, idx, 1.0, 0.05, 1 / 10.0, 1 / 3.0, 1 / 270.0, np.full(5, 0.5), np.full(5, 0.1))
         out, alone = np.empty((k + (3 if joints else 2), n)), np.empty((k, n))
-        ratios(*args, a0, q0 if joints else np.zeros(5), span, inv_tip, inv_ang, inv_joint, out)
-        ratios(*args, np.zeros(5), np.zeros(5), np.zeros(0), 0.0, 0.0, np.zeros(5), alone)
+        ratios(*args, a0, q0 if joints else np.zeros(5), span, inv_tip, inv_ang, inv_joint, np.zeros(5), np.zeros(5), 0.0, 0.0, np.zeros(5), 0.0, out, np.zeros(0))
+        ratios(*args, np.zeros(5), np.zeros(5), np.zeros(0), 0.0, 0.0, np.zeros(5), np.zeros(5), np.zeros(5), 0.0, 0.0, np.zeros(5), 0.0, alone, np.zeros(0))
         np.testing.assert_array_equal(out[:k], alone)
         for r in range(out.shape[0] - k):
             np.testing.assert_array_equal(out[k + r], want[r])

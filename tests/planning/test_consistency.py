@@ -75,8 +75,7 @@ def test_without_the_consistency_check_the_pulse_hides_between_samples(monkeypat
     of equal reach, the polyline's table changes its speeds by far more than its accelerations
     account for."""
     monkeypatch.setattr(blends, "REACH_RATIO", 1.0)
-    real = shares.consistency_row
-    monkeypatch.setattr(shares, "consistency_row", lambda *a, **k: np.zeros_like(real(*a, **k)))
+    monkeypatch.setattr(shares, "RESIDUAL_SHARE", np.inf)  # (every consistency share 0)
     _, T = convert_text(POLYLINE)
     assert worst_residual(T) > 3 * RESIDUAL_SHARE
 
@@ -97,18 +96,19 @@ def test_the_share_is_the_residual_over_the_rule():
     qd[5:, 2] += 3e-4  # and so does rho1's
     before = (None, np.zeros((1, 5)), acc[None, :])
     share = shares.consistency_row(V, Acc, qd, qdd, before, np.zeros((1, 5)), qacc[None, :], np.full(n, 0.5 * dt), lim,
-                                   M.rate_hz, "numpy")
+                                   M.rate_hz)
     want = max(1e-4 / (lim.tip_accel * dt), 3e-4 / (lim.joint_accel[2] * dt)) / RESIDUAL_SHARE
     assert share[5] == pytest.approx(want, rel=1e-9)
     np.testing.assert_allclose(np.delete(share, 5), 0.0, atol=1e-9)
     assert Ratio.CONSISTENCY.value == "sampling consistency"
 
 
-@pytest.mark.skipif(shares.consistency_kernel is None, reason="numba not installed: only the reference")
+@pytest.mark.skipif(shares.ratios_kernel is None, reason="numba not installed: only the reference")
 @pytest.mark.parametrize("joints", [True, False])
-def test_the_kernel_is_the_reference_bit_for_bit(joints):
-    """``_consistency_kernel._consistency`` against ``shares._consistency_numpy``: random rates and
-    accelerations of every size, a first span from rest, NaN and infinite values."""
+def test_the_ratios_kernel_gives_the_reference_bit_for_bit(joints):
+    """The consistency row of ``_check_kernel._ratios`` against ``shares._consistency_numpy``:
+    random rates and accelerations of every size, a first span from rest, NaN and infinite
+    values (the other rows: tests/planning/test_check_kernel.py)."""
     from orthoglide_cam.limits import Limits
 
     rng = np.random.default_rng(16)
@@ -119,15 +119,16 @@ def test_the_kernel_is_the_reference_bit_for_bit(joints):
     V[7, 2], A[11, 4], qd[13, 1], qdd[17, 3], V[19, 0] = np.nan, np.nan, np.nan, np.inf, -np.inf
     before = (None, rng.normal(0, 0.3, (1, 5)), rng.normal(0, 3.0, (1, 5)))
     qd0, qdd0 = rng.normal(0, 0.2, (1, 5)), rng.normal(0, 4.0, (1, 5))
-    dt = 1.0 / M.rate_hz
-    half = 0.5 * np.full(n, dt)
-    half[0] = 0.5 * 0.3 * dt
-    inv = (1.0 / (lim.tip_accel * dt), 1.0 / (lim.ang_accel * dt), 1.0 / (lim.joint_accel * dt), 1.0 / RESIDUAL_SHARE)
+    span = np.full(n, 1.0 / M.rate_hz)
+    span[0] = 0.3 / M.rate_hz
+    factors = shares.consistency_factors(lim, M.rate_hz)
     args = (qd, qdd, before, qd0, qdd0) if joints else (None, None, before, None, None)
-    ref = shares._consistency_numpy(V, A, *args, half, *inv)
-    got = np.empty(n)
-    no = np.zeros(5)
-    shares.consistency_kernel(V, A, qd if joints else shares._NONE, qdd if joints else shares._NONE, before[1][0],
-                              before[2][0], qd0[0] if joints else no, qdd0[0] if joints else no, half, *inv, got)
+    ref = shares._consistency_numpy(V, A, *args, 0.5 * span, *factors)
+    q, qq = (qd, qdd) if joints else (shares._NONE, shares._NONE)
+    out, got = np.empty((10 if joints else 7, n)), np.empty(n)
+    one = np.ones(5)
+    shares.ratios_kernel(V, A, q, qq, np.ones(1), np.ones(1), np.zeros(n, np.int64), 1.0, 1.0, 1.0, 1.0, 1.0, one, one,
+                         before[2][0], qdd0[0] if joints else np.zeros(5), span, 1.0, 1.0, one, before[1][0],
+                         qd0[0] if joints else np.zeros(5), *factors, out, got)
     np.testing.assert_array_equal(got, ref)
     assert np.isnan(ref).any() and np.isfinite(ref).sum() > n // 2

@@ -16,6 +16,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+from ..limits import RESIDUAL_SHARE
 from ..machine import JOINT_NAMES
 from .settings import Settings
 
@@ -227,11 +228,15 @@ class Summary:
 
 
 def plan_warnings(jerk_ratio: dict, excess: dict[str, tuple[float, int]]) -> list[str]:
-    """What a run's written samples say of its plan: a jerk over its limit in a jerk-limited run
-    (``jerk_ratio``: name -> :class:`JerkRatio`; the planner's guarantee, measured), and the
+    """What a run's written samples say of its plan: a jerk over its limit or a sampling residual
+    over the consistency rule in a jerk-limited run (``jerk_ratio``: name -> :class:`JerkRatio`;
+    the planner's guarantees, measured), and the
     Cartesian shares over 1 that `paper-literal` keeps (``excess``: share -> (peak, line))."""
     out = [f"the {name} jerk reaches {r.jerk * 100:.1f} % of its limit ({line_name(r.jerk_line)}): the planner "
            "could not keep it there" for name, r in jerk_ratio.items() if r.jerk > 1.0 + 1e-6]
+    out += [f"the {name} sampling residual reaches {r.residual * 100:.1f} % of (its acceleration limit x dt) "
+            f"({line_name(r.residual_line)}), over the {RESIDUAL_SHARE * 100:g} % rule: the planner could not keep "
+            "it there" for name, r in jerk_ratio.items() if r.residual > RESIDUAL_SHARE * (1.0 + 1e-6)]
     out += [f"the paper's literal method leaves the {share} at {peak * 100:.1f} % of its limit ({line_name(line)}): "
             "its time scaling looks at the joints' limits alone" for share, (peak, line) in sorted(excess.items())]
     return out

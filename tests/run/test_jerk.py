@@ -236,3 +236,16 @@ def test_the_finishing_sample_and_sub_millimetre_moves_measured_whole(which, mac
         assert r.residual_over == pytest.approx(over, rel=1e-12, abs=1e-15), name
         assert jerk <= 1.0 + 1e-9 and residual <= RESIDUAL_SHARE and over == 0.0, name
     assert s.feasible
+
+
+def test_the_summary_warns_of_a_limit_or_rule_the_planner_could_not_keep():
+    """plan_warnings names a jerk over its limit and a residual over the consistency rule, with
+    their lines, and says nothing of figures within them."""
+    from orthoglide_cam.run.summary import JerkRatio, plan_warnings
+
+    within = JerkRatio(jerk=1.0, jerk_line=3, residual=RESIDUAL_SHARE, residual_line=4, residual_over=0.0)
+    assert plan_warnings({"rho1": within}, {}) == []
+    over = JerkRatio(jerk=1.2, jerk_line=7, residual=0.031, residual_line=9, residual_over=0.01)
+    w = plan_warnings({"rho1": over}, {})
+    assert len(w) == 2 and "rho1 jerk reaches 120.0 %" in w[0] and "line 7" in w[0]
+    assert "rho1 sampling residual reaches 3.1 %" in w[1] and "line 9" in w[1] and "2 % rule" in w[1]

@@ -36,6 +36,8 @@ SHED_EVERY_S = 0.2
 #: The shared library whose pages are let go of (numba's LLVM).
 LIBRARY = "libllvmlite"
 _MADV_DONTNEED = 4
+#: The module that loads :data:`LIBRARY` (until it is imported there is nothing to look for).
+_LOADER = "llvmlite.binding.ffi"
 
 
 def lean_process() -> None:
@@ -74,8 +76,8 @@ def code_ranges(library: str = LIBRARY) -> list[tuple[int, int]]:
 
 class CodeShedder:
     """A daemon thread that, every ``every_s`` seconds, drops from this process the resident
-    pages of :func:`code_ranges` (``madvise(MADV_DONTNEED)``), looked for until the library is
-    loaded. Linux only (elsewhere :meth:`start` does nothing)."""
+    pages of :func:`code_ranges` (``madvise(MADV_DONTNEED)``), looked for once the library is
+    loaded (its loader imported: reading the mappings takes a few milliseconds). Linux only (elsewhere :meth:`start` does nothing)."""
 
     def __init__(self, library: str = LIBRARY, every_s: float = SHED_EVERY_S):
         self.library, self.every_s = library, every_s
@@ -93,6 +95,8 @@ class CodeShedder:
         if self._madvise is None:
             return False
         if not self.ranges:
+            if _LOADER not in sys.modules:  # (not loaded yet: no need to read the mappings)
+                return False
             self.ranges = code_ranges(self.library)
         for start, length in self.ranges:
             self._madvise(start, length, _MADV_DONTNEED)

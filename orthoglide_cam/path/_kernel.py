@@ -149,6 +149,7 @@ def _blend_derivatives(coef, w, dX, ddX):  # pragma: no cover - compiled
                 dX[i, j, c] = c1 + ww * (2 * c2 + ww * (3 * c3 + ww * (4 * c4 + ww * 5 * c5)))
                 ddX[i, j, c] = 2 * c2 + ww * (6 * c3 + ww * (12 * c4 + ww * 20 * c5))
 
+
 def _polyline_deviation(coef, corner, ua, ub, w, out):  # pragma: no cover - compiled
     """The largest distance of the tip of each blend (coef (n, 6, 5)) over the points w (k,) of
     its parameter from the half-lines back from ``corner`` (n, 3) along ``-ua`` and forward along

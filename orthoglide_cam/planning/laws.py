@@ -215,6 +215,7 @@ def _grid_area(g: GridLaw, engine: str = "auto") -> np.ndarray:
 
 
 def _f(a) -> np.ndarray:
+    """``a`` as a C-contiguous float64 array (what the planning package's kernels take)."""
     return np.ascontiguousarray(a, dtype=float)
 
 

@@ -22,7 +22,7 @@ from ._check_kernel import repair_fill
 from .checks import CHECK_SLACK, SampleCheck, check_samples
 from .grid import MAX_GRID_INTERVALS, GridProblem, build_problem, make_grid, refine_problem, slice_problem
 from .jerk import jerk_bounds
-from .laws import FilteredLaw, GridLaw, PlannedStretch, filter_time, guard_duration
+from .laws import FilteredLaw, GridLaw, PlannedStretch, _f, filter_time, guard_duration
 from .paper import gamma_scale, paper_rest_law
 from .topp import Passes, topp
 
@@ -189,10 +189,6 @@ def repair_factors(law: GridLaw | FilteredLaw, u: np.ndarray, chk: SampleCheck, 
     f[1:] = np.minimum(f[1:], f[:-1] ** 0.5)
     f[:-1] = np.minimum(f[:-1], f[1:] ** 0.5)
     return f
-
-
-def _f(a) -> np.ndarray:
-    return np.ascontiguousarray(a, dtype=float)
 
 
 def stop_after(rounds: int, partial: int, local_rounds: int = REPAIR_ROUNDS) -> float | None:

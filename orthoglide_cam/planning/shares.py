@@ -21,7 +21,7 @@ from ._check_kernel import filtered_law as filtered_law_kernel, grid_law as grid
 from ._check_kernel import quintic_law as quintic_law_kernel, ratios as ratios_kernel
 from .grid import rowmax
 from .kept import _joint_slice
-from .laws import FilteredLaw, GridLaw, PlannedStretch, QuinticLaw, sample_stretch
+from .laws import FilteredLaw, GridLaw, PlannedStretch, QuinticLaw, _f, sample_stretch
 
 __all__ = ["sample_ratios", "sample_ratios_numpy", "sample_motion", "sample_block", "consistency_row", "JOINT_SHARES"]
 
@@ -53,10 +53,6 @@ def sample_motion(ps: PlannedStretch, t_local: np.ndarray, engine: str = "auto")
         idx = path.locate(u)
     X, V, Acc = path.motion(u, ud, udd, idx, engine=engine)
     return X, V, Acc, path.line[idx], idx
-
-
-def _f(a) -> np.ndarray:
-    return np.ascontiguousarray(a, dtype=float)
 
 
 def _filtered_motion(law: FilteredLaw, path, t: np.ndarray) -> tuple:

@@ -181,8 +181,9 @@ class RunPlanner:
     def _segment_stretch(self, own: Path, last: bool, pending: bool = True) -> Stretch:
         """The stretch of a segment of primitives ``own``: with the jerk limited, its path also
         holds the primitives of the segments before it that its filter reaches back to."""
-        history = self._history(pending) if filter_time(self.lim) > 0.0 else []
-        reach = _reach(history, filter_time(self.lim))
+        tf = filter_time(self.lim)
+        history = self._history(pending) if tf > 0.0 else []
+        reach = _reach(history, tf)
         paths = [p for _, p in history[len(history) - reach:]]
         whole = Path.concat(*paths, own) if paths else own
         return Stretch(StretchKind.RUN, whole, self.tool_length_m, more=not last)

@@ -44,15 +44,17 @@ except ImportError:
     from zlib import crc32
 
 __all__ = ["NpzStream", "collapse_supported", "start_writeback", "drop_cached", "page_aligned", "pwrite_all",
-           "REGION_BYTES", "HEAD_ROOM"]
+           "REGION_BYTES", "HEAD_ROOM", "PENDING_ROWS"]
 
 #: Each column's room in the sparse file: 2**35 bytes, 4.3 billion rows (33 days at 1.5 kHz).
 REGION_BYTES = 1 << 35
 #: Room before the first column's data, for its headers.
 HEAD_ROOM = 1 << 16
 _MAX_COLUMNS = 42
-#: Chunks handed over (``owned``) that may wait for the writing thread to gather them.
-PENDING_CHUNKS = 2
+#: Rows handed over (``owned``) that may wait for the gathering thread at most (16 MiB of 32
+#: columns; one chunk waits, whatever its size): deep enough that the caller does not wait while
+#: the thread waits for a buffer's write.
+PENDING_ROWS = 65536
 _FALLOC_FL_COLLAPSE_RANGE = 0x08
 _SYNC_FILE_RANGE_WRITE = 2
 _COPY_BYTES = 1 << 24  # blocks of the copy that replaces a collapse that failed
@@ -174,10 +176,11 @@ class NpzStream(ColumnGather):
         self._fd: int | None = os.open(path, os.O_RDWR)
         self._buf: np.ndarray | None = None  # the rows being gathered, column by column
         self._spare: np.ndarray | None = None  # the other buffer (being written meanwhile)
-        self._pool: ThreadPoolExecutor | None = None
+        self._pool: ThreadPoolExecutor | None = None  # gathers the rows handed over
+        self._io: ThreadPoolExecutor | None = None  # writes the full buffers
         self._pending: Future | None = None  # the batch being written
-        self._queued: collections.deque[Future] = collections.deque()  # rows handed over, being gathered
-        self._in_thread = False
+        self._queued: collections.deque[tuple[int, Future]] = collections.deque()  # (rows, their gathering)
+        self._queued_rows = 0
         self._fill = 0
         self._written = 0  # rows already in the file
         self._crcs = [0] * self.n_columns  # of each column's data written so far
@@ -204,25 +207,23 @@ class NpzStream(ColumnGather):
     def add(self, a: np.ndarray, owned: bool = False) -> None:
         """Take rows: a float64 array (n, n_columns); ``owned``: handed over, never changed by
         the caller again, so the writing thread gathers them into columns itself (at most
-        :data:`PENDING_CHUNKS` wait), instead of the caller's thread."""
+        :data:`PENDING_ROWS` wait), instead of the caller's thread."""
         if not owned:
             self._wait_queued()  # (the rows handed over before these gathered first)
             super().add(a)
             return
-        while len(self._queued) >= PENDING_CHUNKS:
-            self._queued.popleft().result()
-        self._queued.append(self._executor().submit(self._gather_here, a))
-
-    def _gather_here(self, a: np.ndarray) -> None:
-        self._in_thread = True  # (a full buffer is then written at once, by this thread)
-        try:
-            super().add(a)
-        finally:
-            self._in_thread = False
+        while self._queued and self._queued_rows + a.shape[0] > PENDING_ROWS:
+            rows, fut = self._queued.popleft()
+            fut.result()
+            self._queued_rows -= rows
+        self._queued.append((a.shape[0], self._executor().submit(super().add, a)))
+        self._queued_rows += a.shape[0]
 
     def _wait_queued(self) -> None:
         while self._queued:
-            self._queued.popleft().result()
+            rows, fut = self._queued.popleft()
+            fut.result()
+            self._queued_rows -= rows
 
     def _executor(self) -> ThreadPoolExecutor:
         if self._pool is None:
@@ -230,18 +231,17 @@ class NpzStream(ColumnGather):
         return self._pool
 
     def _spill(self) -> None:
-        """Hand the full buffer to the writing thread (which waits for the disk, computes the
-        CRCs: both without the GIL) and gather the next rows in the other buffer; in the writing
-        thread itself, write it."""
+        """Hand the full buffer to the I/O thread (which waits for the disk, computes the CRCs:
+        both without the GIL) and gather the next rows in the other buffer meanwhile (in the
+        caller's thread, or in the gathering thread for rows handed over)."""
         k, done = self._fill, self._written
         if 8 * (done + k) + 2 * HEAD_ROOM > REGION_BYTES:
             raise ValueError(f"a table of over {(REGION_BYTES - 2 * HEAD_ROOM) // 8:,} rows does not stream to npz")
-        if self._in_thread:
-            self._write_batch(self._buf, k, done)
-        else:
-            self._wait()
-            buf, self._buf, self._spare = self._buf, self._spare, self._buf
-            self._pending = self._executor().submit(self._write_batch, buf, k, done)
+        self._wait()
+        buf, self._buf, self._spare = self._buf, self._spare, self._buf
+        if self._io is None:
+            self._io = ThreadPoolExecutor(1, thread_name_prefix="npz-io", initializer=worker_ignores_signals)
+        self._pending = self._io.submit(self._write_batch, buf, k, done)
         self._written += k
         self._fill = 0
 
@@ -311,7 +311,6 @@ class NpzStream(ColumnGather):
         if tail is not None:
             m = layout.members[-1]
             pwrite_all(self._fd, layout.local_header(len(crcs) - 1, crcs[-1]) + tail, m.header_at + shift)
-        pwrite_all(self._fd, layout.central_directory(crcs), layout.cd_at + shift)
         cd = layout.central_directory(crcs)
         pwrite_all(self._fd, cd, layout.cd_at + shift)
         for i, (off, length) in enumerate(c for c in reversed(cuts) if c[1]):
@@ -344,17 +343,19 @@ class NpzStream(ColumnGather):
 
     def close(self) -> None:
         """Free the buffer and close the file (which the caller renames or removes)."""
-        for fut in self._queued:
+        for _, fut in self._queued:
             fut.cancel()
-        for fut in self._queued:
+        for _, fut in self._queued:
             with contextlib.suppress(Exception):
                 fut.result()
         self._queued.clear()
+        self._queued_rows = 0
         with contextlib.suppress(Exception):
             self._wait()
-        if self._pool is not None:
-            self._pool.shutdown()
-            self._pool = None
+        for pool in (self._pool, self._io):
+            if pool is not None:
+                pool.shutdown()
+        self._pool = self._io = None
         self._buf = self._spare = self._int_scratch = None
         if self._direct is not None:
             os.close(self._direct)

@@ -42,8 +42,8 @@ __all__ = ["Pipeline", "Result", "run", "build_stretches", "min_duration_s", "WI
 #: The program is built and planned this many rows at a time (a blended run longer than that is
 #: planned window by window: see ``planning.RunPlanner``), which bounds memory on long programs.
 WINDOW_ROWS = 2048
-#: Samples per chunk handed to the sink (a block of the planner's checks, up to 65,536, as it is);
-#: 16,384 rather than 65,536: 40 MB less at the peak of a long conversion, the same speed.
+#: Rows per chunk handed to the sink at most (a checked block's, of up to 65,536 samples, made this
+#: many at a time: 2 MB chunks a writer's threads free as fast as they come, not 16 MB ones).
 CHUNK_SAMPLES = 8192
 #: At most this many corners' positions are kept for the figures.
 MAX_CORNERS = 5000
@@ -133,10 +133,9 @@ def build_stretches(program: Program, machine: Machine, settings: Settings = Set
 
 
 class _Chunks:
-    """Rows gathered into chunks of at most CHUNK_SAMPLES for the sink (a block of more, as it
-    is): a block that would take the gathered rows past it goes into the next chunk, so that a
-    block of more than half of it (the planner's checked blocks are about 7,000 rows) is handed on
-    as it is, not copied into a chunk twice its size (docs/performance.md, "Memory")."""
+    """Rows gathered into chunks of at most CHUNK_SAMPLES for the sink: rows that would take the
+    gathered ones past it go into the next chunk, so that more than half of it is handed on as
+    it is, not copied into a chunk twice its size (docs/performance.md, "Memory")."""
 
     def __init__(self, sink: Sink | None):
         self.sink, self.rows = sink, 0
@@ -431,10 +430,12 @@ class Pipeline:
         self.checks.add(Samples(t, lines, X, V, A, joints, feed, cutting, in_blend))
         if not self.emitting:
             return
-        rows = table_rows(t, lines, X, V, A, joints.q, joints.qdot, joints.qddot)
-        if self.with_jerk:
-            rows, self.last_accel = add_jerk(rows, self.last_accel, self.rate)
-        self.chunks.add(rows)
+        for a in range(0, t.size, CHUNK_SAMPLES):  # (rows made a chunk at a time: see _Chunks)
+            s = slice(a, a + CHUNK_SAMPLES)
+            rows = table_rows(t[s], lines[s], X[s], V[s], A[s], joints.q[s], joints.qdot[s], joints.qddot[s])
+            if self.with_jerk:
+                rows, self.last_accel = add_jerk(rows, self.last_accel, self.rate)
+            self.chunks.add(rows)
 
     # -- programmed poses -----------------------------------------------------------------------
 

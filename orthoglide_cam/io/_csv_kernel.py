@@ -43,6 +43,7 @@ _RINT = 6755399441055744.0  # 1.5 * 2**52
 _MANT = np.uint64((1 << 52) - 1)
 _P15, _P16, _P17 = 10**15, 10**16, 10**17
 _DIGITS, _ZERO, _INF, _NAN, _INT, _ODD = range(6)  # the kinds of field
+_ZEROS8 = np.uint64(int.from_bytes(b"0.000000", "little"))  # the word of "0.000000"
 
 
 def p10_table() -> np.ndarray:
@@ -256,11 +257,8 @@ def _format_rows(x2, xb, int_col, ph, pl, phh, phl, p10, out, odd_field, odd_at)
                         out[pos + nint] = 46
                         pos += nall + 1
                     elif -4 <= X <= -1:  # 0.000ddd
-                        out[pos], out[pos + 1] = 48, 46
-                        pos += 2
-                        for _ in range(-X - 1):
-                            out[pos] = 48
-                            pos += 1
+                        _store8(out, pos, _ZEROS8)  # "0.000000": its first -X + 1 bytes, the digits over the rest
+                        pos += 1 - X
                         _put17(out, pos, a17)
                         pos += nd
                     else:  # d.ddde+XX

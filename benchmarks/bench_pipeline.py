@@ -142,13 +142,13 @@ def numpy_csv_formatter():
 
 @contextlib.contextmanager
 def csv_unsplit():
-    """The csv chunks formatted by the csv thread alone, no helper thread (baseline)."""
-    old = csv_stream.SPLIT
-    csv_stream.SPLIT = False
+    """The csv pieces formatted by one thread instead of two (baseline)."""
+    old = csv_stream.FORMATTERS
+    csv_stream.FORMATTERS = 1
     try:
         yield
     finally:
-        csv_stream.SPLIT = old
+        csv_stream.FORMATTERS = old
 
 
 @contextlib.contextmanager
@@ -241,7 +241,7 @@ def issue17(path: Path, repeat: int, csv_numpy: bool = False, baselines: bool = 
     line("  the rows handed over (write(chunk, owned=True)): no copy", "csv owned")
     if baselines:
         line("  the csv thread's text through the page cache (no O_DIRECT)", "csv cached")
-        line("  the csv thread formatting alone (no helper thread for the chunks' second halves)", "csv unsplit")
+        line("  the csv pieces formatted by one thread (not two)", "csv unsplit")
         line("  csv formatted and written in the caller's thread (the previous writer)", "csv before")
     if csv_numpy:
         line("  csv with the numpy reference formatter", "csv numpy")

@@ -1,21 +1,22 @@
-"""The csv text of a table formatted and written by a thread of its own, while the caller
+"""The csv text of a table formatted and written by threads of their own, while the caller
 computes the next rows.
 
 The formatter (the compiled kernel runs without the GIL) and the file writes are most of a csv
 conversion's time; on a machine with a free core they overlap the pipeline's sampling instead of
-following it. :meth:`CsvStream.write` queues the rows (a copy, unless the caller hands them over
-with ``owned=True``): at most :data:`PENDING_CHUNKS` chunks wait, then it waits for the oldest
-(memory stays bounded). The thread formats them straight into a page-aligned staging buffer
-(:func:`~orthoglide_cam.io.csv_text.format_into`: no bytes object per block; the second half of
-a chunk of 2,048 rows or more by a helper thread meanwhile, into a buffer of its own, copied in
-after the first half) and, each
-:data:`STAGE_BYTES` of text, hands its whole pages to a second thread that writes them with
-``O_DIRECT`` (no page cache: the kernel's copy and its pages cost as much CPU as the formatting)
-while it formats into the other buffer; the last partial page goes through the page cache at the
-end. Where the file system refuses ``O_DIRECT``, the same buffers are written through the cache,
-whose pages are dropped as they reach the disk. The chunks are written in order, so the file is
-byte for byte the one a plain loop writes; the first error of a thread (a full disk) is raised by
-the next :meth:`write` or by :meth:`finish`.
+following it. :meth:`CsvStream.write` cuts the rows (a copy, unless the caller hands them over
+with ``owned=True``) into pieces of :data:`PIECE_ROWS` and queues each for :data:`FORMATTERS`
+threads, which format it into a buffer of its own (:func:`~orthoglide_cam.io.csv_text.format_into`:
+no bytes object per block); a writing thread takes the pieces' text in order into a page-aligned
+staging buffer and, each :data:`STAGE_BYTES`, hands its whole pages to an I/O thread that
+writes them with ``O_DIRECT`` (no page cache: the kernel's copy and its pages cost as much CPU
+as the formatting) while it fills the other buffer; the last partial page goes through the page
+cache at the end. At most :data:`PENDING_PIECES` pieces are queued or formatted but not yet
+taken (then :meth:`CsvStream.write` waits: memory stays bounded), so any thread free to format
+does, whichever chunk its piece is of: on two cores the formatting takes whatever the caller's
+sampling leaves of both. Where the file system refuses ``O_DIRECT``, the same buffers are
+written through the cache, whose pages are dropped as they reach the disk. The pieces are
+written in order, so the file is byte for byte the one a plain loop writes; the first error of
+a thread (a full disk) is raised by the next :meth:`write` or by :meth:`finish`.
 """
 
 from __future__ import annotations
@@ -24,6 +25,8 @@ import collections
 import contextlib
 import errno
 import os
+import queue
+import threading
 from concurrent.futures import Future, ThreadPoolExecutor
 from typing import BinaryIO
 
@@ -31,26 +34,35 @@ import numpy as np
 
 from ._csv_kernel import FIELD_BYTES
 from .atomic import worker_ignores_signals
-from .csv_text import KERNEL_BLOCK_ROWS, csv_blocks, format_into
+from .csv_text import csv_blocks, format_into
 from .npz_stream import drop_cached, page_aligned, pwrite_all, start_writeback
 
-__all__ = ["CsvStream", "PENDING_CHUNKS", "KICK_BYTES", "THREADED", "DIRECT", "SPLIT", "STAGE_BYTES", "ENGINE"]
+__all__ = ["CsvStream", "PIECE_ROWS", "PENDING_PIECES", "FORMATTERS", "KICK_BYTES", "THREADED", "DIRECT",
+           "STAGE_BYTES", "STAGES", "ENGINE"]
 
-#: Chunks queued for the thread at most (each a copy of the caller's rows unless handed over:
-#: 4 MiB for 16,384 rows).
-PENDING_CHUNKS = 2
-#: Whether the chunks go to the thread; False: formatted and written in the caller's thread,
+#: Rows formatted at a time by one thread, into a buffer of its own (room for 4,096 x 32 x 25
+#: bytes: 3.3 MB; 4.3 MB with the jerk columns). Each piece costs its thread a wait for the GIL
+#: once formatted, which the caller's thread may hold for up to the interpreter's switch
+#: interval (5 ms): pieces of 2,048 rows were slower; 8,192, 10 MB more for no clear gain.
+PIECE_ROWS = 4096
+#: Pieces queued or formatted but not yet written out at most (each holds its rows and a buffer
+#: for its text).
+PENDING_PIECES = 4
+#: Threads that format the pieces (1: the writing order's own pace; 2: as many as this machine's
+#: cores, so that whatever the caller's thread leaves of them is used).
+FORMATTERS = 2
+#: Whether the chunks go to the threads; False: formatted and written in the caller's thread,
 #: through the page cache (the same bytes; benchmarks/bench_pipeline.py --baselines compares).
 THREADED = True
-#: Whether the thread's text is written with O_DIRECT where the file system takes it.
+#: Whether the text is written with O_DIRECT where the file system takes it.
 DIRECT = True
 #: The formatter's engine (``orthoglide_cam._numba.ENGINES``; the benchmarks' baselines set it).
 ENGINE = "auto"
 #: Bytes of text staged before they are written (one write, of whole pages with O_DIRECT).
-STAGE_BYTES = 1 << 20
-#: Whether a chunk's second half is formatted by a helper thread meanwhile (its text then copied
-#: in after the first half's): the formatter is most of the work, and a free core halves it.
-SPLIT = True
+STAGE_BYTES = 4 << 20
+#: Staging buffers: one being filled while the others' writes wait for the disk (writes of 4 MiB:
+#: of 1 or 2 MiB, the hour program's conversion took about a tenth longer).
+STAGES = 3
 #: Every this many bytes written through the page cache, the kernel is asked to start writing
 #: them to disk (so that the final fsync has little left to wait for), and to drop the pages of
 #: those it was asked before.
@@ -60,31 +72,36 @@ _MAX_COLUMNS = 42
 
 
 class CsvStream:
-    """Rows formatted as csv and appended to ``f`` (an open binary file, empty, at ``path``) by a
-    worker thread, after ``header``. Without ``path`` the text goes through the page cache."""
+    """Rows formatted as csv and appended to ``f`` (an open binary file, empty, at ``path``) by
+    worker threads, after ``header``. Without ``path`` the text goes through the page cache."""
 
     def __init__(self, f: BinaryIO, int_column: int | None, *, header: bytes = b"",
                  path: str | os.PathLike | None = None):
         self._f = f
         self._int_column = int_column
-        self._pool: ThreadPoolExecutor | None = None
-        self._pending: collections.deque[Future] = collections.deque()
         self._staged = THREADED and f.tell() == 0
         if not self._staged:  # the caller's thread, a bytes object per block (the previous writer)
             f.write(header)
             self._kicked = self._dropped = f.tell()
             return
-        cap = STAGE_BYTES + KERNEL_BLOCK_ROWS * _MAX_COLUMNS * FIELD_BYTES + len(header) + _PAGE
-        self._buf, self._other = page_aligned((cap,), np.uint8), page_aligned((cap,), np.uint8)
+        cap = STAGE_BYTES + PIECE_ROWS * _MAX_COLUMNS * FIELD_BYTES + len(header) + _PAGE
+        self._buf = page_aligned((cap,), np.uint8)
+        self._spare = collections.deque(page_aligned((cap,), np.uint8) for _ in range(STAGES - 1))
         self._buf[:len(header)] = np.frombuffer(header, dtype=np.uint8)
         self._fill = len(header)  # bytes of text in _buf, from file offset _offset
         self._offset = 0
-        self._scratch = np.empty(2 * KERNEL_BLOCK_ROWS * _MAX_COLUMNS, dtype=np.int64)
+        self._formatters: ThreadPoolExecutor | None = None
         self._io: ThreadPoolExecutor | None = None
-        self._helper: ThreadPoolExecutor | None = None
-        self._side: np.ndarray | None = None  # the helper's text of a chunk's second half
-        self._side_scratch: np.ndarray | None = None
-        self._io_pending: Future | None = None
+        self._work: collections.deque[Future] = collections.deque()  # the pieces' formatting, in order
+        self._slots = threading.Semaphore(PENDING_PIECES)
+        self._lock = threading.Lock()  # over what follows: the staged text and its order
+        self._queued = 0  # pieces queued so far
+        self._next = 0  # the next piece whose text is appended
+        self._ready: dict[int, tuple[np.ndarray, int] | None] = {}  # formatted before their turn
+        self._error: BaseException | None = None  # a thread's first error
+        self._free: queue.SimpleQueue[np.ndarray] = queue.SimpleQueue()  # the pieces' text buffers
+        self._local = threading.local()  # each formatting thread's scratch
+        self._writing: collections.deque[tuple[Future, np.ndarray]] = collections.deque()  # (write, its buffer)
         self._cached: tuple[int, int] | None = None  # (offset, length) last written through the cache
         self._direct: int | None = None
         if DIRECT and path is not None and hasattr(os, "O_DIRECT"):
@@ -102,50 +119,68 @@ class CsvStream:
             return
         if not (owned and rows.dtype == np.float64 and rows.flags.c_contiguous):
             rows = np.array(rows, dtype=np.float64, order="C", copy=True)
-        while len(self._pending) >= PENDING_CHUNKS:
-            self._pending.popleft().result()
-        if self._pool is None:
-            self._pool = ThreadPoolExecutor(1, thread_name_prefix="csv-writer", initializer=worker_ignores_signals)
-        self._pending.append(self._pool.submit(self._format_staged, rows))
+        if self._formatters is None:
+            self._formatters = ThreadPoolExecutor(FORMATTERS, thread_name_prefix="csv-format",
+                                                  initializer=worker_ignores_signals)
+        for i in range(0, rows.shape[0], PIECE_ROWS):
+            self._raise_error()
+            while self._work and self._work[0].done():
+                self._work.popleft()
+            self._slots.acquire()  # (released once the piece's text is appended)
+            try:
+                self._work.append(self._formatters.submit(self._piece, self._queued, rows[i:i + PIECE_ROWS]))
+            except BaseException:
+                self._slots.release()
+                raise
+            self._queued += 1
 
-    # -- the thread's work (staged) --------------------------------------------------------------
+    def _raise_error(self) -> None:
+        if self._error is not None:
+            raise self._error
 
-    def _format_staged(self, rows: np.ndarray) -> None:
-        n = rows.shape[0]
-        half = n // 2 if SPLIT and n >= 2 * KERNEL_BLOCK_ROWS else n
-        side = None
-        if half < n:
-            if self._helper is None:
-                self._helper = ThreadPoolExecutor(1, thread_name_prefix="csv-helper", initializer=worker_ignores_signals)
-            side = self._helper.submit(self._format_side, rows[half:])
+    # -- the threads' work (staged) --------------------------------------------------------------
+
+    def _piece(self, index: int, rows: np.ndarray) -> None:
+        """A formatting thread's work: the text of piece ``index`` into a buffer of its own, then,
+        if it is the next in order, appended to the staged text with the pieces after it that
+        are ready (the thread that formats the earlier piece appends it otherwise)."""
+        done: tuple[np.ndarray, int] | None = None
         try:
-            step = self._step(rows.shape[1])
-            for i in range(0, half, step):
-                self._fill = format_into(rows[i:min(i + step, half)], self._int_column, self._buf, self._fill, ENGINE,
-                                         self._scratch)
-                if self._fill >= STAGE_BYTES:
-                    self._flush(final=False)
-        finally:
-            end = side.result() if side is not None else 0  # (waited for, whatever happened)
-        if side is not None:
-            self._append(self._side[:end])
+            done = self._format(rows)
+        except BaseException as e:
+            with self._lock:
+                if self._error is None:
+                    self._error = e
+        with self._lock:
+            self._ready[index] = done
+            while self._next in self._ready:
+                item = self._ready.pop(self._next)
+                self._next += 1
+                try:
+                    if item is not None and self._error is None:
+                        self._append(item[0][:item[1]])
+                except BaseException as e:
+                    self._error = e
+                finally:
+                    if item is not None:
+                        self._free.put(item[0])
+                    self._slots.release()
 
-    def _step(self, ncol: int) -> int:
-        """Rows formatted at a time into the staging buffer (its room after STAGE_BYTES)."""
-        return max(1, min(KERNEL_BLOCK_ROWS, (self._buf.size - STAGE_BYTES - _PAGE) // (ncol * FIELD_BYTES)))
-
-    def _format_side(self, rows: np.ndarray) -> int:
-        """The helper thread's work: the text of rows into the side buffer; returns its length."""
-        need = rows.shape[0] * rows.shape[1] * FIELD_BYTES
-        if self._side is None or self._side.size < need:  # (in pages of its own: no hole left when it grows)
-            self._side = None
-            self._side = page_aligned((need,), np.uint8)
-            self._side_scratch = np.empty(2 * KERNEL_BLOCK_ROWS * rows.shape[1], dtype=np.int64)
-        end = 0
-        for i in range(0, rows.shape[0], KERNEL_BLOCK_ROWS):
-            end = format_into(rows[i:i + KERNEL_BLOCK_ROWS], self._int_column, self._side, end, ENGINE,
-                              self._side_scratch)
-        return end
+    def _format(self, rows: np.ndarray) -> tuple[np.ndarray, int]:
+        """The text of rows into a buffer of the pool's: (buffer, length)."""
+        need = PIECE_ROWS * rows.shape[1] * FIELD_BYTES
+        try:
+            buf = self._free.get_nowait()
+        except queue.Empty:  # (at most PENDING_PIECES made, in pages of their own; the rows' width is the stream's)
+            buf = page_aligned((need,), np.uint8)
+        scratch = getattr(self._local, "scratch", None)
+        if scratch is None or scratch.size < 2 * rows.size:
+            scratch = self._local.scratch = np.empty(2 * PIECE_ROWS * rows.shape[1], dtype=np.int64)
+        try:
+            return buf, format_into(rows, self._int_column, buf, 0, ENGINE, scratch)
+        except BaseException:
+            self._free.put(buf)
+            raise
 
     def _append(self, text: np.ndarray) -> None:
         """Text (uint8) appended to the staged text, flushed as the buffer fills."""
@@ -159,17 +194,20 @@ class CsvStream:
                 self._flush(final=False)
 
     def _flush(self, final: bool) -> None:
-        """Hand the staged text to the writing thread (its whole pages only, with O_DIRECT and
+        """Hand the staged text to the I/O thread (its whole pages only, with O_DIRECT and
         ``final`` False), the rest carried over to the other buffer."""
         fill = self._fill
         k = fill if (final or self._direct is None) else fill - fill % _PAGE
-        self._wait_io()  # (the other buffer's write done before its bytes are replaced)
-        buf, other = self._buf, self._other
+        if not self._spare:  # (the oldest buffer's write done before its bytes are replaced)
+            f, done = self._writing.popleft()
+            self._spare.append(done)
+            f.result()
+        buf, other = self._buf, self._spare.popleft()
         other[:fill - k] = buf[k:fill]
         if self._io is None:
             self._io = ThreadPoolExecutor(1, thread_name_prefix="csv-io", initializer=worker_ignores_signals)
-        self._io_pending = self._io.submit(self._write_out, buf, k, self._offset, final)
-        self._buf, self._other = other, buf
+        self._writing.append((self._io.submit(self._write_out, buf, k, self._offset, final), buf))
+        self._buf = other
         self._offset += k
         self._fill = fill - k
 
@@ -195,8 +233,9 @@ class CsvStream:
         self._cached = (offset, k)
 
     def _wait_io(self) -> None:
-        if self._io_pending is not None:
-            f, self._io_pending = self._io_pending, None
+        while self._writing:
+            f, done = self._writing.popleft()
+            self._spare.append(done)
             f.result()
 
     # -- the caller's thread (not staged: the previous writer) -----------------------------------
@@ -213,34 +252,39 @@ class CsvStream:
             self._dropped, self._kicked = self._kicked, at
 
     def finish(self) -> None:
-        """Wait until every queued chunk is written (a thread's error, if any, raised here); staged,
-        the last text written too."""
-        while self._pending:
-            self._pending.popleft().result()
-        if self._staged:
-            if self._fill:
-                self._flush(final=True)
-            self._wait_io()
+        """Wait until every queued piece is written (a thread's error, if any, raised here);
+        staged, the last text written too."""
+        if not self._staged:
+            return
+        while self._work:
+            self._work.popleft().result()
+        self._raise_error()
+        if self._fill:
+            self._flush(final=True)
+        self._wait_io()
 
     def close(self) -> None:
-        """Drop what is still queued, wait for the chunk being written, stop the threads."""
-        for fut in self._pending:
+        """Drop what is still queued, wait for the pieces being formatted or written, stop the
+        threads."""
+        if not self._staged:
+            return
+        self._error = self._error or _Closed()  # (what is still formatted is not appended)
+        for fut in self._work:
             fut.cancel()
-        for fut in self._pending:
+        for fut in self._work:
             with contextlib.suppress(Exception):
                 fut.result()
-        self._pending.clear()
-        if self._pool is not None:
-            self._pool.shutdown()
-            self._pool = None
-        if self._staged:
-            with contextlib.suppress(Exception):
-                self._wait_io()
-            for pool in (self._helper, self._io):
-                if pool is not None:
-                    pool.shutdown()
-            self._helper = self._io = None
-            self._side = None
-            if self._direct is not None:
-                os.close(self._direct)
-                self._direct = None
+        self._work.clear()
+        with contextlib.suppress(Exception):
+            self._wait_io()
+        for pool in (self._formatters, self._io):
+            if pool is not None:
+                pool.shutdown()
+        self._formatters = self._io = None
+        if self._direct is not None:
+            os.close(self._direct)
+            self._direct = None
+
+
+class _Closed(Exception):
+    """The stream was closed: what is left is dropped."""

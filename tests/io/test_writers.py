@@ -193,8 +193,8 @@ def test_rows_handed_over_give_the_same_file(tmp_path, rows_of, write, fmt):
 @pytest.mark.parametrize("mode", ["direct", "cache", "caller", "unsplit"])
 def test_csv_stream_modes_give_the_same_file(tmp_path, monkeypatch, rows_of, write, mode):
     """The csv text staged in small buffers (many flushes, each carrying a partial page over),
-    written with O_DIRECT, through the page cache, or in the caller's thread, chunks of 2,048
-    rows and more split between two threads or not: the same bytes as a plain loop's."""
+    written with O_DIRECT, through the page cache, or in the caller's thread, the pieces
+    formatted by two threads or one: the same bytes as a plain loop's."""
     from orthoglide_cam.io import csv_stream
 
     a = rows_of(5_000, seed=10)
@@ -202,7 +202,8 @@ def test_csv_stream_modes_give_the_same_file(tmp_path, monkeypatch, rows_of, wri
     monkeypatch.setattr(csv_stream, "STAGE_BYTES", 3 * 4096 + 17)
     monkeypatch.setattr(csv_stream, "DIRECT", mode != "cache")
     monkeypatch.setattr(csv_stream, "THREADED", mode != "caller")
-    monkeypatch.setattr(csv_stream, "SPLIT", mode != "unsplit")
+    monkeypatch.setattr(csv_stream, "FORMATTERS", 1 if mode == "unsplit" else 2)
+    monkeypatch.setattr(csv_stream, "PIECE_ROWS", 300)  # (pieces of the chunks, and chunks of part of a piece)
     for chunk in (777, 2_500, 5_000):
         assert write(tmp_path / "t.csv", "csv", a, chunk=chunk).read_bytes() == want, chunk
     assert write(tmp_path / "e.csv", "csv", a[:0]).read_bytes() == want[:want.index(b"\n") + 1]
@@ -221,3 +222,49 @@ def test_csv_io_thread_error_is_raised_and_nothing_is_left(tmp_path, monkeypatch
             for _ in range(20):
                 w.write(rows_of(100))
     assert os.listdir(tmp_path) == []
+
+
+def test_csv_formatting_thread_error_is_raised_and_nothing_is_left(tmp_path, monkeypatch, rows_of):
+    """A formatting thread's error (here on the third piece) is raised by a later write or by
+    the end, and the writer leaves no file."""
+    from orthoglide_cam.io import csv_stream
+
+    calls = []
+    real = csv_stream.format_into
+
+    def failing(rows, *args):
+        calls.append(rows.shape[0])
+        if len(calls) == 3:
+            raise MemoryError("the third piece")
+        return real(rows, *args)
+
+    monkeypatch.setattr(csv_stream, "PIECE_ROWS", 50)
+    monkeypatch.setattr(csv_stream, "format_into", failing)
+    with pytest.raises(MemoryError, match="third piece"):
+        with open_table_writer(tmp_path / "t.csv", "csv") as w:
+            for _ in range(20):
+                w.write(rows_of(100))
+    assert len(calls) >= 3
+    assert os.listdir(tmp_path) == []
+
+
+def test_csv_pieces_formatted_out_of_order_are_written_in_order(tmp_path, monkeypatch, rows_of, write):
+    """Every other piece takes longer to format, so that the next one is ready first: the
+    file is still the rows in order, byte for byte."""
+    import time
+
+    from orthoglide_cam.io import csv_stream
+
+    real = csv_stream.format_into
+
+    def uneven(rows, *args):
+        if int(rows[0, 0] * 7) % 2 == 0:
+            time.sleep(0.01)
+        return real(rows, *args)
+
+    a = rows_of(2_000, seed=11)
+    a[:, 0] = np.arange(a.shape[0]) // 100 / 7  # (the piece's first time tells which it is)
+    want = b"".join([(",".join(COLUMNS) + "\n").encode(), format_csv_rows(a)])
+    monkeypatch.setattr(csv_stream, "PIECE_ROWS", 100)
+    monkeypatch.setattr(csv_stream, "format_into", uneven)
+    assert write(tmp_path / "t.csv", "csv", a, chunk=700).read_bytes() == want

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import os
 import re
 import sys
 import tempfile
@@ -176,6 +177,14 @@ def previous_writers():
         writers.collapse_supported, csv_stream.THREADED, csv_stream.start_writeback, csv_stream.drop_cached = old
 
 
+def settle() -> None:
+    """Let the disk settle after a table is removed (its blocks freed, and on a file system
+    mounted with ``discard`` trimmed) before the next run is timed: removing the hour program's
+    npz took 0.35 to 0.5 s in the kernel, which the next run would otherwise share."""
+    os.sync()
+    time.sleep(1.0)
+
+
 def issue17(path: Path, repeat: int, csv_numpy: bool = False, baselines: bool = False) -> None:
     """Issue 17's ratios on one program, each against its baseline in the same run (best of
     repeat; wall time, and the process's CPU time, all threads, beside it)."""
@@ -200,6 +209,7 @@ def issue17(path: Path, repeat: int, csv_numpy: bool = False, baselines: bool = 
         timed(key, go)
         size = (Path(d) / f"t.{fmt}").stat().st_size / 1e6
         (Path(d) / f"t.{fmt}").unlink()
+        settle()
         return size
 
     with tempfile.TemporaryDirectory() as d:

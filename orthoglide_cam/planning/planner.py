@@ -22,7 +22,7 @@ from ._check_kernel import repair_fill
 from .checks import CHECK_SLACK, SampleCheck, check_samples
 from .grid import MAX_GRID_INTERVALS, GridProblem, build_problem, make_grid, refine_problem, slice_problem
 from .jerk import jerk_bounds
-from .laws import FilteredLaw, GridLaw, PlannedStretch, _f, filter_time, guard_duration
+from .laws import FilteredLaw, GridLaw, PlannedStretch, PlanningError, _f, filter_time, guard_duration
 from .paper import gamma_scale, paper_rest_law
 from .topp import Passes, topp
 
@@ -96,26 +96,68 @@ def plan_stretch(stretch: Stretch, *, planner: str, lim: Limits, rate_hz: float,
     if planner != "optimal":
         raise ValueError(f"unknown planner {planner!r}")
     prob, x = optimal_problem(path, kin if joints else None, lim, engine=engine, max_grid_intervals=max_grid_intervals)
-    return faster_rest(_checked(stretch, prob, x, check, engine, lim), lim, check)
+    return _checked_rest(stretch, prob, x, check, engine, lim)
 
 
-def faster_rest(ps: PlannedStretch, lim: Limits, check) -> PlannedStretch:
+def faster_rest(ps: PlannedStretch, lim: Limits, check, quintic: "_Quintic | None" = None) -> PlannedStretch:
     """With the jerk limited, a rest-to-rest move takes the paper's quintic law instead where
     that is faster, time-scaled within every limit: the filtered law pays the filter's width on
-    every move, and on a short move the quintic's smooth bell can be quicker."""
+    every move, and on a short move the quintic's smooth bell can be quicker. ``quintic``: the
+    quintic of this move as far as :func:`_checked` looked at it (its check, its scaling)."""
     stretch = ps.stretch
     if not lim.jerk_limited or stretch.kind != StretchKind.REST:
         return ps
-    quintic = paper_rest_law(stretch, lim)
-    if not quintic.duration < ps.duration:
+    q = _Quintic(stretch, lim, check) if quintic is None else quintic
+    if not q.law.duration < ps.duration:
         return ps
-    alt = PlannedStretch(stretch, quintic, quintic.duration)
-    first = check(alt)
+    if q.alt is not None:  # (scaled already, while the optimal law was repaired)
+        return q.alt if q.alt.duration < ps.duration else ps
+    alt = PlannedStretch(stretch, q.law, q.law.duration)
+    first = q.first_check()
     gamma = first.gamma()
-    if gamma > 1.0 + CHECK_SLACK and quintic.duration * gamma >= ps.duration:
+    if gamma > 1.0 + CHECK_SLACK and q.law.duration * gamma >= ps.duration:
         return ps  # (scaled by gamma at least, it is no faster: no need to scale it and check again)
     gamma_scale(alt, check, first=first)
     return alt if alt.duration < ps.duration else ps
+
+
+class _Quintic:
+    """The quintic of a rest-to-rest move (:func:`faster_rest`), checked and scaled when first
+    needed: while the optimal law is repaired (:func:`_checked`), once the optimal law is slower
+    than the quintic unscaled, the quintic is checked and scaled, and if it is faster than the
+    optimal law as it stands, the repairs stop there. Repairs and time scaling only slow a law
+    (its limits tightened, its time stretched), so the optimal law would end slower still, and
+    :func:`faster_rest` would take the quintic: the same choice, the optimal law's last rounds
+    left undone."""
+
+    def __init__(self, stretch: Stretch, lim: Limits, check):
+        self.law, self.stretch, self.check = paper_rest_law(stretch, lim), stretch, check
+        self._first: SampleCheck | None = None
+        self.alt: PlannedStretch | None = None  #: scaled to the end (None: not yet, or it failed)
+        self._failed = False  # (its scaling did not converge: faster_rest's own order decides)
+
+    def first_check(self) -> SampleCheck:
+        if self._first is None:
+            self._first = self.check(PlannedStretch(self.stretch, self.law, self.law.duration))
+        return self._first
+
+    def beats(self, ps: PlannedStretch) -> bool:
+        """Whether the quintic, checked and scaled, is faster than ``ps`` (scaled when it may be)."""
+        if self._failed or not self.law.duration < ps.duration:
+            return False
+        if self.alt is None:
+            first = self.first_check()
+            gamma = first.gamma()
+            if gamma > 1.0 + CHECK_SLACK and self.law.duration * gamma >= ps.duration:
+                return False  # (not faster than ps: maybe than the law repaired further)
+            alt = PlannedStretch(self.stretch, self.law, self.law.duration)
+            try:
+                gamma_scale(alt, self.check, first=first)
+            except PlanningError:
+                self._failed, self._first = True, None  # (faster_rest checks it again, as it would)
+                return False
+            self.alt = alt
+        return self.alt.duration < ps.duration
 
 
 def plan_within_reach(stretch: Stretch, **plan_args) -> PlannedStretch:
@@ -197,10 +239,20 @@ def stop_after(rounds: int, partial: int, local_rounds: int = REPAIR_ROUNDS) -> 
     return STOP_AFTER_S if rounds < local_rounds and partial < PARTIAL_ROUNDS else None
 
 
-def _checked(stretch: Stretch, prob: GridProblem, x: np.ndarray, check, engine: str, lim: Limits) -> PlannedStretch:
+def _checked_rest(stretch: Stretch, prob: GridProblem, x: np.ndarray, check, engine: str, lim: Limits) -> PlannedStretch:
+    """:func:`faster_rest` of :func:`_checked`: the optimal law's repairs stopped where the
+    quintic is faster already (:class:`_Quintic`), the same choice."""
+    quintic = _Quintic(stretch, lim, check) if lim.jerk_limited and stretch.kind == StretchKind.REST else None
+    ps = _checked(stretch, prob, x, check, engine, lim, quintic)
+    return ps if quintic is not None and ps is quintic.alt else faster_rest(ps, lim, check, quintic)
+
+
+def _checked(stretch: Stretch, prob: GridProblem, x: np.ndarray, check, engine: str, lim: Limits,
+             quintic: _Quintic | None = None) -> PlannedStretch:
     """The law x of a stretch, checked at its controller samples (``check``, see
     :func:`plan_stretch`), repaired where a sample exceeds a limit, and time-scaled exactly if
-    anything remains."""
+    anything remains. ``quintic``: a rest-to-rest move's quintic (:func:`faster_rest`), returned
+    as soon as it is faster than the law repaired so far."""
     u = prob.u
     scale = np.ones(u.size - 1)
     law = grid_law(u, x, lim)
@@ -210,11 +262,15 @@ def _checked(stretch: Stretch, prob: GridProblem, x: np.ndarray, check, engine: 
     rounds = partial = 0
     passes = Passes()  # (each repair's passes made again where its scale changed only)
     while chk.bad_t.size and rounds < REPAIR_ROUNDS:
+        if quintic is not None and quintic.beats(ps):
+            return quintic.alt
         scale = scale * repair_factors(law, u, chk)
         rounds, partial = (rounds + 1, partial) if chk.complete else (rounds, partial + 1)
         law = grid_law(u, topp(prob, scale=scale, engine=engine, state=passes), lim, like=law)
         ps = PlannedStretch(stretch, law, law.duration, repairs=rounds + partial)
         chk = check(ps, previous=chk, stop_after=stop_after(rounds, partial))
+    if quintic is not None and chk.bad_t.size and quintic.beats(ps):
+        return quintic.alt  # (before the time scaling: it would only slow this law)
     gamma_scale(ps, check, first=chk)
     guard_duration(stretch, ps.duration)
     return ps
@@ -255,7 +311,7 @@ def plan_rests(stretches: list[Stretch], *, lim: Limits, rate_hz: float, t0: flo
     if len(stretches) == 1:  # alone (a whole run, often): no copies
         prob, x = optimal_problem(stretches[0].path, kin, lim, **grid_args)
         check = partial(check_samples, t0=t0, rate_hz=rate_hz, kin=kin, lim=lim)
-        return [faster_rest(_checked(stretches[0], prob, x, check, engine, lim), lim, check)]
+        return [_checked_rest(stretches[0], prob, x, check, engine, lim)]
     joined, first_prim = join_paths(stretches)
     bounds = joined.u0[first_prim]
     prob, x = optimal_problem(joined, kin, lim, rests=bounds[1:-1], **grid_args)
@@ -265,7 +321,7 @@ def plan_rests(stretches: list[Stretch], *, lim: Limits, rate_hz: float, t0: flo
         a, b = int(nodes[k]), int(nodes[k + 1])
         own = replace(stretch, path=joined.take(first_prim[k], first_prim[k + 1]))
         check = partial(check_samples, t0=t0, rate_hz=rate_hz, kin=kin, lim=lim)
-        ps = faster_rest(_checked(own, slice_problem(prob, a, b), x[a:b + 1].copy(), check, engine, lim), lim, check)
+        ps = _checked_rest(own, slice_problem(prob, a, b), x[a:b + 1].copy(), check, engine, lim)
         out.append(ps)
         t0 += ps.duration
     return out

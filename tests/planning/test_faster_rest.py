@@ -44,3 +44,21 @@ def test_the_choice_is_the_choice_made_scaling_the_quintic_to_the_end(machine, j
         got, ref = P.faster_rest(ps, jerk_lim, check), reference(ps, jerk_lim, base)
         assert type(got.law) is type(ref.law) and got.duration == ref.duration and got.gamma == ref.gamma
     assert calls["checks"] > 0
+
+
+@pytest.mark.parametrize("feed", [300.0, 3000.0, 20000.0])
+def test_repairs_stopped_once_the_quintic_is_faster_make_the_same_choice(machine, jerk_lim, stretches, feed, monkeypatch):
+    """``_checked_rest`` stops the optimal law's repairs once the quintic, checked and scaled, is
+    faster than the law so far: the same law as repairing to the end and choosing then."""
+    rests = [s for s in stretches(14, feed_mm_min=feed, exact_stop=True) if s.kind == StretchKind.REST]
+    stopped = []
+    beats = P._Quintic.beats
+    monkeypatch.setattr(P._Quintic, "beats", lambda q, ps: stopped.append(beats(q, ps)) or stopped[-1])
+    for st in rests:
+        kin = Kinematics(machine.leg_length_m, st.tool_length_m)
+        check = partial(check_samples, t0=0.0, rate_hz=machine.rate_hz, kin=kin, lim=jerk_lim)
+        prob, x = P.optimal_problem(st.path, kin, jerk_lim)
+        ref = P.faster_rest(P._checked(st, prob, x.copy(), check, "auto", jerk_lim), jerk_lim, check)
+        got = P._checked_rest(st, prob, x.copy(), check, "auto", jerk_lim)
+        assert type(got.law) is type(ref.law) and got.duration == ref.duration and got.gamma == ref.gamma
+    assert any(stopped)  # (the repairs were stopped early on some moves)

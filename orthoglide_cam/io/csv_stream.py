@@ -47,7 +47,7 @@ __all__ = ["CsvStream", "PIECE_ROWS", "PENDING_PIECES", "FORMATTERS", "KICK_BYTE
 PIECE_ROWS = 4096
 #: Pieces queued or formatted but not yet written out at most (each holds its rows and a buffer
 #: for its text).
-PENDING_PIECES = 4
+PENDING_PIECES = 3
 #: Threads that format the pieces (1: the writing order's own pace; 2: as many as this machine's
 #: cores, so that whatever the caller's thread leaves of them is used).
 FORMATTERS = 2
@@ -60,9 +60,10 @@ DIRECT = True
 ENGINE = "auto"
 #: Bytes of text staged before they are written (one write, of whole pages with O_DIRECT).
 STAGE_BYTES = 4 << 20
-#: Staging buffers: one being filled while the others' writes wait for the disk (writes of 4 MiB:
-#: of 1 or 2 MiB, the hour program's conversion took about a tenth longer).
-STAGES = 3
+#: Staging buffers: one being filled while the other's write waits for the disk (writes of 4 MiB:
+#: of 1 or 2 MiB, the hour program's conversion took about a tenth longer; three buffers or four
+#: pieces in flight were no faster, for 4 and 3 MB more).
+STAGES = 2
 #: Every this many bytes written through the page cache, the kernel is asked to start writing
 #: them to disk (so that the final fsync has little left to wait for), and to drop the pages of
 #: those it was asked before.

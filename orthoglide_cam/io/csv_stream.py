@@ -43,7 +43,8 @@ __all__ = ["CsvStream", "PIECE_ROWS", "PENDING_PIECES", "FORMATTERS", "KICK_BYTE
 #: Rows formatted at a time by one thread, into a buffer of its own (room for 4,096 x 32 x 25
 #: bytes: 3.3 MB; 4.3 MB with the jerk columns). Each piece costs its thread a wait for the GIL
 #: once formatted, which the caller's thread may hold for up to the interpreter's switch
-#: interval (5 ms): pieces of 2,048 rows were slower; 8,192, 10 MB more for no clear gain.
+#: interval (5 ms): beside a thread running Python, two formatters did 18 M fields/s in pieces
+#: of 2,048 rows, 26 M in pieces of 8,192 (which cost 10 MB more, for no clear gain in a run).
 PIECE_ROWS = 4096
 #: Pieces queued or formatted but not yet written out at most (each holds its rows and a buffer
 #: for its text).

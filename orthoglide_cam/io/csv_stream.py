@@ -35,7 +35,7 @@ import numpy as np
 from ._csv_kernel import FIELD_BYTES
 from .atomic import worker_ignores_signals
 from .csv_text import csv_blocks, format_into
-from .npz_stream import drop_cached, page_aligned, pwrite_all, start_writeback
+from .npz_stream import drop_cached, drop_futures, page_aligned, pwrite_all, start_writeback
 
 __all__ = ["CsvStream", "PIECE_ROWS", "PENDING_PIECES", "FORMATTERS", "KICK_BYTES", "THREADED", "DIRECT",
            "STAGE_BYTES", "STAGES", "ENGINE"]
@@ -70,7 +70,6 @@ STAGES = 2
 #: those it was asked before.
 KICK_BYTES = 1 << 24
 _PAGE = 4096
-_MAX_COLUMNS = 42
 
 
 class CsvStream:
@@ -86,7 +85,7 @@ class CsvStream:
             f.write(header)
             self._kicked = self._dropped = f.tell()
             return
-        cap = STAGE_BYTES + PIECE_ROWS * _MAX_COLUMNS * FIELD_BYTES + len(header) + _PAGE
+        cap = STAGE_BYTES + len(header) + _PAGE  # (a piece's text goes in as far as there is room)
         self._buf = page_aligned((cap,), np.uint8)
         self._spare = collections.deque(page_aligned((cap,), np.uint8) for _ in range(STAGES - 1))
         self._buf[:len(header)] = np.frombuffer(header, dtype=np.uint8)
@@ -201,9 +200,7 @@ class CsvStream:
         fill = self._fill
         k = fill if (final or self._direct is None) else fill - fill % _PAGE
         if not self._spare:  # (the oldest buffer's write done before its bytes are replaced)
-            f, done = self._writing.popleft()
-            self._spare.append(done)
-            f.result()
+            self._wait_oldest()
         buf, other = self._buf, self._spare.popleft()
         other[:fill - k] = buf[k:fill]
         if self._io is None:
@@ -234,11 +231,15 @@ class CsvStream:
             drop_cached(fd, *self._cached)
         self._cached = (offset, k)
 
+    def _wait_oldest(self) -> None:
+        """Wait for the oldest write (its error raised here); its buffer is spare again."""
+        f, done = self._writing.popleft()
+        self._spare.append(done)
+        f.result()
+
     def _wait_io(self) -> None:
         while self._writing:
-            f, done = self._writing.popleft()
-            self._spare.append(done)
-            f.result()
+            self._wait_oldest()
 
     # -- the caller's thread (not staged: the previous writer) -----------------------------------
 
@@ -271,11 +272,7 @@ class CsvStream:
         if not self._staged:
             return
         self._error = self._error or _Closed()  # (what is still formatted is not appended)
-        for fut in self._work:
-            fut.cancel()
-        for fut in self._work:
-            with contextlib.suppress(Exception):
-                fut.result()
+        drop_futures(self._work)
         self._work.clear()
         with contextlib.suppress(Exception):
             self._wait_io()

@@ -28,7 +28,7 @@ import mmap
 import os
 import sys
 import zlib
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 
@@ -44,7 +44,7 @@ except ImportError:
     from zlib import crc32
 
 __all__ = ["NpzStream", "collapse_supported", "start_writeback", "drop_cached", "page_aligned", "pwrite_all",
-           "REGION_BYTES", "HEAD_ROOM", "PENDING_ROWS"]
+           "drop_futures", "REGION_BYTES", "HEAD_ROOM", "PENDING_ROWS"]
 
 #: Each column's room in the sparse file: 2**35 bytes, 4.3 billion rows (33 days at 1.5 kHz).
 REGION_BYTES = 1 << 35
@@ -152,6 +152,17 @@ def page_aligned(shape: tuple[int, ...], dtype) -> np.ndarray:
         return np.zeros(shape, dtype)
     private = {"flags": mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS} if hasattr(mmap, "MAP_ANONYMOUS") else {}
     return np.frombuffer(mmap.mmap(-1, nbytes, **private), dtype=dtype).reshape(shape)
+
+
+def drop_futures(futures: Iterable[Future]) -> None:
+    """Cancel the futures not started yet, then wait for the others, their errors dropped (a
+    writer being closed: what it was still doing is discarded)."""
+    futures = list(futures)
+    for fut in futures:
+        fut.cancel()
+    for fut in futures:
+        with contextlib.suppress(Exception):
+            fut.result()
 
 
 def pwrite_all(fd: int, data, offset: int) -> None:
@@ -343,11 +354,7 @@ class NpzStream(ColumnGather):
 
     def close(self) -> None:
         """Free the buffer and close the file (which the caller renames or removes)."""
-        for _, fut in self._queued:
-            fut.cancel()
-        for _, fut in self._queued:
-            with contextlib.suppress(Exception):
-                fut.result()
+        drop_futures(fut for _, fut in self._queued)
         self._queued.clear()
         self._queued_rows = 0
         with contextlib.suppress(Exception):

@@ -110,15 +110,8 @@ def faster_rest(ps: PlannedStretch, lim: Limits, check, quintic: "_Quintic | Non
     q = _Quintic(stretch, lim, check) if quintic is None else quintic
     if not q.law.duration < ps.duration:
         return ps
-    if q.alt is not None:  # (scaled already, while the optimal law was repaired)
-        return q.alt if q.alt.duration < ps.duration else ps
-    alt = PlannedStretch(stretch, q.law, q.law.duration)
-    first = q.first_check()
-    gamma = first.gamma()
-    if gamma > 1.0 + CHECK_SLACK and q.law.duration * gamma >= ps.duration:
-        return ps  # (scaled by gamma at least, it is no faster: no need to scale it and check again)
-    gamma_scale(alt, check, first=first)
-    return alt if alt.duration < ps.duration else ps
+    alt = q.scaled(ps)
+    return alt if alt is not None and alt.duration < ps.duration else ps
 
 
 class _Quintic:
@@ -141,23 +134,31 @@ class _Quintic:
             self._first = self.check(PlannedStretch(self.stretch, self.law, self.law.duration))
         return self._first
 
-    def beats(self, ps: PlannedStretch) -> bool:
-        """Whether the quintic, checked and scaled, is faster than ``ps`` (scaled when it may be)."""
-        if self._failed or not self.law.duration < ps.duration:
-            return False
+    def scaled(self, ps: PlannedStretch) -> PlannedStretch | None:
+        """The quintic checked and time-scaled within every limit (kept once made); None where
+        its first check shows that, scaled by its gamma at least, it is no faster than ``ps``
+        (then it is neither scaled nor checked again). Raises PlanningError where the scaling
+        fails."""
         if self.alt is None:
             first = self.first_check()
             gamma = first.gamma()
             if gamma > 1.0 + CHECK_SLACK and self.law.duration * gamma >= ps.duration:
-                return False  # (not faster than ps: maybe than the law repaired further)
+                return None
             alt = PlannedStretch(self.stretch, self.law, self.law.duration)
-            try:
-                gamma_scale(alt, self.check, first=first)
-            except PlanningError:
-                self._failed, self._first = True, None  # (faster_rest checks it again, as it would)
-                return False
+            gamma_scale(alt, self.check, first=first)
             self.alt = alt
-        return self.alt.duration < ps.duration
+        return self.alt
+
+    def beats(self, ps: PlannedStretch) -> bool:
+        """Whether the quintic, checked and scaled, is faster than ``ps`` (scaled when it may be)."""
+        if self._failed or not self.law.duration < ps.duration:
+            return False
+        try:
+            alt = self.scaled(ps)
+        except PlanningError:
+            self._failed, self._first = True, None  # (faster_rest checks it again, as it would)
+            return False
+        return alt is not None and alt.duration < ps.duration
 
 
 def plan_within_reach(stretch: Stretch, **plan_args) -> PlannedStretch:

@@ -62,6 +62,20 @@ def p10_table() -> np.ndarray:
     return np.array([float(f"1e{k}") for k in range(-P10_OFF, P10_OFF + 1)])
 
 
+def tables() -> tuple[np.ndarray, ...]:
+    """The kernel's own tables (its caller builds them once): for each binary exponent field of a
+    double, ``x0_eb`` (floor(log10 a), or one less), ``p10_eb`` (10 ** (x0_eb + 1): a at or above
+    it, x0_eb is one less) and ``ulp`` (the gap between doubles); ``tab4[k]``: the 4 ASCII digits
+    of k < 10**4 in one uint32, the first in the low byte."""
+    eb = np.arange(2048)
+    x0_eb = np.floor((eb - 1023) * _LOG10_2).astype(np.int64)
+    p10_eb = p10_table()[np.clip(x0_eb + 1 + P10_OFF, 0, 2 * P10_OFF)]
+    ulp = np.ldexp(1.0, eb - 1075)
+    k = np.arange(10000)
+    tab4 = sum((48 + k // 10 ** (3 - i) % 10) << (8 * i) for i in range(4)).astype(np.uint32)
+    return x0_eb, p10_eb, ulp, tab4
+
+
 def _put(out, pos, v, n, pairs):  # pragma: no cover - compiled
     """The n last decimal digits of v >= 0 (leading zeros included) at out[pos:pos + n], two at
     a time (``pairs``: "000102...99")."""
@@ -140,7 +154,7 @@ def _insert_dot(w, p, lo):  # pragma: no cover - compiled
     return (w & lo[up]) | (np.uint64(46) << (up << np.uint64(3))) | ((w << np.uint64(8)) & ~lo[up + np.uint64(1)])
 
 
-def _format_rows(x2, xb, int_col, ph, pl, phh, phl, p10, out, odd_field, odd_at):  # pragma: no cover - compiled
+def _format_rows(x2, xb, int_col, ph, pl, phh, phl, x0_eb, p10_eb, ulp, tab4, out, odd_field, odd_at):  # pragma: no cover - compiled
     """CSV text of block x2 (n, ncol) (xb: its bits) into out; column int_col (-1: none) as an
     integer. Returns (bytes written, number of undecided fields listed in odd_field, odd_at).
 
@@ -155,9 +169,6 @@ def _format_rows(x2, xb, int_col, ph, pl, phh, phl, p10, out, odd_field, odd_at)
     pairs = np.empty(200, dtype=np.uint8)
     for k in range(100):
         pairs[2 * k], pairs[2 * k + 1] = 48 + k // 10, 48 + k % 10
-    ulp = np.empty(2048)  # the gap between doubles of each binary exponent field
-    for k in range(2048):
-        ulp[k] = math.ldexp(1.0, k - 1075)
     lz8 = np.empty(256, dtype=np.int64)  # zero bits above an 8-bit mask's highest one
     lz8[0] = 8
     for k in range(1, 256):
@@ -166,15 +177,7 @@ def _format_rows(x2, xb, int_col, ph, pl, phh, phl, p10, out, odd_field, odd_at)
     lo[0] = 0
     for k in range(1, 9):
         lo[k] = (lo[k - 1] << np.uint64(8)) | np.uint64(255)
-    x0_eb = np.empty(2048, dtype=np.int64)  # floor(log10 a), or one less, for a's binary exponent field
-    p10_eb = np.empty(2048)  # 10 ** (x0_eb + 1): a at or above it, x0_eb is one less
-    for k in range(2048):
-        x0_eb[k] = np.int64(math.floor((k - 1023) * _LOG10_2))
-        p10_eb[k] = p10[min(max(x0_eb[k] + 1 + P10_OFF, 0), 2 * P10_OFF)]
     m = _ROWS * ncol
-    tab4 = np.empty(10000, dtype=np.uint32)  # "dddd" of 0..9999, the first digit in the low byte
-    for k in range(10000):
-        tab4[k] = (48 + k // 1000) | ((48 + k // 100 % 10) << 8) | ((48 + k // 10 % 10) << 16) | ((48 + k % 10) << 24)
     d17 = np.empty(m, dtype=np.int64)  # the 17 digits, then the shortest left-aligned on 17 (0: undecided)
     r17 = np.empty(m)  # what is left over,
     ulps = np.empty(m)  # the gap to the next double in units of the 17th digit,
@@ -350,8 +353,8 @@ _KERNELS = Kernels(globals(), {
     "_words17": "(int64, int64[::1], uint32[::1])",
     "_nonzero8": "(uint64,)",
     "_insert_dot": "(uint64, int64, uint64[::1])",
-    "_format_rows": f"(float64[:, ::1], uint64[:, ::1], int64, {_A}, {_A}, {_A}, {_A}, {_A}, "
-                    "uint8[::1], int64[::1], int64[::1])",
+    "_format_rows": f"(float64[:, ::1], uint64[:, ::1], int64, {_A}, {_A}, {_A}, {_A}, int64[::1], {_A}, {_A}, "
+                    "uint32[::1], uint8[::1], int64[::1], int64[::1])",
 }, "the csv formatter's kernel", calls={"_words17": ("_nonzero8",),
                                            "_format_rows": ("_store8", "_put", "_digits17",
                                                             "_nonzero8", "_words17", "_insert_dot")},

@@ -268,9 +268,10 @@ def integral(values: np.ndarray) -> bool:
 
 @functools.cache
 def _kernel_tables() -> tuple[np.ndarray, ...]:
-    """The kernel's tables: the reference's powers of ten (ph, pl, phh, phl) and ``p10``."""
+    """The kernel's tables: the reference's powers of ten (ph, pl, phh, phl) and its own
+    (``_csv_kernel.tables``)."""
     tab = _csv_tables()
-    return tab["ph"], tab["pl"], tab["phh"], tab["phl"], _csv_kernel.p10_table()
+    return (tab["ph"], tab["pl"], tab["phh"], tab["phl"], *_csv_kernel.tables())
 
 
 def _compiled_blocks(rows: np.ndarray, int_column: int | None) -> Iterator[bytes]:

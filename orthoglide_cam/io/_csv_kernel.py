@@ -3,9 +3,9 @@
 The same algorithm as the numpy reference (:func:`orthoglide_cam.io.csv_text._format_block`,
 whose header comment explains it) run value by value over a block's rows, the bytes written
 straight into a preallocated ``uint8`` buffer. A few rows at a time (:data:`_ROWS`) go through
-four passes over their fields, each a short loop whose iterations do not depend on each other (so
-that the processor overlaps many fields' arithmetic), indexed by unsigned integers (no negative
-index fix-ups):
+three passes over their fields (1, 2, then 3 and 4), each a short loop whose iterations do not
+depend on each other but through the text's length (so that the processor overlaps many fields'
+arithmetic), indexed by unsigned integers (no negative index fix-ups):
 
 1. 17 exact significant digits ``T = |x| * 10**s = D + r`` from a double-double product with the
    same power-of-ten tables (``ph + pl``, and ``ph`` split in ``phh + phl``); the decimal
@@ -158,9 +158,9 @@ def _format_rows(x2, xb, int_col, ph, pl, phh, phl, x0_eb, p10_eb, ulp, tab4, ou
     """CSV text of block x2 (n, ncol) (xb: its bits) into out; column int_col (-1: none) as an
     integer. Returns (bytes written, number of undecided fields listed in odd_field, odd_at).
 
-    A few rows at a time (:data:`_ROWS`), in the module docstring's four passes over their
-    fields: the 17 digits of every field as if it were in range (no branch), the shortest digits
-    and each field's kind, the digits as ASCII words (every field's, no branch), the bytes."""
+    A few rows at a time (:data:`_ROWS`), in the module docstring's passes over their fields:
+    the 17 digits of every field as if it were in range (no branch), the shortest digits and
+    each field's kind, the bytes."""
     n, ncol = x2.shape
     p10i = np.empty(19, dtype=np.int64)
     p10i[0] = 1
@@ -181,14 +181,10 @@ def _format_rows(x2, xb, int_col, ph, pl, phh, phl, x0_eb, p10_eb, ulp, tab4, ou
     d17 = np.empty(m, dtype=np.int64)  # the 17 digits, then the shortest left-aligned on 17 (0: undecided)
     r17 = np.empty(m)  # what is left over,
     ulps = np.empty(m)  # the gap to the next double in units of the 17th digit,
-    expo = np.empty(m, dtype=np.int64)  # the decimal exponent of the leading digit,
+    expo = np.empty(m, dtype=np.int64)  # the decimal exponent of the leading digit (an integer's digits),
     isfast = np.empty(m, dtype=np.bool_)  # whether it is in range
     kind = np.empty(m, dtype=np.int64)  # _DIGITS, _ZERO, _INF, _NAN, _INT or _ODD
     ival = np.empty(m, dtype=np.int64)  # an integer's value
-    wa = np.empty(m, dtype=np.uint64)  # the digits as ASCII words: the first 8,
-    wb = np.empty(m, dtype=np.uint64)  # the next 8,
-    wc = np.empty(m, dtype=np.uint64)  # the 17th;
-    ndig = np.empty(m, dtype=np.int64)  # their number, trailing zeros dropped (an integer's: all)
     xf, xbf = x2.reshape(n * ncol), xb.reshape(n * ncol)
     pos = 0
     nodd = 0
@@ -275,9 +271,6 @@ def _format_rows(x2, xb, int_col, ph, pl, phh, phl, x0_eb, p10_eb, ulp, tab4, ou
                     kind[ut] = _INF
                 elif x == 0.0:
                     kind[ut] = _ZERO
-        for t in range(nt):  # the digits as ASCII words (every field's: no branch)
-            ut = np.uint64(t)
-            wa[ut], wb[ut], wc[ut], ndig[ut] = _words17(d17[ut], lz8, tab4)
         t = 0
         for i in range(i0, i1):  # the bytes
             for j in range(ncol):
@@ -292,7 +285,8 @@ def _format_rows(x2, xb, int_col, ph, pl, phh, phl, x0_eb, p10_eb, ulp, tab4, ou
                     out[np.uint64(pos)] = 45
                     pos += np.int64(xbf[np.uint64(f0 + t)] >> np.uint64(63)) & np.int64(kj != _NAN) & np.int64((kj != _INT) | (ival[ut] != 0))
                     if kj == _DIGITS:
-                        w0, w1, w2, nd, X = wa[ut], wb[ut], wc[ut], ndig[ut], expo[ut]
+                        w0, w1, w2, nd = _words17(d17[ut], lz8, tab4)
+                        X = expo[ut]
                         if 0 <= X <= 15:  # ddd.ddd, at least one digit after the point
                             p = X + 1  # the '.' goes before digit p (of 0..16)
                             if p <= 7:

@@ -215,3 +215,58 @@ def test_format_into_writes_the_same_text_in_place(engine):
     assert out[:3].tolist() == [7, 7, 7]
     assert out[3:end].tobytes() == want
     assert csv_text.format_into(a[:0], 1, out, 5, engine) == 5
+
+
+def fields_of(text: bytes) -> list[str]:
+    return [f for row in text.decode().split("\n")[:-1] for f in row.split(",")]
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_every_layout_and_digit_count(engine):
+    """Every decimal exponent of repr's two notations (fixed -4 to 15, and the scientific ones
+    either side) with every number of digits, 1 to 17, both signs: the compiled layout writes
+    each of them with words (the '.' inserted in the first, second or third, the zeros of
+    0.000ddd, the exponent after the digits)."""
+    rng = np.random.default_rng(21)
+    vals = []
+    for x in range(-7, 19):
+        for nd in range(1, 18):
+            for _ in range(3):
+                m = int(rng.integers(10 ** (nd - 1), 10**nd))
+                m += m % 10 == 0  # a last digit that is not 0: nd significant digits
+                v = float(f"{m}e{x - nd + 1}")
+                vals += [v, -v]
+    a = np.array(vals)
+    a = np.resize(a, (a.size // 8 + 1) * 8).reshape(-1, 8)
+    check_fields(a, engine=engine)
+    lens = {len(repr(abs(v)).split("e")[0].replace(".", "").lstrip("0").rstrip("0") or "0") for v in vals}
+    assert lens >= set(range(1, 18))  # (the digit counts are there)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_fifteen_sixteen_and_seventeen_shortest_digits(engine):
+    """Random doubles of the table's magnitudes fall in all three of repr's lengths that the
+    kernel decides between by the signs of scaled distances (15, 16, 17 digits), next to powers
+    of ten and of two (where the decimal exponent and the gap below change), exact integers."""
+    rng = np.random.default_rng(23)
+    a = rng.standard_normal(40_000) * 10.0 ** rng.uniform(-6, 4, 40_000)
+    counts = {len(repr(abs(v)).split("e")[0].replace(".", "").strip("0")) for v in a.tolist()}
+    assert {15, 16, 17} <= counts
+    p = np.concatenate([10.0 ** np.arange(-8, 17), np.ldexp(1.0, np.arange(-30, 55))])
+    near = np.concatenate([p, np.nextafter(p, 0), np.nextafter(p, np.inf), np.nextafter(np.nextafter(p, 0), 0)])
+    ints = np.concatenate([np.arange(-1000.0, 1000.0), rng.integers(-2**53, 2**53, 4000).astype(np.float64)])
+    b = np.concatenate([a, near, -near, ints])
+    check_fields(np.resize(b, (b.size // 32 + 1) * 32).reshape(-1, 32), engine=engine)
+
+
+@needs_numba
+@pytest.mark.parametrize("n", [200_000, pytest.param(4_000_000, marks=pytest.mark.slow)])
+def test_the_kernel_is_repr_on_random_values(n):
+    """The compiled kernel against repr, value by value: n values of the table's magnitudes
+    (random digits) and n random bit patterns (subnormals, huge values, infinities and NaN go
+    to repr's fallback; the rest the kernel decides)."""
+    rng = np.random.default_rng(29 + n)
+    for flat in (rng.standard_normal(n) * 10.0 ** rng.uniform(-6, 4, n),
+                 rng.integers(0, 2**64, n, dtype=np.uint64).view(np.float64)):
+        a = flat.reshape(-1, 32)
+        assert fields_of(format_csv_rows(a, int_column=None, engine="compiled")) == [repr(v) for v in flat.tolist()]

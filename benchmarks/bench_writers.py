@@ -10,7 +10,10 @@ of O_DIRECT) next to
 numpy.savetxt("%.17g"), pyarrow's CSV writer (if importable), numpy.savez and
 scipy.io.savemat; the csv writer also with its numpy reference formatter instead of the compiled
 kernel, and both formatters alone (text of the same rows, no file; CPU time, alternated, best of
-3). ``--ideas`` also times the ways of formatting CSV that were tried. Floors
+3). ``--ideas`` also times the ways of formatting CSV that were tried; ``--kernel-baseline
+FILE`` times the compiled kernel alone in ns per field against another version of it (FILE: a
+copy of ``orthoglide_cam/io/_csv_kernel.py``, e.g. ``git show main:orthoglide_cam/io/_csv_kernel.py
+> /some/dir/csv_kernel_main.py``), the two alternated in this process, best of 7. Floors
 (issue 6): csv >= 150,000 rows/s, npz and mat >= 1,000,000 rows/s. Exit code 1 if a floor is
 missed with ``--check``.
 """
@@ -133,6 +136,47 @@ def formatters(tab: np.ndarray, repeat: int = 3) -> dict[str, float]:
     return best
 
 
+def kernel_ns(tab: np.ndarray, baseline: str, repeat: int = 7, block: int = 4096) -> dict[str, float]:
+    """CPU ns per field of the compiled kernel alone (blocks of ``block`` rows, the line column an
+    integer) and of the kernel in file ``baseline``, alternated, best of ``repeat``; their texts
+    must be equal."""
+    import importlib.util
+
+    from orthoglide_cam.io import _csv_kernel
+    from orthoglide_cam.io.csv_text import _kernel_tables
+
+    name = "orthoglide_cam.io._csv_kernel_baseline"  # (in the package: its relative imports resolve)
+    spec = importlib.util.spec_from_file_location(name, baseline)
+    old = importlib.util.module_from_spec(spec)
+    sys.modules[name] = old
+    spec.loader.exec_module(old)
+    powers = _kernel_tables()[:4]
+    kernels = {"this tree": (_csv_kernel, _kernel_tables()),
+               "baseline": (old, powers + (old.tables() if hasattr(old, "tables") else (old.p10_table(),)))}
+    ncol = tab.shape[1]
+    buf = np.empty(block * ncol * _csv_kernel.FIELD_BYTES, dtype=np.uint8)
+    odd_field, odd_at = np.empty(block * ncol, dtype=np.int64), np.empty(block * ncol, dtype=np.int64)
+    blocks = [np.ascontiguousarray(tab[i:i + block]) for i in range(0, tab.shape[0], block)]
+
+    def run(mod, tables, keep=False):
+        texts = []
+        for x2 in blocks:
+            end, nodd = mod.format_rows(x2, x2.view(np.uint64), 1, *tables, buf, odd_field, odd_at)
+            if keep:
+                texts.append((buf[:end].tobytes(), odd_field[:nodd].tolist()))
+        return texts
+
+    texts = [run(mod, tables, keep=True) for mod, tables in kernels.values()]
+    assert texts[0] == texts[1], "the two kernels' texts differ"
+    best = dict.fromkeys(kernels, float("inf"))
+    for _ in range(repeat):
+        for label, (mod, tables) in kernels.items():
+            t0 = time.thread_time()
+            run(mod, tables)
+            best[label] = min(best[label], time.thread_time() - t0)
+    return {label: secs / tab.size * 1e9 for label, secs in best.items()}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rows", type=int, default=1_000_000)
@@ -140,12 +184,20 @@ def main(argv=None) -> int:
     ap.add_argument("--fsync", action="store_true", help="flush each file to disk before the rename")
     ap.add_argument("--ideas", action="store_true", help="also time the CSV formatting ideas")
     ap.add_argument("--repeat", type=int, default=1, help="best of N runs for each writer")
+    ap.add_argument("--kernel-baseline", metavar="FILE", default=None,
+                    help="time the csv kernel alone against FILE (another version of io/_csv_kernel.py) and stop")
     ap.add_argument("--check", action="store_true", help="exit 1 if a floor is missed")
     args = ap.parse_args(argv)
 
     n = args.rows
     tab = synthetic_table(n)
     format_csv_rows(tab[:2], engine="compiled")  # the csv kernel compiled or loaded before any timing
+    if args.kernel_baseline:
+        ns = kernel_ns(tab, args.kernel_baseline)
+        print(f"csv kernel alone on {n:,} rows x {tab.shape[1]} (CPU ns per field, alternated, best of 7; "
+              f"the same text): this tree {ns['this tree']:.2f}, baseline {ns['baseline']:.2f}, "
+              f"ratio {ns['this tree'] / ns['baseline']:.3f}")
+        return 0
     tmp = Path(args.dir) if args.dir else Path(tempfile.mkdtemp(prefix="bench_writers_"))
     tmp.mkdir(parents=True, exist_ok=True)
     print(f"table: {n:,} rows x {len(COLUMNS)} columns (synthetic, deterministic); files in {tmp}")

@@ -267,97 +267,25 @@ def _passes_update(A, B, C, ptr, du, xmax_in, x_start, x_end, window, xmax, K0, 
         x[i + 1] = v
 
 
-def _compact_one(ar, br, cr, R, xflat, xs_i, xe_i, du_i, c, b, kind, v, G, H, outA, outB, outC, pos):  # pragma: no cover
-    """Keep the rows of one interval that can bind (the rules of
-    :func:`orthoglide_cam.planning.compaction.compact_rows`), appending them to outA/outB/outC at
-    ``pos``; the rows' kinds, c and b and the flat rows' bound ``xflat`` are given
-    (:func:`_put_row`); returns (the acceleration's speed limit, rows kept)."""
-    xhi = xs_i
-    if xflat < xhi:
-        xhi = xflat
-    if xhi > 1e6:
-        xhi = 1e6
-    # 2: each envelope's extreme rows at x = 0 and x = xhi (upper: min of c - b x; lower: max),
-    # and the backward pass's lines G K - H of the lower rows, K in [0, xe]
-    two = 2.0 * du_i
-    k1 = xe_i if xe_i < 1e6 else 1e6
-    up_c, iu0, up_v, iu1 = np.inf, -1, np.inf, -1
-    lo_c, il0, lo_v, il1 = -np.inf, -1, -np.inf, -1
-    g0, ig0, g1, ig1 = np.inf, -1, np.inf, -1
-    for r in range(R):
-        k = kind[r]
-        if k == 0:
-            continue
-        q = c[r] - b[r] * xhi
-        v[r] = q
-        if k == 1:
-            if c[r] < up_c:
-                up_c, iu0 = c[r], r
-            if q < up_v:
-                up_v, iu1 = q, r
-        else:
-            if c[r] > lo_c:
-                lo_c, il0 = c[r], r
-            if q > lo_v:
-                lo_v, il1 = q, r
-            alpha = 1.0 - two * b[r]
-            if alpha > 0.0:
-                kind[r] = -2  # a lower row with a line in the backward pass
-                G[r] = 1.0 / alpha
-                H[r] = two * c[r] / alpha
-                f0 = -H[r]
-                f1 = G[r] * k1 - H[r]
-                if f0 < g0:
-                    g0, ig0 = f0, r
-                if f1 < g1:
-                    g1, ig1 = f1, r
-    # the acceleration's speed limit: where the w interval at xhi is empty, Newton from there
-    mvc = xflat
-    if iu1 >= 0 and il1 >= 0 and up_v - lo_v < 0.0 and b[il1] - b[iu1] < 0.0:
-        x, moved = _newton_mvc(c, b, kind, R, xhi)
-        if moved and x < xflat:
-            mvc = x
-    # 3: keep a row where it may be on an envelope that a pass reads (exact, see _keep_envelope)
-    ua1 = v[iu0] if iu0 >= 0 else 0.0
-    uc = c[iu1] if iu1 >= 0 else 0.0
-    la1 = v[il0] if il0 >= 0 else 0.0
-    lc = c[il1] if il1 >= 0 else 0.0
-    ga1 = G[ig0] * k1 - H[ig0] if ig0 >= 0 else 0.0
-    gb0 = -H[ig1] if ig1 >= 0 else 0.0
-    m = 0
-    for r in range(R):
-        k = kind[r]
-        if k == 0:
-            continue
-        keep = False
-        if k == 1:
-            keep = (v[r] <= ua1 and c[r] <= uc) or r == iu0 or r == iu1
-        else:
-            keep = (v[r] >= la1 and c[r] >= lc) or r == il0 or r == il1
-            if not keep and k == -2:
-                keep = ((G[r] * k1 - H[r] <= ga1) and (-H[r] <= gb0)) or r == ig0 or r == ig1
-        if keep:
-            outA[pos + m] = ar[r]
-            outB[pos + m] = br[r]
-            outC[pos + m] = cr[r]
-            m += 1
-    return mvc, m
-
-
 def _compact_points(D1, D2, QD, QDD, ft, fa, pidx, n, src, qrow, du, xs_out, xe_out, speed_scale, tip_speed,
                     feed_margin, ang_fm, jsm, cps, sps, c_poly, c_ang, c_joint, rows_guess):  # pragma: no cover - compiled
     """The compacted rows of n intervals, made here from the path's derivatives at the evaluated
     points: D1, D2 (m, 5), X' and X'' of the points (start of interval i at i, its middle at
     n + i, its end at src[i], the quarters of the blends' intervals at qrow[i] and qrow[i] +
-    nq, nq = count of qrow >= 0; -1 elsewhere), the joints' q', q'' (QD, QDD: rows of the first
-    points, none without joints); ft, fa, pidx: the primitives' feeds and each point's primitive.
-    First, per point, what :func:`orthoglide_cam.planning.grid._point_scalars` computes (the same
-    operations in the same order, so the same values) and its speed bound (the quarters' without
-    the joints, as ``grid._feed_bound``); then the rows of :func:`~.grid._point_rows`, in the same
-    order, compacted as :func:`~.compaction.compact_rows` does (into arrays made for rows_guess rows
-    per interval, grown when full). Fills xs_out, xe_out (n,): the
-    speed bounds at each interval's start and end; returns the kept rows end to end, the
-    acceleration's speed limit and the count of rows kept per interval."""
+    nq, nq = count of qrow >= 0, the last 2 nq points; -1 elsewhere), the joints' q', q'' (QD,
+    QDD: rows of the first points, none without joints); ft, fa, pidx: the primitives' feeds and
+    each point's primitive. First, per point, what :func:`orthoglide_cam.planning.grid._point_scalars`
+    computes (the same operations in the same order, so the same values) and its speed bound (the
+    quarters' without the joints, as ``grid._feed_bound``); then the rows of
+    :func:`~.grid._point_rows`, in the same order, compacted as :func:`~.compaction.compact_rows`
+    does (into arrays made for rows_guess rows per interval, grown when full). Fills xs_out,
+    xe_out (n,): the speed bounds at each interval's start and end; returns the kept rows end to
+    end, the acceleration's speed limit and the count of rows kept per interval.
+
+    One function, with no call in its loops but the rare Newton's: a compiled function's array
+    arguments are counted in and out (atomically) at every call, which cost more than the rows'
+    arithmetic when the rows were put and compacted by calls (and so do arrays bound again in a
+    loop: the output's, grown out of the loop over intervals)."""
     m = D1.shape[0]
     mj = QD.shape[0]
     nq = 0
@@ -369,14 +297,15 @@ def _compact_points(D1, D2, QD, QDD, ft, fa, pidx, n, src, qrow, du, xs_out, xe_
     for p in range(m):
         a0, a1, a2 = D1[p, 0], D1[p, 1], D1[p, 2]
         sp = np.sqrt((a0 * a0 + a2 * a2) + a1 * a1)
-        inv = 1.0 / sp if sp > 0.0 else 0.0
-        b0, b1, b2 = D2[p, 0], D2[p, 1], D2[p, 2]
-        g = ((a0 * b0 + a2 * b2) + a1 * b1) * inv
-        gi = g * inv
-        e0, e1, e2 = b0 - gi * a0, b1 - gi * a1, b2 - gi * a2
         t0, t1 = D1[p, 3], D1[p, 4]
-        S[p, 0], S[p, 1], S[p, 2] = sp, g, np.sqrt((e0 * e0 + e2 * e2) + e1 * e1)
-        S[p, 3], S[p, 4], S[p, 5], S[p, 6] = t0, t1, D2[p, 3], D2[p, 4]
+        if p < m - 2 * nq:  # (the quarters have only a speed bound)
+            inv = 1.0 / sp if sp > 0.0 else 0.0
+            b0, b1, b2 = D2[p, 0], D2[p, 1], D2[p, 2]
+            g = ((a0 * b0 + a2 * b2) + a1 * b1) * inv
+            gi = g * inv
+            e0, e1, e2 = b0 - gi * a0, b1 - gi * a1, b2 - gi * a2
+            S[p, 0], S[p, 1], S[p, 2] = sp, g, np.sqrt((e0 * e0 + e2 * e2) + e1 * e1)
+            S[p, 3], S[p, 4], S[p, 5], S[p, 6] = t0, t1, D2[p, 3], D2[p, 4]
         # the speed bounds, each (vmax / rate)^2 where rate > 0 (else none), the least (NaN wins, as
         # with np.minimum): the feed and the tip's speed, the angles' feed, each angle's speed
         x = np.inf
@@ -413,92 +342,182 @@ def _compact_points(D1, D2, QD, QDD, ft, fa, pidx, n, src, qrow, du, xs_out, xe_
     outA, outB, outC = np.empty(cap), np.empty(cap), np.empty(cap)
     mvc = np.empty(n)
     count = np.zeros(n, np.int64)
-    ar, br, cr = np.empty(R), np.empty(R), np.empty(R)
-    c, b, v, G, H = np.empty(R), np.empty(R), np.empty(R), np.empty(R), np.empty(R)
-    kind = np.zeros(R, np.int8)
+    # an interval's rows ``A w + B x <= C``, split by kind, each kind in row order: the upper
+    # (A > TINY) and the lower (A < -TINY) ones' A, B, C, c = C / A, b = B / A, v = c - b xhi and
+    # row; the lower ones' backward-pass line G K - H at K = 0 and k1 (NaN: none); the flat rows
+    # only bound x (xflat)
+    uA, uB, uC, uc, ub, uv = np.empty(R), np.empty(R), np.empty(R), np.empty(R), np.empty(R), np.empty(R)
+    lA, lB, lC, lc, lb, lv = np.empty(R), np.empty(R), np.empty(R), np.empty(R), np.empty(R), np.empty(R)
+    lf0, lf1 = np.empty(R), np.empty(R)
+    ur, lr, ku, kl = np.empty(R, np.int64), np.empty(R, np.int64), np.empty(R, np.int64), np.empty(R, np.int64)
+    nc, nb, nk = np.empty(R), np.empty(R), np.zeros(R, np.int8)  # Newton's rows
     pos = 0
-    for i in range(n):
-        d = du[i]
-        xflat = np.inf
-        for w in range(3):
-            p = i if w == 0 else (n + i if w == 1 else src[i])
-            sh = w * d  # x at this point is x_i + sh w (at the start, the rows as they are)
-            o = w * P
-            sp, g, nrm = S[p, 0], S[p, 1], S[p, 2]
-            for k in range(K):
-                aa = sp * cps[k]
-                bb = g * cps[k] + nrm * sps[k]
-                xflat = _put_row(ar, br, cr, c, b, kind, o + k, (aa + sh * bb) if w else aa, bb, c_poly, xflat)
-            o += K
-            for j in range(2 + nj):  # rows +, - of each angle, then of each joint
-                aa = S[p, 3 + j] if j < 2 else QD[p, j - 2]
-                bb = S[p, 5 + j] if j < 2 else QDD[p, j - 2]
-                cc = c_ang if j < 2 else c_joint[j - 2]
-                xflat = _put_pair(ar, br, cr, c, b, kind, o + 2 * j, (aa + sh * bb) if w else aa, bb, cc, xflat)
-        o = 3 * P
-        q1 = xv[qrow[i]] if qrow[i] >= 0 else np.inf
-        q3 = xv[qrow[i] + nq] if qrow[i] >= 0 else np.inf
-        xflat = _put_row(ar, br, cr, c, b, kind, o, d, 1.0, xv[n + i], xflat)
-        xflat = _put_row(ar, br, cr, c, b, kind, o + 1, 0.5 * d, 1.0, q1, xflat)
-        xflat = _put_row(ar, br, cr, c, b, kind, o + 2, 1.5 * d, 1.0, q3, xflat)
-        xs_out[i], xe_out[i] = xv[i], xv[src[i]]
-        if pos + R > cap:
+    i0 = 0
+    while i0 < n:
+        stop = n
+        for i in range(i0, n):
+            if pos + R > cap:
+                stop = i
+                break
+            d = du[i]
+            xflat = np.inf
+            nu = 0
+            nl = 0
+            for w in range(4):  # the start, the middle, the end (x = x_i + sh w there), the speed bounds
+                p = i if w == 0 else (n + i if w == 1 else src[i])
+                sh = w * d
+                o = w * P
+                if w < 3:
+                    sp, g, nrm = S[p, 0], S[p, 1], S[p, 2]
+                for k in range(K + 2 + nj if w < 3 else 3):
+                    pair = False
+                    if w == 3:  # the speed bounds at the middle and the quarters: d w + x <= xv
+                        r = o + k
+                        bb = 1.0
+                        if k == 0:
+                            aa, cc = d, xv[n + i]
+                        elif k == 1:
+                            aa, cc = 0.5 * d, (xv[qrow[i]] if qrow[i] >= 0 else np.inf)
+                        else:
+                            aa, cc = 1.5 * d, (xv[qrow[i] + nq] if qrow[i] >= 0 else np.inf)
+                    elif k < K:  # the polygon's edges
+                        r = o + k
+                        aa = sp * cps[k]
+                        bb = g * cps[k] + nrm * sps[k]
+                        cc = c_poly
+                        if w:
+                            aa = aa + sh * bb
+                    else:  # rows +, - of each angle, then of each joint
+                        j = k - K
+                        r = o + K + 2 * j
+                        pair = True
+                        aa = S[p, 3 + j] if j < 2 else QD[p, j - 2]
+                        bb = S[p, 5 + j] if j < 2 else QDD[p, j - 2]
+                        cc = c_ang if j < 2 else c_joint[j - 2]
+                        if w:
+                            aa = aa + sh * bb
+                    if aa > TINY or aa < -TINY:
+                        # a pair's second row -aa w - bb x <= cc has c and b the first's negated and
+                        # the same (IEEE division is exact under a sign change): one division each
+                        cq = cc / aa
+                        bq = bb / aa
+                        if aa > 0.0:
+                            uA[nu], uB[nu], uC[nu], uc[nu], ub[nu], ur[nu] = aa, bb, cc, cq, bq, r
+                            nu += 1
+                            if pair:
+                                lA[nl], lB[nl], lC[nl], lc[nl], lb[nl], lr[nl] = -aa, -bb, cc, -cq, bq, r + 1
+                                nl += 1
+                        else:
+                            if pair:
+                                uA[nu], uB[nu], uC[nu], uc[nu], ub[nu], ur[nu] = -aa, -bb, cc, -cq, bq, r + 1
+                                nu += 1
+                            lA[nl], lB[nl], lC[nl], lc[nl], lb[nl], lr[nl] = aa, bb, cc, cq, bq, r
+                            nl += 1
+                    elif bb > 0.0:
+                        q = cc / bb
+                        if q < xflat:
+                            xflat = q
+                    elif pair and -bb > 0.0:
+                        q = cc / -bb
+                        if q < xflat:
+                            xflat = q
+            xs_i, xe_i = xv[i], xv[src[i]]
+            xs_out[i], xe_out[i] = xs_i, xe_i
+            # compaction (the rules of compaction.compact_rows): each envelope's extreme rows at x = 0
+            # and x = xhi (upper: min of c - b x; lower: max), and those of the lines G K - H of the
+            # lower rows, K in [0, k1] (the first on ties, as np.argmin; NaN never)
+            xhi = xs_i
+            if xflat < xhi:
+                xhi = xflat
+            if xhi > 1e6:
+                xhi = 1e6
+            two = 2.0 * d
+            k1 = xe_i if xe_i < 1e6 else 1e6
+            for j in range(nu):
+                uv[j] = uc[j] - ub[j] * xhi
+            for j in range(nl):
+                cj = lc[j]
+                bj = lb[j]
+                lv[j] = cj - bj * xhi
+                alpha = 1.0 - two * bj
+                ok = alpha > 0.0
+                den = alpha if ok else 1.0
+                G = 1.0 / den
+                H = two * cj / den
+                lf0[j] = -H if ok else np.nan
+                lf1[j] = (G * k1 - H) if ok else np.nan
+            up_c, iu0, up_v, iu1 = np.inf, -1, np.inf, -1
+            for j in range(nu):
+                cj = uc[j]
+                q = uv[j]
+                if cj < up_c:
+                    up_c, iu0 = cj, j
+                if q < up_v:
+                    up_v, iu1 = q, j
+            lo_c, il0, lo_v, il1 = -np.inf, -1, -np.inf, -1
+            g0, ig0, g1, ig1 = np.inf, -1, np.inf, -1
+            for j in range(nl):
+                cj = lc[j]
+                q = lv[j]
+                if cj > lo_c:
+                    lo_c, il0 = cj, j
+                if q > lo_v:
+                    lo_v, il1 = q, j
+                f0 = lf0[j]
+                f1 = lf1[j]
+                if f0 < g0:
+                    g0, ig0 = f0, j
+                if f1 < g1:
+                    g1, ig1 = f1, j
+            # the acceleration's speed limit: where the w interval at xhi is empty, Newton from there
+            # (on the upper rows, then the lower: each envelope sees its rows in row order)
+            mvc_i = xflat
+            if iu1 >= 0 and il1 >= 0 and up_v - lo_v < 0.0 and lb[il1] - ub[iu1] < 0.0:
+                for j in range(nu):
+                    nc[j], nb[j], nk[j] = uc[j], ub[j], 1
+                for j in range(nl):
+                    nc[nu + j], nb[nu + j], nk[nu + j] = lc[j], lb[j], -1
+                x, moved = _newton_mvc(nc, nb, nk, nu + nl, xhi)
+                if moved and x < xflat:
+                    mvc_i = x
+            # keep a row where it may be on an envelope that a pass reads (exact, see _keep_envelope),
+            # then the kept rows of both kinds in row order
+            ua1 = uv[iu0] if iu0 >= 0 else 0.0
+            uct = uc[iu1] if iu1 >= 0 else 0.0
+            la1 = lv[il0] if il0 >= 0 else 0.0
+            lct = lc[il1] if il1 >= 0 else 0.0
+            ga1 = lf1[ig0] if ig0 >= 0 else 0.0
+            gb0 = lf0[ig1] if ig1 >= 0 else 0.0
+            mu = 0
+            for j in range(nu):
+                ku[mu] = j
+                mu += ((uv[j] <= ua1) & (uc[j] <= uct)) | (j == iu0) | (j == iu1)
+            ml = 0
+            for j in range(nl):
+                kl[ml] = j
+                ml += (((lv[j] >= la1) & (lc[j] >= lct)) | (j == il0) | (j == il1)
+                       | ((lf1[j] <= ga1) & (lf0[j] <= gb0)) | (j == ig0) | (j == ig1))
+            a = 0
+            e = 0
+            while a < mu or e < ml:
+                if e >= ml or (a < mu and ur[ku[a]] < lr[kl[e]]):
+                    j = ku[a]
+                    outA[pos], outB[pos], outC[pos] = uA[j], uB[j], uC[j]
+                    a += 1
+                else:
+                    j = kl[e]
+                    outA[pos], outB[pos], outC[pos] = lA[j], lB[j], lC[j]
+                    e += 1
+                pos += 1
+            mvc[i], count[i] = mvc_i, mu + ml
+        i0 = stop
+        if stop < n:
             cap = 2 * cap
             grownA, grownB, grownC = np.empty(cap), np.empty(cap), np.empty(cap)
             for j in range(pos):  # (by a loop: slice assignments here took 2 s more to compile)
                 grownA[j], grownB[j], grownC[j] = outA[j], outB[j], outC[j]
             outA, outB, outC = grownA, grownB, grownC
-        mvc[i], count[i] = _compact_one(ar, br, cr, R, xflat, xs_out[i], xe_out[i], d, c, b, kind, v, G, H,
-                                        outA, outB, outC, pos)
-        pos += count[i]
     return outA[:pos], outB[:pos], outC[:pos], mvc, count
-
-
-def _put_row(ar, br, cr, c, b, kind, r, aa, bb, cc, xflat):  # pragma: no cover - compiled
-    """Row r is ``aa w + bb x <= cc``: stored, its kind (1 upper, -1 lower, 0 flat) and, divided
-    by its w coefficient, c and b; returns the bound of the flat rows so far, lowered by it."""
-    ar[r], br[r], cr[r] = aa, bb, cc
-    if aa > TINY:
-        kind[r] = 1
-        c[r] = cc / aa
-        b[r] = bb / aa
-    elif aa < -TINY:
-        kind[r] = -1
-        c[r] = cc / aa
-        b[r] = bb / aa
-    else:
-        kind[r] = 0
-        if bb > 0.0:
-            q = cc / bb
-            if q < xflat:
-                xflat = q
-    return xflat
-
-
-def _put_pair(ar, br, cr, c, b, kind, r, aa, bb, cc, xflat):  # pragma: no cover - compiled
-    """Rows r and r + 1, ``aa w + bb x <= cc`` and ``-aa w - bb x <= cc`` (:func:`_put_row`
-    twice): the second's c and b are the first's negated and the same (IEEE division is exact
-    under a sign change), one division each for both."""
-    ar[r], br[r], cr[r] = aa, bb, cc
-    ar[r + 1], br[r + 1], cr[r + 1] = -aa, -bb, cc
-    if aa > TINY or aa < -TINY:
-        k = 1 if aa > 0.0 else -1
-        cq = cc / aa
-        bq = bb / aa
-        kind[r], c[r], b[r] = k, cq, bq
-        kind[r + 1], c[r + 1], b[r + 1] = -k, -cq, bq
-        return xflat
-    kind[r] = 0
-    kind[r + 1] = 0
-    if bb > 0.0:
-        q = cc / bb
-        if q < xflat:
-            xflat = q
-    elif -bb > 0.0:
-        q = cc / -bb
-        if q < xflat:
-            xflat = q
-    return xflat
 
 
 def _scaled(C, ptr, xmax0, scale, C_out, xmax_out):  # pragma: no cover - compiled
@@ -525,10 +544,6 @@ def _scaled(C, ptr, xmax0, scale, C_out, xmax_out):  # pragma: no cover - compil
 _A, _I, _F2 = "float64[::1]", "int64[::1]", "float64[:, ::1]"
 _KERNELS = Kernels(globals(), {
     "_newton_mvc": f"({_A}, {_A}, int8[::1], int64, float64)",
-    "_compact_one": f"({_A}, {_A}, {_A}, int64, float64, float64, float64, float64, {_A}, {_A}, "
-                    f"int8[::1], {_A}, {_A}, {_A}, {_A}, {_A}, {_A}, int64)",
-    "_put_row": f"({_A}, {_A}, {_A}, {_A}, {_A}, int8[::1], int64, float64, float64, float64, float64)",
-    "_put_pair": f"({_A}, {_A}, {_A}, {_A}, {_A}, int8[::1], int64, float64, float64, float64, float64)",
     "_compact_points": f"({_F2}, {_F2}, {_F2}, {_F2}, {_A}, {_A}, {_I}, int64, {_I}, {_I}, {_A}, {_A}, {_A}, "
                        f"float64, float64, float64, float64, {_A}, {_A}, {_A}, float64, float64, {_A}, int64)",
     "_node_bounds": f"({_A}, {_A}, {_A}, {_I}, {_A})",
@@ -543,7 +558,7 @@ _KERNELS = Kernels(globals(), {
     "_passes_update": f"({_A}, {_A}, {_A}, {_I}, {_A}, {_A}, float64, float64, boolean, {_A}, {_A}, {_A}, {_A}, {_I}, "
                       "boolean)",
 }, "the planner's kernels", calls={
-    "_compact_points": ("_newton_mvc", "_compact_one", "_put_row", "_put_pair"),
+    "_compact_points": ("_newton_mvc",),
     "_kernel": ("_newton_mvc", "_node_bound_one", "_node_bounds", "_backward", "_forward"),
     "_kernel_window": ("_newton_mvc", "_node_bound_one", "_node_bounds", "_backward", "_forward"),
     "_passes": ("_newton_mvc", "_node_bound_one", "_node_bounds", "_backward", "_forward"),

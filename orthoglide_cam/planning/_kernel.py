@@ -350,6 +350,7 @@ def _compact_points(D1, D2, QD, QDD, ft, fa, pidx, n, src, qrow, du, xs_out, xe_
     lA, lB, lC, lc, lb, lv = np.empty(R), np.empty(R), np.empty(R), np.empty(R), np.empty(R), np.empty(R)
     lf0, lf1 = np.empty(R), np.empty(R)
     ur, lr, ku, kl = np.empty(R, np.int64), np.empty(R, np.int64), np.empty(R, np.int64), np.empty(R, np.int64)
+    kfu, kfl = np.empty(R, np.int64), np.empty(R, np.int64)  # kept or not
     nc, nb, nk = np.empty(R), np.empty(R), np.zeros(R, np.int8)  # Newton's rows
     pos = 0
     i0 = 0
@@ -363,64 +364,73 @@ def _compact_points(D1, D2, QD, QDD, ft, fa, pidx, n, src, qrow, du, xs_out, xe_
             xflat = np.inf
             nu = 0
             nl = 0
-            for w in range(4):  # the start, the middle, the end (x = x_i + sh w there), the speed bounds
+            for w in range(3):  # the start, the middle, the end (x = x_i + sh w there)
                 p = i if w == 0 else (n + i if w == 1 else src[i])
                 sh = w * d
                 o = w * P
-                if w < 3:
-                    sp, g, nrm = S[p, 0], S[p, 1], S[p, 2]
-                for k in range(K + 2 + nj if w < 3 else 3):
-                    pair = False
-                    if w == 3:  # the speed bounds at the middle and the quarters: d w + x <= xv
-                        r = o + k
-                        bb = 1.0
-                        if k == 0:
-                            aa, cc = d, xv[n + i]
-                        elif k == 1:
-                            aa, cc = 0.5 * d, (xv[qrow[i]] if qrow[i] >= 0 else np.inf)
-                        else:
-                            aa, cc = 1.5 * d, (xv[qrow[i] + nq] if qrow[i] >= 0 else np.inf)
-                    elif k < K:  # the polygon's edges
-                        r = o + k
-                        aa = sp * cps[k]
-                        bb = g * cps[k] + nrm * sps[k]
-                        cc = c_poly
-                        if w:
-                            aa = aa + sh * bb
-                    else:  # rows +, - of each angle, then of each joint
-                        j = k - K
-                        r = o + K + 2 * j
-                        pair = True
-                        aa = S[p, 3 + j] if j < 2 else QD[p, j - 2]
-                        bb = S[p, 5 + j] if j < 2 else QDD[p, j - 2]
-                        cc = c_ang if j < 2 else c_joint[j - 2]
-                        if w:
-                            aa = aa + sh * bb
+                sp, g, nrm = S[p, 0], S[p, 1], S[p, 2]
+                for k in range(K):  # the polygon's edges
+                    aa = sp * cps[k]
+                    bb = g * cps[k] + nrm * sps[k]
+                    if w:
+                        aa = aa + sh * bb
+                    if aa > TINY:
+                        uA[nu], uB[nu], uC[nu], uc[nu], ub[nu], ur[nu] = aa, bb, c_poly, c_poly / aa, bb / aa, o + k
+                        nu += 1
+                    elif aa < -TINY:
+                        lA[nl], lB[nl], lC[nl], lc[nl], lb[nl], lr[nl] = aa, bb, c_poly, c_poly / aa, bb / aa, o + k
+                        nl += 1
+                    elif bb > 0.0:
+                        q = c_poly / bb
+                        if q < xflat:
+                            xflat = q
+                o += K
+                for j in range(2 + nj):  # rows +, - of each angle, then of each joint
+                    r = o + 2 * j
+                    aa = S[p, 3 + j] if j < 2 else QD[p, j - 2]
+                    bb = S[p, 5 + j] if j < 2 else QDD[p, j - 2]
+                    cc = c_ang if j < 2 else c_joint[j - 2]
+                    if w:
+                        aa = aa + sh * bb
                     if aa > TINY or aa < -TINY:
-                        # a pair's second row -aa w - bb x <= cc has c and b the first's negated and
-                        # the same (IEEE division is exact under a sign change): one division each
+                        # the second row -aa w - bb x <= cc has c and b the first's negated and the
+                        # same (IEEE division is exact under a sign change): one division each
                         cq = cc / aa
                         bq = bb / aa
                         if aa > 0.0:
                             uA[nu], uB[nu], uC[nu], uc[nu], ub[nu], ur[nu] = aa, bb, cc, cq, bq, r
-                            nu += 1
-                            if pair:
-                                lA[nl], lB[nl], lC[nl], lc[nl], lb[nl], lr[nl] = -aa, -bb, cc, -cq, bq, r + 1
-                                nl += 1
+                            lA[nl], lB[nl], lC[nl], lc[nl], lb[nl], lr[nl] = -aa, -bb, cc, -cq, bq, r + 1
                         else:
-                            if pair:
-                                uA[nu], uB[nu], uC[nu], uc[nu], ub[nu], ur[nu] = -aa, -bb, cc, -cq, bq, r + 1
-                                nu += 1
+                            uA[nu], uB[nu], uC[nu], uc[nu], ub[nu], ur[nu] = -aa, -bb, cc, -cq, bq, r + 1
                             lA[nl], lB[nl], lC[nl], lc[nl], lb[nl], lr[nl] = aa, bb, cc, cq, bq, r
-                            nl += 1
+                        nu += 1
+                        nl += 1
                     elif bb > 0.0:
                         q = cc / bb
                         if q < xflat:
                             xflat = q
-                    elif pair and -bb > 0.0:
+                    elif -bb > 0.0:
                         q = cc / -bb
                         if q < xflat:
                             xflat = q
+            o = 3 * P
+            for k in range(3):  # the speed bounds at the middle and the quarters: d w + x <= xv
+                if k == 0:
+                    aa, cc = d, xv[n + i]
+                elif k == 1:
+                    aa, cc = 0.5 * d, (xv[qrow[i]] if qrow[i] >= 0 else np.inf)
+                else:
+                    aa, cc = 1.5 * d, (xv[qrow[i] + nq] if qrow[i] >= 0 else np.inf)
+                if aa > TINY:
+                    uA[nu], uB[nu], uC[nu], uc[nu], ub[nu], ur[nu] = aa, 1.0, cc, cc / aa, 1.0 / aa, o + k
+                    nu += 1
+                elif aa < -TINY:
+                    lA[nl], lB[nl], lC[nl], lc[nl], lb[nl], lr[nl] = aa, 1.0, cc, cc / aa, 1.0 / aa, o + k
+                    nl += 1
+                else:
+                    q = cc / 1.0
+                    if q < xflat:
+                        xflat = q
             xs_i, xe_i = xv[i], xv[src[i]]
             xs_out[i], xe_out[i] = xs_i, xe_i
             # compaction (the rules of compaction.compact_rows): each envelope's extreme rows at x = 0
@@ -488,28 +498,34 @@ def _compact_points(D1, D2, QD, QDD, ft, fa, pidx, n, src, qrow, du, xs_out, xe_
             lct = lc[il1] if il1 >= 0 else 0.0
             ga1 = lf1[ig0] if ig0 >= 0 else 0.0
             gb0 = lf0[ig1] if ig1 >= 0 else 0.0
+            for j in range(nu):  # (the tests in loops of their own, which are vectorized)
+                kfu[j] = ((uv[j] <= ua1) & (uc[j] <= uct)) | (j == iu0) | (j == iu1)
+            for j in range(nl):
+                kfl[j] = (((lv[j] >= la1) & (lc[j] >= lct)) | (j == il0) | (j == il1)
+                          | ((lf1[j] <= ga1) & (lf0[j] <= gb0)) | (j == ig0) | (j == ig1))
             mu = 0
             for j in range(nu):
                 ku[mu] = j
-                mu += ((uv[j] <= ua1) & (uc[j] <= uct)) | (j == iu0) | (j == iu1)
+                mu += kfu[j]
             ml = 0
             for j in range(nl):
                 kl[ml] = j
-                ml += (((lv[j] >= la1) & (lc[j] >= lct)) | (j == il0) | (j == il1)
-                       | ((lf1[j] <= ga1) & (lf0[j] <= gb0)) | (j == ig0) | (j == ig1))
+                ml += kfl[j]
             a = 0
             e = 0
+            m = 0
             while a < mu or e < ml:
                 if e >= ml or (a < mu and ur[ku[a]] < lr[kl[e]]):
                     j = ku[a]
-                    outA[pos], outB[pos], outC[pos] = uA[j], uB[j], uC[j]
+                    outA[pos + m], outB[pos + m], outC[pos + m] = uA[j], uB[j], uC[j]
                     a += 1
                 else:
                     j = kl[e]
-                    outA[pos], outB[pos], outC[pos] = lA[j], lB[j], lC[j]
+                    outA[pos + m], outB[pos + m], outC[pos + m] = lA[j], lB[j], lC[j]
                     e += 1
-                pos += 1
-            mvc[i], count[i] = mvc_i, mu + ml
+                m += 1
+            mvc[i], count[i] = mvc_i, m
+            pos += m
         i0 = stop
         if stop < n:
             cap = 2 * cap

@@ -366,10 +366,10 @@ def _joint_motion_kernel(p, v, acc, l, L, q, qd, qdd, c, sb, m_out):  # pragma: 
     """:meth:`Kinematics._joint_motion` sample by sample, the same operations in the same order
     (so the same values): fills q (but q[:, 1]), qd, qdd (n, 5), the wrist centre c (n, 3), and
     sin b, cos a cos b (n,) for theta2; returns the number of samples out of reach or with DA = 0
-    (then nothing is reliable)."""
+    (then nothing is reliable). The legs written out, on scalars (leg k with its two others k + 1,
+    k + 2 mod 3, as the reference's loop takes them)."""
     L2 = L * L
     bad = 0
-    cs, vs, ws = np.empty(3), np.empty(3), np.empty(3)
     for i in range(p.shape[0]):
         sai, cai, sbi, cbi = np.sin(p[i, 3]), np.cos(p[i, 3]), np.sin(p[i, 4]), np.cos(p[i, 4])
         sb[i] = sbi
@@ -381,31 +381,36 @@ def _joint_motion_kernel(p, v, acc, l, L, q, qd, qdd, c, sb, m_out):  # pragma: 
         dddx = cbi * bdd - sbi * bd2
         dddy = -cai * cbi * add + sai * sbi * bdd + sai * cbi * ad2 + 2.0 * cai * sbi * adbd + sai * cbi * bd2
         dddz = -sai * cbi * add - cai * sbi * bdd - cai * cbi * ad2 + 2.0 * sai * sbi * adbd - cai * cbi * bd2
-        cs[0], cs[1], cs[2] = p[i, 0] + l * sbi, p[i, 1] + l * (-sai * cbi), p[i, 2] + l * (cai * cbi)
-        vs[0], vs[1], vs[2] = v[i, 0] + l * ddx, v[i, 1] + l * ddy, v[i, 2] + l * ddz
-        ws[0], ws[1], ws[2] = acc[i, 0] + l * dddx, acc[i, 1] + l * dddy, acc[i, 2] + l * dddz
+        c0, c1, c2 = p[i, 0] + l * sbi, p[i, 1] + l * (-sai * cbi), p[i, 2] + l * (cai * cbi)
+        v0, v1, v2 = v[i, 0] + l * ddx, v[i, 1] + l * ddy, v[i, 2] + l * ddz
+        w0, w1, w2 = acc[i, 0] + l * dddx, acc[i, 1] + l * dddy, acc[i, 2] + l * dddz
         m = cai * cbi
         m_out[i] = m
         md = -sai * cbi * ad - cai * sbi * bd
         mdd = -cai * cbi * (ad2 + bd2) + 2.0 * sai * sbi * adbd - sai * cbi * add - cai * sbi * bdd
         DA = sbi * sbi + m * m
-        ok = DA != 0.0
-        for k in range(3):
-            j, h = (k + 1) % 3, (k + 2) % 3
-            arg = L2 - cs[j] * cs[j] - cs[h] * cs[h]
-            if not arg > 0.0:
-                ok = False
-                break
-            s = np.sqrt(arg)
-            q[i, 2 + k] = cs[k] + s
-            sd = -(cs[j] * vs[j] + cs[h] * vs[h]) / s
-            qd[i, 2 + k] = vs[k] + sd
-            sdd = -(vs[j] * vs[j] + vs[h] * vs[h] + cs[j] * ws[j] + cs[h] * ws[h] + sd * sd) / s
-            qdd[i, 2 + k] = ws[k] + sdd
-        if not ok:
+        g0 = L2 - c1 * c1 - c2 * c2
+        g1 = L2 - c2 * c2 - c0 * c0
+        g2 = L2 - c0 * c0 - c1 * c1
+        if not (DA != 0.0 and g0 > 0.0 and g1 > 0.0 and g2 > 0.0):
             bad += 1
             continue
-        c[i, 0], c[i, 1], c[i, 2] = cs[0], cs[1], cs[2]
+        s = np.sqrt(g0)
+        q[i, 2] = c0 + s
+        sd = -(c1 * v1 + c2 * v2) / s
+        qd[i, 2] = v0 + sd
+        qdd[i, 2] = w0 + -(v1 * v1 + v2 * v2 + c1 * w1 + c2 * w2 + sd * sd) / s
+        s = np.sqrt(g1)
+        q[i, 3] = c1 + s
+        sd = -(c2 * v2 + c0 * v0) / s
+        qd[i, 3] = v1 + sd
+        qdd[i, 3] = w1 + -(v2 * v2 + v0 * v0 + c2 * w2 + c0 * w0 + sd * sd) / s
+        s = np.sqrt(g2)
+        q[i, 4] = c2 + s
+        sd = -(c0 * v0 + c1 * v1) / s
+        qd[i, 4] = v2 + sd
+        qdd[i, 4] = w2 + -(v0 * v0 + v1 * v1 + c0 * w0 + c1 * w1 + sd * sd) / s
+        c[i, 0], c[i, 1], c[i, 2] = c0, c1, c2
         nd = cbi * bd
         num = m * nd - sbi * md
         numd = m * dddx - sbi * mdd

@@ -55,6 +55,11 @@ def _ratios(V, A, qd, qdd, feed_tip, feed_ang, idx, speed_scale, tip_speed, inv_
                 g[j] = g[h]
                 break
     big = np.empty(5)  # each group's largest change (at its first joint)
+    legs_angles = g[0] == 0 and g[1] == 0 and g[2] == 0 and g[3] == 3 and g[4] == 3
+    p0, p1, p2, p3, p4 = q_before[0], q_before[1], q_before[2], q_before[3], q_before[4]
+    e0, e1, e2, e3, e4 = qd_before[0], qd_before[1], qd_before[2], qd_before[3], qd_before[4]
+    b0, b1, b2, b3, b4 = a_before[0], a_before[1], a_before[2], a_before[3], a_before[4]
+    c0, c1, c2, c3, c4 = v_before[0], v_before[1], v_before[2], v_before[3], v_before[4]
     for i in range(n):
         p = idx[i]
         f = feed_tip[p] * speed_scale
@@ -86,15 +91,20 @@ def _ratios(V, A, qd, qdd, feed_tip, feed_ang, idx, speed_scale, tip_speed, inv_
         if not jerks:
             continue
         s = span[i]
-        if i == 0:
-            b0, b1, b2, b3, b4 = a_before[0], a_before[1], a_before[2], a_before[3], a_before[4]
-        else:
-            b0, b1, b2, b3, b4 = A[i - 1, 0], A[i - 1, 1], A[i - 1, 2], A[i - 1, 3], A[i - 1, 4]
         x, y, z = (A[i, 0] - b0) / s, (A[i, 1] - b1) / s, (A[i, 2] - b2) / s
         a, b = abs(A[i, 3] - b3), abs(A[i, 4] - b4)
         out[r, i] = np.sqrt((x * x + z * z) + y * y) * inv_tip_jerk  # einsum's order
         out[r + 1, i] = ((a if (a >= b or a != a) else b) / s) * inv_ang_jerk
-        if joints:
+        if joints and legs_angles:
+            d0, d1, d2 = abs(qdd[i, 0] - p0), abs(qdd[i, 1] - p1), abs(qdd[i, 2] - p2)
+            d3, d4 = abs(qdd[i, 3] - p3), abs(qdd[i, 4] - p4)
+            d0 = d0 if (d0 >= d1 or d0 != d0) else d1
+            d0 = d0 if (d0 >= d2 or d0 != d0) else d2
+            d3 = d3 if (d3 >= d4 or d3 != d3) else d4
+            m = (d0 / s) * inv_joint_jerk[0]
+            v = (d3 / s) * inv_joint_jerk[3]
+            out[r + 2, i] = m if (m >= v or m != m) else v
+        elif joints:
             for j in range(5):
                 v = abs(qdd[i, j] - (q_before[j] if i == 0 else qdd[i - 1, j]))
                 h = g[j]
@@ -110,12 +120,11 @@ def _ratios(V, A, qd, qdd, feed_tip, feed_ang, idx, speed_scale, tip_speed, inv_
                     m = v if j == 0 else (m if (m >= v or m != m) else v)
             out[r + 2, i] = m
         if not cons:
+            b0, b1, b2, b3, b4 = A[i, 0], A[i, 1], A[i, 2], A[i, 3], A[i, 4]
+            if joints:
+                p0, p1, p2, p3, p4 = qdd[i, 0], qdd[i, 1], qdd[i, 2], qdd[i, 3], qdd[i, 4]
             continue
         h = 0.5 * s
-        if i == 0:
-            c0, c1, c2, c3, c4 = v_before[0], v_before[1], v_before[2], v_before[3], v_before[4]
-        else:
-            c0, c1, c2, c3, c4 = V[i - 1, 0], V[i - 1, 1], V[i - 1, 2], V[i - 1, 3], V[i - 1, 4]
         x = (V[i, 0] - c0) - (b0 + A[i, 0]) * h
         y = (V[i, 1] - c1) - (b1 + A[i, 1]) * h
         z = (V[i, 2] - c2) - (b2 + A[i, 2]) * h
@@ -125,15 +134,22 @@ def _ratios(V, A, qd, qdd, feed_tip, feed_ang, idx, speed_scale, tip_speed, inv_
         ang = (a if (a >= b or a != a) else b) * inv_ang_res
         m = tip if (tip >= ang or tip != tip) else ang
         if joints:
-            w = 0.0
-            for j in range(5):
-                if i == 0:
-                    v = abs((qd[i, j] - qd_before[j]) - (q_before[j] + qdd[i, j]) * h) * inv_joint_res[j]
-                else:
-                    v = abs((qd[i, j] - qd[i - 1, j]) - (qdd[i - 1, j] + qdd[i, j]) * h) * inv_joint_res[j]
-                w = v if j == 0 else (w if (w >= v or w != w) else v)
+            w = abs((qd[i, 0] - e0) - (p0 + qdd[i, 0]) * h) * inv_joint_res[0]
+            v = abs((qd[i, 1] - e1) - (p1 + qdd[i, 1]) * h) * inv_joint_res[1]
+            w = w if (w >= v or w != w) else v
+            v = abs((qd[i, 2] - e2) - (p2 + qdd[i, 2]) * h) * inv_joint_res[2]
+            w = w if (w >= v or w != w) else v
+            v = abs((qd[i, 3] - e3) - (p3 + qdd[i, 3]) * h) * inv_joint_res[3]
+            w = w if (w >= v or w != w) else v
+            v = abs((qd[i, 4] - e4) - (p4 + qdd[i, 4]) * h) * inv_joint_res[4]
+            w = w if (w >= v or w != w) else v
             m = m if (m >= w or m != m) else w
         consistency[i] = m * inv_rule
+        b0, b1, b2, b3, b4 = A[i, 0], A[i, 1], A[i, 2], A[i, 3], A[i, 4]
+        c0, c1, c2, c3, c4 = V[i, 0], V[i, 1], V[i, 2], V[i, 3], V[i, 4]
+        if joints:
+            p0, p1, p2, p3, p4 = qdd[i, 0], qdd[i, 1], qdd[i, 2], qdd[i, 3], qdd[i, 4]
+            e0, e1, e2, e3, e4 = qd[i, 0], qd[i, 1], qd[i, 2], qd[i, 3], qd[i, 4]
 
 
 def _search_from(a, x, h):  # pragma: no cover - compiled

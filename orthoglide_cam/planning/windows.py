@@ -38,6 +38,11 @@ UNIFORM_ROUNDS = 12
 #: 1 % over its jerk limit).
 WIDEN_ROUNDS = 6
 WIDEN_S = 0.1
+#: A sample over a limit within 1.5 periods of one over a limit in each of the last STUCK_CHECKS
+#: checks of the segment is stuck: the local repair keeps moving its share about 1 instead of
+#: lowering it (LHchips4: one jerk sample at a valley of the speed through 25 stopped checks,
+#: 1.004 -> 1.019 -> 1.0009, docs/planning.md); it takes the first widening round's repair at once.
+STUCK_CHECKS = 3
 #: All the rounds of repairs of a committed segment.
 SEGMENT_ROUNDS = REPAIR_ROUNDS + WIDEN_ROUNDS + UNIFORM_ROUNDS
 
@@ -224,6 +229,7 @@ class RunPlanner:
         scale = np.ones(prob.du.size)
         rounds = partial = 0
         chk = base = None
+        seen: list = []  # (the samples over a limit of each check so far: see _stuck)
         while True:
             base = GridLaw(prob.u[:jc + 1], x[:jc + 1]) if base is None else base.with_speeds(prob.u[:jc + 1], x[:jc + 1])
             law = self._law(base, last)
@@ -232,7 +238,7 @@ class RunPlanner:
             chk = self._check(ps, self.t0, chk, None if chk is None else stop_after(rounds, partial))
             if chk.bad_t.size == 0 or rounds >= SEGMENT_ROUNDS:
                 break
-            scale[:jc] *= _tightening(law, prob.u[:jc + 1], chk, rounds)
+            scale[:jc] *= _tightening(law, prob.u[:jc + 1], chk, rounds, _stuck(seen, chk, self.rate))
             rounds, partial = (rounds + 1, partial) if chk.complete else (rounds, partial + 1)
             self._ease_pending_end(law, chk)
             x = self._passes(prob, last, scale=scale, state=state)[0]
@@ -316,12 +322,36 @@ def _reach(history: list, tf: float) -> int:
     return n
 
 
-def _tightening(law: GridLaw, u: np.ndarray, chk: SampleCheck, rounds: int) -> np.ndarray:
+def _stuck(seen: list, chk: SampleCheck, rate_hz: float) -> np.ndarray | None:
+    """Which samples over a limit of a segment's check ``chk`` are stuck: within 1.5 periods of
+    one over a limit in each of the last :data:`STUCK_CHECKS` checks before it (``seen``: each
+    check's ``bad_t`` so far, to which ``chk``'s is added); None if none is."""
+    seen.append(chk.bad_t)
+    if len(seen) <= STUCK_CHECKS or chk.bad_t.size == 0:
+        return None
+    near = np.ones(chk.bad_t.size, bool)
+    for old in seen[-STUCK_CHECKS - 1:-1]:
+        if old.size == 0:
+            return None
+        j = np.clip(np.searchsorted(old, chk.bad_t), 1, max(old.size - 1, 1))
+        gap = np.minimum(np.abs(old[np.minimum(j, old.size - 1)] - chk.bad_t), np.abs(old[j - 1] - chk.bad_t))
+        near &= gap < 1.5 / rate_hz
+    return near if near.any() else None
+
+
+def _tightening(law: GridLaw, u: np.ndarray, chk: SampleCheck, rounds: int,
+                stuck: np.ndarray | None = None) -> np.ndarray:
     """Factors on a segment's intervals: the local repair for REPAIR_ROUNDS rounds, then the
     segment tightened by its worst excess around its samples over a limit, wider each round
-    (WIDEN_ROUNDS), then the whole segment (what a part of a run has instead of time scaling)."""
+    (WIDEN_ROUNDS), then the whole segment (what a part of a run has instead of time scaling).
+    During the local repairs, the samples ``stuck`` (:func:`_stuck`) are also given the first
+    widening round's (their worst excess over WIDEN_S around them)."""
     if rounds < REPAIR_ROUNDS:
-        return repair_factors(law, u, chk)
+        f = repair_factors(law, u, chk)
+        if stuck is not None:
+            sub = SampleCheck({}, chk.bad_t[stuck], chk.bad_worst[stuck])
+            f = np.minimum(f, _tightening(law, u, sub, REPAIR_ROUNDS))
+        return f
     factor = 0.999 / float(chk.bad_worst.max())
     if rounds >= REPAIR_ROUNDS + WIDEN_ROUNDS:
         return np.full(u.size - 1, factor)

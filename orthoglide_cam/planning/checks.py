@@ -87,7 +87,13 @@ class SampleCheck:
 
 #: Samples per chunk of a check's record of its worst shares: the check of a repaired law starts
 #: again at the chunk where its samples begin to differ from the law's before (see check_samples).
-CHECK_CHUNK = 1024
+CHECK_CHUNK = 256
+#: The pieces a check is made in (of STOP_PIECE samples, where it may stop, else to the end of
+#: each block) start at a multiple of this many samples before where it starts (a multiple of
+#: CHECK_CHUNK: the chunks were 1,024 samples; with chunks of 256 the repaired laws' checks
+#: sample 0.1 M of 13.5 M samples fewer over the 14 programs of ``benchmarks/bench_jerk.py``, and
+#: where a check stops, so which samples over a limit it finds and every law, stays the same).
+PIECE_PHASE = 1024
 
 
 @dataclass
@@ -146,8 +152,8 @@ def _same_start(old, new) -> float:
     return float(go.t[d[0] - 1]) if d[0] >= 2 else 0.0
 
 
-#: Samples per piece of a check that may stop early (``stop_after``; a multiple of CHECK_CHUNK).
-STOP_PIECE = 8 * CHECK_CHUNK
+#: Samples per piece of a check that may stop early (``stop_after``; a multiple of PIECE_PHASE).
+STOP_PIECE = 8 * PIECE_PHASE
 
 
 def check_samples(ps: PlannedStretch, t0: float, rate_hz: float, kin: Kinematics, lim: Limits,
@@ -172,11 +178,12 @@ def check_samples(ps: PlannedStretch, t0: float, rate_hz: float, kin: Kinematics
     rec = None if previous is None else previous.record
     t_all = _times(t0, ps.duration, rate_hz, rec)
     n = t_all.size
-    start = 0
+    start = phase = 0
     if (rec is not None and rec.path is ps.stretch.path and rec.t0 == t0 and rec.rate_hz == rate_hz
             and rec.kin is kin and rec.lim is lim and rec.joints == joints):
         same = int(np.searchsorted(t_all, _same_start(rec.law, ps.law)))
         start = min(same // CHECK_CHUNK, rec.chunks.shape[0]) * CHECK_CHUNK
+        phase = min(same // PIECE_PHASE * PIECE_PHASE, start)  # (where the pieces start: before it, the same check's)
     keys, chunks, bad_t, bad_w, bad_r = (rec.keys if start else ()), [], [], [], []
     old_blocks = list(previous.samples or []) if start and joints else []
     if start:
@@ -201,11 +208,11 @@ def check_samples(ps: PlannedStretch, t0: float, rate_hz: float, kin: Kinematics
         # the previous check's block, whole and as long: its samples from b on written over
         over = old if kept and b and isinstance(old, tuple) and old[0].size == z - a else None
         parts: list | None = None if over is not None else (_prefix(old, b) if kept and b else ([] if kept else None))
-        for s in range(a + b, z, piece):
-            if t_all[s] > stop_at:
-                end = s
+        for s0 in range(a + max(phase - a, 0), z, piece):  # (the pieces from the phase before start)
+            if t_all[s0] > stop_at:
+                end = s0
                 break
-            e = min(s + piece, z)
+            s, e = max(s0, a + b), min(s0 + piece, z)
             part: list | None = [] if kept else None
             keys, rows = _ratio_rows(ps, t_all[s:e], kin, lim, joints, part, engine, rate_hz,
                                      None if s == 0 else float(t_all[s - 1]))

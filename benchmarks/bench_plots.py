@@ -11,8 +11,9 @@ Runs the CLI as a user does (a fresh interpreter each time, so matplotlib's impo
 
     .venv/bin/python benchmarks/bench_plots.py [--repeat 3] [--cpu] [--convert-only] [--baseline TREE]
 
-To compare with another version of the package, run it with ``PYTHONPATH=/that/tree``, or give
-``--baseline TREE`` (a folder holding that version's ``orthoglide_cam``, e.g. from ``git archive
+The commands run the package of the tree this script is in (given as PYTHONPATH: they run outside
+the repository, where an installed checkout would be imported otherwise). To compare with another
+version, give ``--baseline TREE`` (a folder holding that version's ``orthoglide_cam``, e.g. from ``git archive
 COMMIT orthoglide_cam | tar -x -C TREE``): part 1 then runs both versions, alternated in the same
 run, and prints both rows, wall and CPU time (the CPU time of a command includes its drawing
 processes').
@@ -29,7 +30,10 @@ import tempfile
 import time
 from pathlib import Path
 
-SAMPLES = Path(__file__).resolve().parent.parent / "orthoglide_cam" / "samples"
+#: The tree this script belongs to: its package is the one run (the commands run outside the
+#: repository, where an installed copy of another checkout would be imported instead).
+TREE = Path(__file__).resolve().parent.parent
+SAMPLES = TREE / "orthoglide_cam" / "samples"
 
 
 #: Time measured: "wall" (what a person waits) or "cpu" (user + system time of the command: the
@@ -39,8 +43,8 @@ CLOCK = "wall"
 
 def run(*args: str, tree: str | None = None) -> tuple[float, float]:
     """Wall and CPU time [s] of one ``orthoglide-cam ARGS`` in a fresh interpreter (exit code 0
-    or 1), of the package in ``tree`` when given."""
-    env = dict(os.environ, PYTHONPATH=tree) if tree else None
+    or 1), of the package in ``tree`` (default: this script's)."""
+    env = dict(os.environ, PYTHONPATH=str(tree or TREE))
     u0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     # (run outside the repository: ``python -m`` puts the working folder first on the path, before PYTHONPATH)
@@ -124,7 +128,7 @@ def main() -> None:
 
 def compare(finishing: str, baseline: str, repeat: int) -> None:
     """Part 1 for the baseline tree and this package, every case alternated; both clocks."""
-    versions = {"baseline": os.path.abspath(baseline), "this tree": None}
+    versions = {"baseline": os.path.abspath(baseline), "this tree": str(TREE)}
     modes = ("none", "png", "pdf")
     times = {(v, m): [] for v in versions for m in modes}
     with tempfile.TemporaryDirectory() as tmp:

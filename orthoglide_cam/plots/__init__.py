@@ -20,7 +20,7 @@ draw in seconds; :class:`TableDigest` keeps such rows of a streamed table (``doc
 Modules: :mod:`.digest` (decimation, the digest), :mod:`.draw` (the limits drawn, the layout,
 shared helpers), :mod:`.marks` (the violations marked), :mod:`.figures` (tip and joints against
 time), :mod:`.limits_figure` (the share of the limits), :mod:`.path_figure` (the path),
-:mod:`.report` (the summary page and the files).
+:mod:`.report` (the summary page and the files), :mod:`.png` (the PNG encoder).
 """
 
 from .digest import TableDigest, decimate

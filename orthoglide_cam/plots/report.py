@@ -29,6 +29,7 @@ from .figures import figure_joints, figure_tip
 from .limits_figure import figure_limits
 from .parallel import Drawer, can_fork, render_split, write_figures
 from .path_figure import figure_path
+from .png import figure_png
 
 __all__ = ["figure_summary", "write_plots", "plot_table", "start_plots", "EarlyPlots", "FIGURES", "FIGURE_BUILDERS"]
 
@@ -43,8 +44,6 @@ PNG_DPI = 100
 #: In the PDF, a curve or collection of more points than this is drawn as an image (the vector
 #: form of thousands of points is slow to write and to view, and no sharper at print size).
 RASTER_POINTS = 500
-#: PNG compression (zlib level): 1 writes several times faster than the default 6, files ~25 % larger.
-PNG_COMPRESS_LEVEL = 1
 #: Lines of warnings and violations that fit on the report's first page.
 SUMMARY_MAX_LINES = 38
 
@@ -214,11 +213,9 @@ def write_plots(table: TableLike, summary: Mapping | None, out_dir: str | os.Pat
 
 
 def png_bytes(build: Callable[[TableLike, Mapping | None], "Figure"], table: TableLike, summary: Mapping | None) -> bytes:
-    """One figure as the bytes of its PNG file (1400 x 900 pixels at :data:`PNG_DPI`)."""
-    buf = io.BytesIO()
-    build(table, summary).savefig(buf, format="png", dpi=PNG_DPI, metadata={"Software": None},
-                                  pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
-    return buf.getvalue()
+    """One figure as the bytes of its PNG file (1400 x 900 pixels at :data:`PNG_DPI`; RGB, zlib
+    level 1: :mod:`.png`)."""
+    return figure_png(build(table, summary), PNG_DPI)
 
 
 def pdf_bytes(figures: Mapping[str, Callable], table: TableLike, summary: Mapping | None) -> bytes:

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING, Mapping, Union
+from typing import TYPE_CHECKING, Callable, Mapping, TypeVar, Union
 
 import numpy as np
 
@@ -37,6 +37,7 @@ __all__ = [
     "TableLike", "machine_of", "machine_limits", "new_figure", "grid", "figure_title", "infeasible",
     "plot_line", "plot_band", "limit_lines", "off_scale", "fmt_limit", "fmt_g", "extent", "style_axes",
     "legend_above", "grid_and_labels", "column", "joint_ratios", "line_name", "tip_speed_mm_s", "rapid_mask",
+    "layout", "prebuild", "panels",
 ]  # fmt: skip
 
 #: A table the figures can draw: a Table, or any mapping of column names to 1-D arrays.
@@ -64,6 +65,11 @@ LIMIT_STYLE = dict(color=RED, linestyle="--", linewidth=1.2)
 RAPID_COLOUR = "0.6"
 #: Most intervals between ticks along the time axis and up a panel; the steps they may take.
 X_TICKS, Y_TICKS, TICK_STEPS = 8, 5, (1, 2, 2.5, 5, 10)
+#: Ticks made ahead on an axis of matplotlib's own locator (at most 10 in view, one beyond each end).
+AUTO_TICKS = 12
+#: Figure layouts made ahead of their data (:func:`prebuild`), by name.
+_READY: dict[str, list] = {}
+_T = TypeVar("_T")
 
 
 def machine_of(summary: Mapping | None) -> Machine:
@@ -87,6 +93,42 @@ def new_figure(size: tuple[float, float] = FIG_SIZE_IN) -> "Figure":
     fig = Figure(figsize=size)
     FigureCanvasAgg(fig)
     return fig
+
+
+def layout(name: str, make: Callable[[], _T]) -> _T:
+    """The layout of a figure (a new figure and its axes, styled, without data: ``make()``), or
+    the one :func:`prebuild` made ahead under ``name``: the same objects, made earlier."""
+    ready = _READY.get(name)
+    return ready.pop() if ready else make()
+
+
+def prebuild(makes: Mapping[str, Callable[[], tuple]]) -> None:
+    """Make one layout of each figure ahead, for :func:`layout` (a drawing process, while the
+    conversion runs, before it has the data): ``makes[name]()`` returns the figure first, and
+    each of its axes is given the ticks it may draw (each tick three lines and two texts, made
+    at the first draw otherwise: a quarter of a figure's building and first draw)."""
+    for name, make in makes.items():
+        made = make()
+        for ax in made[0].axes:
+            for axis in (getattr(ax, n) for n in ("xaxis", "yaxis", "zaxis") if hasattr(ax, n)):
+                nbins = getattr(axis.get_major_locator(), "_nbins", None)
+                axis.get_major_ticks(nbins + 1 if isinstance(nbins, int) else AUTO_TICKS)
+        _READY.setdefault(name, []).append(made)
+
+
+def panels(rows: int, cols: int, **kw) -> tuple["Figure", np.ndarray]:
+    """A new figure and its :func:`grid` of panels, each with its grid and tick labels
+    (:func:`grid_and_labels`). Sharing the time axis (the default), the panels above the bottom
+    row have no time label: its place is fixed (matplotlib would place it at every draw below the
+    tick labels of every panel sharing the axis, each panel's tick labels laid out again)."""
+    fig = new_figure()
+    axs = grid(fig, rows, cols, **kw)
+    for ax in axs.ravel():
+        grid_and_labels(ax)
+    if kw.get("sharex", True):
+        for ax in axs[:-1].ravel():
+            ax.xaxis.set_label_coords(0.5, 0.0)
+    return fig, axs
 
 
 def grid(fig: "Figure", rows: int, cols: int, *, right: float = 0.985, hspace: float = 0.42,
@@ -239,8 +281,12 @@ def style_axes(ax, ylabel: str, *, xlabel: bool = False) -> None:
 
 def grid_and_labels(ax, labelsize: float = 9) -> None:
     """The grid (alpha 0.3) and the tick labels' size, as ``ax.grid(True, alpha=0.3)`` then
-    ``ax.tick_params(labelsize=...)`` set them, in one pass over the ticks instead of two."""
+    ``ax.tick_params(labelsize=...)`` set them, in one pass over the ticks instead of two; once
+    (a panel of :func:`panels` has them from its layout, made before its ticks)."""
+    if getattr(ax, "_ogc_labelsize", None) == labelsize:
+        return
     ax.tick_params(which="major", labelsize=labelsize, gridOn=True, grid_alpha=0.3)
+    ax._ogc_labelsize = labelsize
 
 
 def column(table: TableLike, name: str) -> np.ndarray:

@@ -22,12 +22,12 @@ from ..limits import DEG_PER_RAD, Limits
 from .digest import decimate_indices
 from .draw import (
     AXIS_COLOURS, JOINT_COLOURS, JOINT_LABELS, LIMIT_STYLE, LIMIT_VIEW_FACTOR, LINE_POINTS, RAPID_COLOUR, TableLike, column,
-    extent, figure_title, fmt_g, grid, limit_lines, machine_of, new_figure, off_scale, plot_band, plot_line,
+    extent, figure_title, fmt_g, layout, limit_lines, machine_of, off_scale, panels, plot_band, plot_line,
     rapid_mask, style_axes, tip_speed_mm_s,
 )  # fmt: skip
 from .marks import broken_quantities, mark_violations, violation_spans
 
-__all__ = ["figure_tip", "figure_joints"]
+__all__ = ["figure_tip", "figure_joints", "tip_layout", "joints_layout"]
 
 #: The orientation angles' letters, in the names of their rates and accelerations.
 GREEK = {"alpha": "α", "beta": "β"}
@@ -67,6 +67,16 @@ def _finish(axs, labels) -> None:
             style_axes(ax, labels[r][c], xlabel=r == len(axs) - 1)
 
 
+def tip_layout():
+    """The tip figure's panels, without data (:func:`.draw.layout`)."""
+    return panels(4, 2)
+
+
+def joints_layout():
+    """The joints figure's panels, without data (:func:`.draw.layout`)."""
+    return panels(3, 2)
+
+
 def figure_tip(table: TableLike, summary: Mapping | None = None):
     """The tool tip and the workspace vs time [s], against the machine's limits.
 
@@ -82,8 +92,7 @@ def figure_tip(table: TableLike, summary: Mapping | None = None):
     t = column(table, "t_s")
     P = {a: column(table, f"{a}_m") for a in "xyz"}
     al, be = column(table, "alpha_rad"), column(table, "beta_rad")
-    fig = new_figure()
-    axs = grid(fig, 4, 2)
+    fig, axs = layout("tip", tip_layout)
     # mark first: the spans sit under the curves
     for ax in axs.ravel():
         ax.set_xlim(*((float(t[0]), float(t[-1])) if t.size > 1 and t[-1] > t[0] else (0.0, 1.0)))
@@ -184,8 +193,7 @@ def figure_joints(table: TableLike, summary: Mapping | None = None):
     lim = Limits.from_machine(machine_of(summary))
     broken = broken_quantities(summary)
     t = column(table, "t_s")
-    fig = new_figure()
-    axs = grid(fig, 3, 2)
+    fig, axs = layout("joints", joints_layout)
     for ax in axs.ravel():
         ax.set_xlim(*((float(t[0]), float(t[-1])) if t.size > 1 and t[-1] > t[0] else (0.0, 1.0)))
     _mark(axs, table, summary)

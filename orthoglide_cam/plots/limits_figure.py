@@ -16,12 +16,12 @@ import numpy as np
 from ..machine import JOINT_NAMES
 from .draw import (
     AT_REST_SHARE, BAND_BINS, JOINT_COLOURS, JOINT_LABELS, LIMIT_STYLE, RED, TableLike, column, figure_title, grid, joint_ratios,
-    grid_and_labels, line_name, machine_limits, new_figure, plot_band, plot_line,
+    grid_and_labels, layout, line_name, machine_limits, panels, plot_band, plot_line,
 )  # fmt: skip
 from .digest import accel_change
 from .marks import mark_violations, violation_spans
 
-__all__ = ["figure_limits", "jerk_ratios", "PEAK_GID", "JERK_VIEW"]
+__all__ = ["figure_limits", "limits_layout", "jerk_ratios", "PEAK_GID", "JERK_VIEW"]
 
 PEAK_GID = "peak"
 #: Bins of the acceleration shares' envelopes (each bin's maximum drawn as a step).
@@ -73,6 +73,11 @@ def _approach_spans(t: np.ndarray, line: np.ndarray) -> list[tuple[float, float]
     return [(float(t[a]), float(t[b])) for a, b in zip(starts, ends) if b > a]
 
 
+def limits_layout():
+    """The limits figure's panels, without data (:func:`.draw.layout`)."""
+    return panels(3, 1, right=0.80, hspace=0.22, top=0.92)
+
+
 def figure_limits(table: TableLike, summary: Mapping | None = None):
     """Share of each joint's speed limit |q̇|/q̇max, acceleration limit |q̈|/q̈max and jerk limit
     (:func:`jerk_ratios`) vs time.
@@ -88,8 +93,8 @@ def figure_limits(table: TableLike, summary: Mapping | None = None):
     line = np.asarray(table["line"])
     rv, ra = joint_ratios(table, lim)
     rj = jerk_ratios(table, summary)
-    fig = new_figure()
-    axs = grid(fig, 3, 1, right=0.80, hspace=0.22, top=0.92)[:, 0]
+    fig, axs = layout("limits", limits_layout)
+    axs = axs[:, 0]
     k = (summary or {}).get("speed_scale") if isinstance(summary, Mapping) else None
     t0, t1 = (float(t[0]), float(t[-1])) if t.size > 1 and t[-1] > t[0] else (0.0, 1.0)
     spans = violation_spans(table, summary)

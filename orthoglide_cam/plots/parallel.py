@@ -50,8 +50,9 @@ from ..io.atomic import signals_held
 
 __all__ = ["write_figures", "render_split", "Drawer", "can_fork", "split", "COST"]
 
-#: Relative drawing cost of each figure (measured on the finishing sample), to share them out.
-COST = {"tip": 3.0, "joints": 2.0, "limits": 1.5, "path": 2.0}
+#: Relative drawing cost of each figure (measured on the finishing sample, their layouts made
+#: ahead: 250, 210, 250 and 230 ms of CPU), to share them out.
+COST = {"tip": 2.5, "joints": 2.1, "limits": 2.5, "path": 2.3}
 #: Seconds between two checks for an interrupt while waiting for the child [s].
 POLL_S = 0.05
 #: The pipe's size asked for a drawer that is fed arrays (Linux's default most a process may ask).

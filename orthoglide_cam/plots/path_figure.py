@@ -13,9 +13,11 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from .draw import RAPID_COLOUR, RED, TableLike, column, figure_title, line_name, new_figure, rapid_mask, tip_speed_mm_s
+from .draw import (
+    RAPID_COLOUR, RED, TableLike, column, figure_title, layout, line_name, new_figure, rapid_mask, tip_speed_mm_s,
+)
 
-__all__ = ["figure_path", "MAX_PATH_POINTS"]
+__all__ = ["figure_path", "path_layout", "MAX_PATH_POINTS"]
 
 #: Most points of the drawn 3D path (picked along the arc length).
 MAX_PATH_POINTS = 5000
@@ -43,6 +45,18 @@ def _segments(P: np.ndarray, keep: np.ndarray) -> np.ndarray:
     return np.stack([P[:-1][both], P[1:][both]], axis=1)
 
 
+def path_layout():
+    """The path figure's figure, 3D axes and axes seen from above, without data, their ticks'
+    style set (:func:`.draw.layout`)."""
+    fig = new_figure()
+    ax3 = fig.add_axes((0.0, 0.13, 0.54, 0.78), projection="3d")
+    ax2 = fig.add_axes((0.585, 0.13, 0.395, 0.77))
+    ax3.tick_params(labelsize=8)
+    ax2.grid(True, alpha=0.3)
+    ax2.tick_params(labelsize=9)
+    return fig, ax3, ax2
+
+
 def figure_path(table: TableLike, summary: Mapping | None = None):
     """The tool-tip path in 3D [mm] and seen from above (x-y), coloured by the tip speed [mm/s].
 
@@ -62,14 +76,12 @@ def figure_path(table: TableLike, summary: Mapping | None = None):
     idx = np.unique(np.concatenate([idx, edges, edges + 1])).astype(np.int64)
     idx = idx[idx < P.shape[0]]
     Pd, sd, rd = P[idx], speed[idx], rapid[idx]
-    fig = new_figure()
+    fig, ax3, ax2 = layout("path", path_layout)
     from matplotlib import colormaps  # (imported when first drawn: see draw.new_figure)
     from matplotlib.collections import LineCollection
     from matplotlib.colors import ListedColormap, Normalize
     from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
-    ax3 = fig.add_axes((0.0, 0.13, 0.54, 0.78), projection="3d")
-    ax2 = fig.add_axes((0.585, 0.13, 0.395, 0.77))
     # the colour scale: the cutting feeds (rapids, far faster, would squash them into one colour)
     cut = speed[~rapid]
     vmax = float(cut.max()) if cut.size and cut.max() > 0 else (float(speed.max()) if speed.size and speed.max() > 0
@@ -142,13 +154,10 @@ def figure_path(table: TableLike, summary: Mapping | None = None):
     ax3.set_xlabel("x [mm]", fontsize=10)
     ax3.set_ylabel("y [mm]", fontsize=10)
     ax3.set_zlabel("z [mm]", fontsize=10)
-    ax3.tick_params(labelsize=8)
     ax3.set_title("3D tool path", fontsize=11)
     ax2.set_xlabel("x [mm]", fontsize=10)
     ax2.set_ylabel("y [mm]", fontsize=10)
     ax2.set_aspect("equal", adjustable="datalim")
-    ax2.grid(True, alpha=0.3)
-    ax2.tick_params(labelsize=9)
     ax2.set_title("seen from above (x-y)", fontsize=11, loc="left")
     handles, labels = ax2.get_legend_handles_labels()
     leg = fig.legend(handles, labels, fontsize=8.5, loc="lower right", bbox_to_anchor=(0.995, 0.005), ncols=3,

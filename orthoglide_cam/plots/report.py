@@ -24,11 +24,13 @@ from ..io import atomic_path, read_summary, read_table
 from ..io.outputs import figure_name
 from ..machine import JOINT_NAMES
 from .digest import TableDigest
-from .draw import AT_REST_SHARE, JOINT_LABELS, TableLike, column, fmt_g, joint_ratios, line_name, machine_limits, new_figure
-from .figures import figure_joints, figure_tip
-from .limits_figure import figure_limits
+from .draw import (
+    AT_REST_SHARE, JOINT_LABELS, TableLike, column, fmt_g, joint_ratios, line_name, machine_limits, new_figure, prebuild,
+)
+from .figures import figure_joints, figure_tip, joints_layout, tip_layout
+from .limits_figure import figure_limits, limits_layout
 from .parallel import Drawer, can_fork, render_split, write_figures
-from .path_figure import figure_path
+from .path_figure import figure_path, path_layout
 from .png import figure_png
 
 __all__ = ["figure_summary", "write_plots", "plot_table", "start_plots", "EarlyPlots", "FIGURES", "FIGURE_BUILDERS"]
@@ -39,6 +41,8 @@ FIGURE_BUILDERS: Mapping[str, Callable[[TableLike, Mapping | None], "Figure"]] =
 }  # fmt: skip
 #: The names of the figures, in the order of files and report pages.
 FIGURES = tuple(FIGURE_BUILDERS)
+#: Each figure's layout without data (:func:`.draw.layout`), which a drawing process makes ahead.
+LAYOUTS = {"tip": tip_layout, "joints": joints_layout, "limits": limits_layout, "path": path_layout}
 #: Resolution of the PNG files [dpi]: 1400 x 900 pixels.
 PNG_DPI = 100
 #: In the PDF, a curve or collection of more points than this is drawn as an image (the vector
@@ -232,8 +236,9 @@ def pdf_bytes(figures: Mapping[str, Callable], table: TableLike, summary: Mappin
 
 def _prepare(fmt: str) -> None:
     """What a process that will draw can do before it has the data: import matplotlib and the
-    modules the figures use (a small figure drawn too, to load the fonts and build the mathtext
-    parser, was measured to save no time in the figures)."""
+    modules the figures use, and make the figures' layouts with their ticks (:data:`LAYOUTS`,
+    :func:`.draw.prebuild`: a fifth of their drawing, off the wait for them; a small figure drawn
+    too, to load the fonts and build the mathtext parser, was measured to save no time)."""
     from matplotlib import colormaps  # noqa: F401
     from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: F401
     from matplotlib.collections import LineCollection  # noqa: F401
@@ -242,6 +247,7 @@ def _prepare(fmt: str) -> None:
 
     if fmt == "pdf":
         from matplotlib.backends.backend_pdf import PdfPages  # noqa: F401
+    prebuild(LAYOUTS)
 
 
 def _render(job: tuple) -> dict[str, bytes]:

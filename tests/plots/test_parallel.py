@@ -21,9 +21,10 @@ ME = os.getpid()
 
 
 def test_split_by_cost():
-    # costs tip 3, joints 2, path 2, limits 1.5, the costliest first to the lighter share:
-    # tip -> child (3), joints -> here (2), path -> here (4), limits -> child (4.5)
-    assert split(["tip", "joints", "limits", "path"]) == (["tip", "limits"], ["joints", "path"])
+    # costs tip 2.5, limits 2.5, path 2.3, joints 2.1, the costliest first to the lighter share
+    # (the child's on a tie): tip -> child (2.5), limits -> here (2.5), path -> child (4.8),
+    # joints -> here (4.6)
+    assert split(["tip", "joints", "limits", "path"]) == (["tip", "path"], ["joints", "limits"])
     assert split(["limits"]) == (["limits"], [])
 
 

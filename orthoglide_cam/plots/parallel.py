@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import gc
 import multiprocessing
 import os
 import pickle
@@ -107,6 +108,7 @@ def write_figures(names: list[str], targets: Mapping[str, Path], draw: Callable[
                 draw(n, temps[n])
         else:
             theirs, mine = split(names)
+            stack.enter_context(_gc_frozen())
             child = _Child(lambda: [draw(n, temps[n]) for n in theirs])
             try:
                 for n in mine:
@@ -123,13 +125,27 @@ def render_split(names: list[str], render: Callable[[str], bytes], *, fork: bool
     if not fork or len(names) < 2:
         return {n: render(n) for n in names}
     theirs, mine = split(names)
-    child = _Child(lambda: {n: render(n) for n in theirs})
-    try:
-        out = {n: render(n) for n in mine}
-        out.update(child.wait())
-    finally:
-        child.kill()
+    with _gc_frozen():
+        child = _Child(lambda: {n: render(n) for n in theirs})
+        try:
+            out = {n: render(n) for n in mine}
+            out.update(child.wait())
+        finally:
+            child.kill()
     return {n: out[n] for n in names}
+
+
+@contextlib.contextmanager
+def _gc_frozen():
+    """The objects of this process kept out of the garbage collector's passes (``gc.freeze``)
+    while a child forked within shares their memory: a pass writes to every object it visits,
+    which would copy, in both processes, each page of them (measured: a fifth of the CPU time of
+    the four figures drawn in two processes)."""
+    gc.freeze()
+    try:
+        yield
+    finally:
+        gc.unfreeze()
 
 
 class Drawer:
@@ -154,13 +170,16 @@ class Drawer:
 
         def work():
             os.close(w)
-            if take is None:
+            gc.freeze()  # (what this process shares with its parent, and then what prepare() made, left
+            if take is None:  # out of the collector's passes: see _gc_frozen)
                 prepare()
+                gc.freeze()
                 data = _read_all(r)
                 os.close(r)
                 return render(_unframed(data)) if data else None  # (closed without a job: nothing to draw)
             fed = _Fed(r, take)  # (the arrays taken by a thread of its own while prepare() runs;
             prepare()  # an error there ends the process at once, the thread with it)
+            gc.freeze()
             data = fed.wait()
             os.close(r)
             return render(_unframed(data)) if data is not None else None

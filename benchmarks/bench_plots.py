@@ -9,14 +9,16 @@ Runs the CLI as a user does (a fresh interpreter each time, so matplotlib's impo
    next to the same interpreter doing nothing but importing the package (the start-up a command
    pays anyway); and, in this process, the drawing time of each figure of both tables.
 
-    .venv/bin/python benchmarks/bench_plots.py [--repeat 3] [--cpu] [--convert-only] [--baseline TREE]
+    .venv/bin/python benchmarks/bench_plots.py [--repeat 3] [--cpu] [--convert-only] [--baseline TREE] [--tail]
 
 The commands run the package of the tree this script is in (given as PYTHONPATH: they run outside
 the repository, where an installed checkout would be imported otherwise). To compare with another
 version, give ``--baseline TREE`` (a folder holding that version's ``orthoglide_cam``, e.g. from ``git archive
 COMMIT orthoglide_cam | tar -x -C TREE``): part 1 then runs both versions, alternated in the same
 run, and prints both rows, wall and CPU time (the CPU time of a command includes its drawing
-processes').
+processes'). With ``--tail`` it also prints the *tail* of each convert: the wall time from the
+table's last row (the pipeline's run returning) to the process's exit, what the figures add to a
+conversion once its table is done (the figures' import and their data are made before).
 """
 
 from __future__ import annotations
@@ -41,20 +43,45 @@ SAMPLES = TREE / "orthoglide_cam" / "samples"
 CLOCK = "wall"
 
 
-def run(*args: str, tree: str | None = None) -> tuple[float, float]:
+#: The command, run with ``-c``, that times the tail (``--tail``): the CLI, with the time of the
+#: table's last row (the pipeline's run returning) printed at the exit.
+TAIL_DRIVER = """
+import atexit, sys, time
+from orthoglide_cam.run import Pipeline
+done, run = [float("nan")], Pipeline.run
+def timed(self):
+    try:
+        return run(self)
+    finally:
+        done[0] = time.time()
+Pipeline.run = timed
+atexit.register(lambda: print(f"LAST_ROW_AT {done[0]!r}"))
+from orthoglide_cam.cli import main
+sys.argv[0] = "orthoglide-cam"
+main(sys.argv[1:])
+"""
+
+
+def run(*args: str, tree: str | None = None, tail: bool = False) -> tuple[float, float] | tuple[float, float, float]:
     """Wall and CPU time [s] of one ``orthoglide-cam ARGS`` in a fresh interpreter (exit code 0
-    or 1), of the package in ``tree`` (default: this script's)."""
+    or 1), of the package in ``tree`` (default: this script's); with ``tail``, also the wall
+    time [s] from the table's last row to the exit."""
     env = dict(os.environ, PYTHONPATH=str(tree or TREE))
     u0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     # (run outside the repository: ``python -m`` puts the working folder first on the path, before PYTHONPATH)
-    r = subprocess.run([sys.executable, "-m", "orthoglide_cam", *args], capture_output=True, text=True, env=env,
-                       cwd=tempfile.gettempdir())
+    cmd = [sys.executable, "-c", TAIL_DRIVER] if tail else [sys.executable, "-m", "orthoglide_cam"]
+    r = subprocess.run([*cmd, *args], capture_output=True, text=True, env=env, cwd=tempfile.gettempdir())
+    end = time.time()
     dt = time.perf_counter() - t0
     u1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     if r.returncode not in (0, 1):
         raise SystemExit(f"orthoglide-cam {' '.join(args)} failed: {r.stderr.strip()}")
-    return dt, (u1.ru_utime - u0.ru_utime) + (u1.ru_stime - u0.ru_stime)
+    cpu = (u1.ru_utime - u0.ru_utime) + (u1.ru_stime - u0.ru_stime)
+    if not tail:
+        return dt, cpu
+    last = [float(line.split()[1]) for line in r.stdout.splitlines() if line.startswith("LAST_ROW_AT ")]
+    return dt, cpu, end - last[-1] if last else float("nan")
 
 
 def cli(*args: str) -> float:
@@ -93,12 +120,14 @@ def main() -> None:
     ap.add_argument("--cpu", action="store_true", help="CPU time of the commands instead of the wall time")
     ap.add_argument("--convert-only", action="store_true", help="only the convert timings (part 1)")
     ap.add_argument("--baseline", metavar="TREE", help="also part 1 of the package in TREE, alternated with this one")
+    ap.add_argument("--tail", action="store_true",
+                    help="with --baseline: also the time from the table's last row to the exit")
     args = ap.parse_args()
     global CLOCK
     CLOCK = "cpu" if args.cpu else "wall"
     finishing, linear = str(SAMPLES / "finishing_5axis.ngc"), str(SAMPLES / "paper_linear.ngc")
     if args.baseline:
-        compare(finishing, args.baseline, args.repeat)
+        compare(finishing, args.baseline, args.repeat, tail=args.tail)
         return
     with tempfile.TemporaryDirectory() as tmp:
         times = {"none": [], "png": [], "pdf": []}
@@ -126,8 +155,9 @@ def main() -> None:
             print(f"  {name:<27}{png:>6.2f} s{pdf:>6.2f} s   {'':>22}" + " ".join(f"{v:>6.2f}s" for v in d.values()))
 
 
-def compare(finishing: str, baseline: str, repeat: int) -> None:
-    """Part 1 for the baseline tree and this package, every case alternated; both clocks."""
+def compare(finishing: str, baseline: str, repeat: int, *, tail: bool = False) -> None:
+    """Part 1 for the baseline tree and this package, every case alternated; both clocks, and
+    with ``tail`` the time from the table's last row to the exit."""
     versions = {"baseline": os.path.abspath(baseline), "this tree": str(TREE)}
     modes = ("none", "png", "pdf")
     times = {(v, m): [] for v in versions for m in modes}
@@ -136,15 +166,15 @@ def compare(finishing: str, baseline: str, repeat: int) -> None:
             for m in modes:
                 for v, tree in versions.items():
                     times[v, m].append(run("convert", finishing, "-o", os.path.join(tmp, v[:4] + m), "-q", "--plots", m,
-                                           tree=tree))
+                                           tree=tree, tail=tail))
     print(f"convert {Path(finishing).name}, best of {repeat}, baseline {versions['baseline']} alternated:")
     print(f"  {'':<10}{'clock':<6}{'none':>8}{'png':>8}{'pdf':>8}   {'png/none':>9}{'pdf/none':>9}")
-    for k, clock in enumerate(("wall", "cpu")):
+    for k, clock in enumerate(("wall", "cpu", "tail") if tail else ("wall", "cpu")):
         for v in versions:
             t = {m: min(x[k] for x in times[v, m]) for m in modes}
-            print(f"  {v:<10}{clock:<6}{t['none']:>6.2f} s{t['png']:>6.2f} s{t['pdf']:>6.2f} s   "
-                  f"{t['png'] / t['none']:>9.2f}{t['pdf'] / t['none']:>9.2f}")
-    print("  (floors: png/none <= 1.5, pdf/none <= 2)")
+            ratios = "" if clock == "tail" else f"{t['png'] / t['none']:>9.2f}{t['pdf'] / t['none']:>9.2f}"
+            print(f"  {v:<10}{clock:<6}{t['none']:>6.2f} s{t['png']:>6.2f} s{t['pdf']:>6.2f} s   {ratios}")
+    print("  (floors: png/none <= 1.5, pdf/none <= 2" + ("; tail: from the table's last row to the exit)" if tail else ")"))
 
 
 if __name__ == "__main__":

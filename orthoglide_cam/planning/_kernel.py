@@ -36,7 +36,7 @@ def _newton_mvc(c, b, kind, R, x):  # pragma: no cover - compiled
                 if v < up:
                     up = v
                     ku = r
-            elif kind[r] < 0:  # (-2: lower too, see _compact_one)
+            elif kind[r] < 0:  # (a lower row)
                 v = c[r] - b[r] * x
                 if v > lo:
                     lo = v

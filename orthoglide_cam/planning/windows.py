@@ -333,8 +333,9 @@ def _stuck(seen: list, chk: SampleCheck, rate_hz: float) -> np.ndarray | None:
     for old in seen[-STUCK_CHECKS - 1:-1]:
         if old.size == 0:
             return None
-        j = np.clip(np.searchsorted(old, chk.bad_t), 1, max(old.size - 1, 1))
-        gap = np.minimum(np.abs(old[np.minimum(j, old.size - 1)] - chk.bad_t), np.abs(old[j - 1] - chk.bad_t))
+        j = np.searchsorted(old, chk.bad_t)  # (old's samples on either side of each)
+        after, before = old[np.minimum(j, old.size - 1)], old[np.maximum(j - 1, 0)]
+        gap = np.minimum(np.abs(after - chk.bad_t), np.abs(before - chk.bad_t))
         near &= gap < 1.5 / rate_hz
     return near if near.any() else None
 

@@ -170,8 +170,10 @@ class Drawer:
 
         def work():
             os.close(w)
-            gc.freeze()  # (what this process shares with its parent, and then what prepare() made, left
-            if take is None:  # out of the collector's passes: see _gc_frozen)
+            # what this process shares with its parent, then what prepare() made, kept out of the
+            # collector's passes (see _gc_frozen)
+            gc.freeze()
+            if take is None:
                 prepare()
                 gc.freeze()
                 data = _read_all(r)

@@ -217,8 +217,8 @@ def write_plots(table: TableLike, summary: Mapping | None, out_dir: str | os.Pat
 
 
 def png_bytes(build: Callable[[TableLike, Mapping | None], "Figure"], table: TableLike, summary: Mapping | None) -> bytes:
-    """One figure as the bytes of its PNG file (1400 x 900 pixels at :data:`PNG_DPI`; RGB, zlib
-    level 1: :mod:`.png`)."""
+    """One figure as the bytes of its PNG file (1400 x 900 pixels at :data:`PNG_DPI`; RGB, deflated
+    at :data:`.png.ZLIB_LEVEL` by zlib-ng: :mod:`.png`)."""
     return figure_png(build(table, summary), PNG_DPI)
 
 

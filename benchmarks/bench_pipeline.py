@@ -243,12 +243,14 @@ def issue17(path: Path, repeat: int, csv_numpy: bool = False, baselines: bool = 
           f"samples {best['igm'][0]:.2f} s: ratio {ck / best['igm'][0]:.1f} (issue 17: 11.5-14.5 before, floor 3); "
           f"positions alone {best['ik'][0]:.2f} s: ratio {ck / best['ik'][0]:.1f}")
     line("the rows handed to a sink that drops them (no writer)", "drop")
-    line("convert --format npz", "npz", " (issue 17: 35 s / 25 s before, floor 1.3)")
-    line("  the rows handed over (write(chunk, owned=True)): gathered by the writer's thread", "npz owned")
+    line("convert --format npz (the rows handed over, as convert does: write(chunk, owned=True))", "npz owned",
+         " (issue 17: 35 s / 25 s before, floor 1.3)")
+    line("  the rows copied by the writer (write(chunk))", "npz")
     if baselines:
         line("  npz assembled from the spool file at the end (the previous writer)", "npz before")
-    line(f"convert --format csv ({size_mb:,.0f} MB)", "csv", " (issue 17: 38 s, doc, before; floor 2.5)")
-    line("  the rows handed over (write(chunk, owned=True)): no copy", "csv owned")
+    line(f"convert --format csv ({size_mb:,.0f} MB; the rows handed over, as convert does)", "csv owned",
+         " (issue 17: 38 s, doc, before; floor 2.5)")
+    line("  the rows copied by the writer (write(chunk))", "csv")
     if baselines:
         line("  the csv thread's text through the page cache (no O_DIRECT)", "csv cached")
         line("  the csv pieces formatted by one thread (not two)", "csv unsplit")

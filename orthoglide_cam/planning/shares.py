@@ -121,11 +121,14 @@ def _ratio_rows(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, lim: L
         return tuple(r), np.array(list(r.values())).reshape(len(r), t_local.shape[0])
     before = q_before = end = q_end = None
     jerk_on = bool(lim.jerk_limited and rate_hz is not None and t_local.size)
+    f = _factors(lim, rate_hz if jerk_on else None)
     if jerk_on:
         # the sample before the first (see _jerk_rows) sampled and projected with the others, and
         # so is the end of a law at rest after it, where the last sample is near it
-        tail = _at_rest(ps.law)[1] and float(t_local[-1]) + 1.0 / rate_hz >= ps.duration
-        t_ext = np.concatenate([[_time_before(ps, t_local, rate_hz, t_before)], t_local, [ps.duration] if tail else []])
+        rest = _at_rest(ps.law)
+        tail = rest[1] and float(t_local[-1]) + 1.0 / rate_hz >= ps.duration
+        t_ext = np.concatenate([[_time_before(ps, t_local, rate_hz, t_before, rest)], t_local,
+                                [ps.duration] if tail else []])
         ext = sample_motion(ps, t_ext, engine)
         inner = slice(1, -1 if tail else None)
         before, motion = tuple(a[:1] for a in ext), tuple(a[inner] for a in ext)
@@ -153,22 +156,56 @@ def _ratio_rows(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, lim: L
     out = np.empty((k + nj + (1 if jerk_on else 0), t_local.shape[0]))
     if jerk_on:  # (the jerks and the consistency in the same pass, from the sample before the first)
         a0, q0 = _f(before[2][0]), (_f(q_before[0]) if joints else _ZERO5)
-        jerk_args = (_spans(ps, t_local, rate_hz), 1.0 / lim.tip_jerk, 1.0 / lim.ang_jerk, _f(1.0 / lim.joint_jerk),
-                     _f(before[1][0]), _f(qd_before[0]) if joints else _ZERO5, *consistency_factors(lim, rate_hz))
+        jerk_args = (_spans(ps, t_local, rate_hz, rest), *f[1][:3], _f(before[1][0]),
+                     _f(qd_before[0]) if joints else _ZERO5, *f[1][3:])
         cons = out[-1]
     else:
         a0, q0, cons = _ZERO5, _ZERO5, _NO_SPAN
-        jerk_args = (_NO_SPAN, 0.0, 0.0, _ZERO5, _ZERO5, _ZERO5, 0.0, 0.0, _ZERO5, 0.0)
+        jerk_args = _NO_JERKS
     ratios_kernel(V, Acc, qd, qdd, np.ascontiguousarray(path.feed_tip_m_s, dtype=float),
                   np.ascontiguousarray(path.feed_ang_rad_s, dtype=float), np.ascontiguousarray(idx, dtype=np.int64),
-                  float(lim.speed_scale), float(lim.tip_speed), 1.0 / lim.tip_accel, 1.0 / lim.ang_speed,
-                  1.0 / lim.ang_accel, np.ascontiguousarray(1.0 / lim.joint_speed, dtype=float),
-                  np.ascontiguousarray(1.0 / lim.joint_accel, dtype=float), a0, q0, *jerk_args, out[:k + nj], cons)
-    jerk = _jerk_rows(ps, t_local, Acc, qdd if joints else None, kin, lim, rate_hz, engine, t_before, before, q_before,
-                      rows=out[k:k + nj] if jerk_on else None, end=end, q_end=q_end)
+                  *f[0], a0, q0, *jerk_args, out[:k + nj], cons)
     if not jerk_on:
-        return _RATIOS[:k] + tuple(jerk), out
-    return _RATIOS[:k] + tuple(jerk) + (Ratio.CONSISTENCY,), out
+        return _RATIOS[:k], out
+    _end_jerks(ps, t_local, Acc, qdd if joints else None, kin, lim, rate_hz, engine, out[k:k + nj], rest, end, q_end)
+    return _RATIOS[:k] + _JERKS[:nj] + (Ratio.CONSISTENCY,), out
+
+
+#: The ratios kernel's arguments without the jerks.
+_NO_JERKS = (_NO_SPAN, 0.0, 0.0, _ZERO5, _ZERO5, _ZERO5, 0.0, 0.0, _ZERO5, 0.0)
+#: The jerk shares, in the rows of the compiled kernel's output after the ratios.
+_JERKS = (Ratio.TIP_JERK, Ratio.ANGULAR_JERK, Ratio.JOINT_JERK)
+#: The ratios kernel's factors of a run's limits (and its rate, for the jerks), made once each:
+#: (limits, rate) -> (the limits, (the ratios' factors, the jerks' and the consistency's)).
+_FACTORS: dict = {}
+
+
+def _factors(lim: Limits, rate_hz: float | None) -> tuple:
+    """The ratios kernel's factors of ``lim`` (its speed scale and tip speed, inverse limits) and,
+    with ``rate_hz``, those of the jerks and of the consistency (:func:`consistency_factors`);
+    kept per limits object (its arrays are not changed: Limits is frozen)."""
+    key = (id(lim), rate_hz)
+    hit = _FACTORS.get(key)
+    if hit is not None and hit[0] is lim:
+        return hit[1]
+    ratios = (float(lim.speed_scale), float(lim.tip_speed), 1.0 / lim.tip_accel, 1.0 / lim.ang_speed,
+              1.0 / lim.ang_accel, np.ascontiguousarray(1.0 / lim.joint_speed, dtype=float),
+              np.ascontiguousarray(1.0 / lim.joint_accel, dtype=float))
+    jerks = () if rate_hz is None else (1.0 / lim.tip_jerk, 1.0 / lim.ang_jerk, _f(1.0 / lim.joint_jerk),
+                                        *consistency_factors(lim, rate_hz))
+    if len(_FACTORS) >= 64:  # (a few runs' limits at most in a process; bounded all the same)
+        _FACTORS.clear()
+    _FACTORS[key] = (lim, (ratios, jerks))
+    return ratios, jerks
+
+
+def _end_jerks(ps: PlannedStretch, t_local: np.ndarray, Acc: np.ndarray, qdd: np.ndarray | None, kin: Kinematics,
+               lim: Limits, rate_hz: float, engine: str, rows: np.ndarray, rest: tuple[bool, bool], end: tuple | None,
+               q_end: np.ndarray | None) -> None:
+    """The compiled kernel's jerk rows (k, n) with the last sample's change to the rest at the end
+    of a law at rest after it (:func:`_jerk_rows`: the same values, its part after the rows)."""
+    if rest[1] and float(t_local[-1]) + 1.0 / rate_hz >= ps.duration:
+        _jerk_rows(ps, t_local, Acc, qdd, kin, lim, rate_hz, engine, rows=rows, end=end, q_end=q_end)
 
 
 def _at_rest(law) -> tuple[bool, bool]:
@@ -182,22 +219,26 @@ def _at_rest(law) -> tuple[bool, bool]:
     return float(law.x[0]) == 0.0, float(law.x[-1]) == 0.0
 
 
-def _time_before(ps: PlannedStretch, t_local: np.ndarray, rate_hz: float, t_before: float | None) -> float:
-    """The local time of the sample :func:`_jerk_rows` measures the first one's change from."""
+def _time_before(ps: PlannedStretch, t_local: np.ndarray, rate_hz: float, t_before: float | None,
+                 rest: tuple[bool, bool] | None = None) -> float:
+    """The local time of the sample :func:`_jerk_rows` measures the first one's change from
+    (``rest``: ``_at_rest(ps.law)`` if known)."""
     dt = 1.0 / rate_hz
     t_first = float(t_local[0])
-    if _at_rest(ps.law)[0] and t_first - dt < 0.0:
+    if (_at_rest(ps.law) if rest is None else rest)[0] and t_first - dt < 0.0:
         return 0.0
     return t_first - dt if t_before is None else t_before
 
 
-def _spans(ps: PlannedStretch, t_local: np.ndarray, rate_hz: float) -> np.ndarray:
+def _spans(ps: PlannedStretch, t_local: np.ndarray, rate_hz: float,
+           rest: tuple[bool, bool] | None = None) -> np.ndarray:
     """The time (n,) [s] over which :func:`_jerk_rows` measures each sample's change: one period,
-    but the first sample's from the rest before the law, over the time since its start."""
+    but the first sample's from the rest before the law, over the time since its start
+    (``rest``: ``_at_rest(ps.law)`` if known)."""
     dt = 1.0 / rate_hz
     span = np.full(t_local.size, dt)
     t_first = float(t_local[0])
-    if _at_rest(ps.law)[0] and t_first - dt < 0.0:
+    if (_at_rest(ps.law) if rest is None else rest)[0] and t_first - dt < 0.0:
         span[0] = max(t_first, 1e-300)  # (a sample at the very start: no change from the rest)
     return span
 

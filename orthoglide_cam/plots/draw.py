@@ -19,6 +19,7 @@ data): matplotlib's constrained layout and its "best" legend place cost a second
 from __future__ import annotations
 
 import math
+import weakref
 from pathlib import Path
 from typing import TYPE_CHECKING, Callable, Mapping, TypeVar, Union
 
@@ -69,6 +70,8 @@ X_TICKS, Y_TICKS, TICK_STEPS = 8, 5, (1, 2, 2.5, 5, 10)
 AUTO_TICKS = 12
 #: Figure layouts made ahead of their data (:func:`prebuild`), by name.
 _READY: dict[str, list] = {}
+#: The tick label size each axes was given by :func:`grid_and_labels` (kept while the axes live).
+_LABELSIZE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 _T = TypeVar("_T")
 
 
@@ -283,10 +286,10 @@ def grid_and_labels(ax, labelsize: float = 9) -> None:
     """The grid (alpha 0.3) and the tick labels' size, as ``ax.grid(True, alpha=0.3)`` then
     ``ax.tick_params(labelsize=...)`` set them, in one pass over the ticks instead of two; once
     (a panel of :func:`panels` has them from its layout, made before its ticks)."""
-    if getattr(ax, "_ogc_labelsize", None) == labelsize:
+    if _LABELSIZE.get(ax) == labelsize:
         return
     ax.tick_params(which="major", labelsize=labelsize, gridOn=True, grid_alpha=0.3)
-    ax._ogc_labelsize = labelsize
+    _LABELSIZE[ax] = labelsize
 
 
 def column(table: TableLike, name: str) -> np.ndarray:

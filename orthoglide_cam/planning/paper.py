@@ -9,7 +9,7 @@ from typing import Callable
 import numpy as np
 
 from ..limits import Limits
-from ..path import Stretch, tip_curvature
+from ..path import Path, PrimKind, Stretch, tip_curvature
 from .checks import CHECK_SLACK, JOINT_SHARES, SampleCheck
 from .laws import PlannedStretch, PlanningError, QuinticLaw, guard_duration
 
@@ -21,6 +21,8 @@ __all__ = ["quintic_duration", "paper_rest_law", "gamma_scale", "cartesian_exces
 #: there. (With 8, a run of the corpus' LHchips4 planned from 512-row pieces was given up with
 #: its jerk still 0.2 % over after rounds of 8.8, 3.6, 0.2, 1.0, 0.14 and 0.07 %.)
 GAMMA_ROUNDS = 10
+#: Points along u at which the quintic's lengths and curvature are taken (:func:`paper_rest_law`).
+LENGTH_POINTS = 65
 
 
 def quintic_duration(D_T: float, D_R: float, kV_T: float, kA_T: float, kV_R: float, kA_R: float,
@@ -50,11 +52,7 @@ def paper_rest_law(stretch: Stretch, lim: Limits, curvature: bool = True) -> Qui
     rapid limits for G00); without ``curvature``, the paper's literal duration (no term for the
     normal acceleration on a curved path: `paper-literal`)."""
     path = stretch.path
-    uu = path.u0[0] + np.linspace(0.0, path.length, 65)
-    _, D1, D2 = path.evaluate(uu)
-    tip_len = float(np.trapezoid(np.linalg.norm(D1[:, :3], axis=1), uu))
-    ang_len = float(np.trapezoid(np.linalg.norm(D1[:, 3:], axis=1), uu))
-    kappa = float(tip_curvature(D1, D2).max())
+    tip_len, ang_len, kappa = _line_lengths(path) or _sampled_lengths(path)
     if stretch.rapid:
         vT, vR = lim.tip_speed, lim.ang_speed
     else:
@@ -63,6 +61,34 @@ def paper_rest_law(stretch: Stretch, lim: Limits, curvature: bool = True) -> Qui
     tf = quintic_duration(tip_len, ang_len, vT, lim.tip_accel, vR, lim.ang_accel, kappa if curvature else 0.0)
     # D_R is the norm of the angular motion: the per-angle limits then hold as well.
     return QuinticLaw(path.length, tf, float(path.u0[0]))
+
+
+def _sampled_lengths(path: Path) -> tuple[float, float, float]:
+    """The tip's and the orientation's lengths along a path (trapezoids over 65 points evenly
+    spaced in u) and its largest tip curvature at those points."""
+    uu = path.u0[0] + np.linspace(0.0, path.length, LENGTH_POINTS)
+    _, D1, D2 = path.evaluate(uu)
+    tip_len = float(np.trapezoid(np.linalg.norm(D1[:, :3], axis=1), uu))
+    ang_len = float(np.trapezoid(np.linalg.norm(D1[:, 3:], axis=1), uu))
+    return tip_len, ang_len, float(tip_curvature(D1, D2).max())
+
+
+def _line_lengths(path: Path) -> tuple[float, float, float] | None:
+    """:func:`_sampled_lengths` of a path of one line (the orientation linear in alpha, beta: no
+    great circle), the same floats without evaluating it: its derivative along u is its
+    direction at every point, and its second derivative zero (no curvature). The norms are
+    numpy's of a row (its squares summed in order), and the trapezoids of a constant c over the
+    intervals d are the sums of the products d c (d (c + c) / 2 is d c to the bit), summed as
+    numpy sums them; None for any other path."""
+    if len(path) != 1 or path.kind[0] != PrimKind.LINE:
+        return None
+    row = path.lines_p[path.ref[0]]
+    if row[2, 3] > 0:  # (a great circle: the orientation's rate varies along it)
+        return None
+    x, y, z, a, b = (float(v) for v in row[1])
+    tip, ang = math.sqrt((x * x + y * y) + z * z), math.sqrt(a * a + b * b)
+    du = np.diff(path.u0[0] + np.linspace(0.0, path.length, LENGTH_POINTS))
+    return float(np.add.reduce(du * tip)), float(np.add.reduce(du * ang)), 0.0
 
 
 def gamma_scale(ps: PlannedStretch, check: Callable[[PlannedStretch], SampleCheck],

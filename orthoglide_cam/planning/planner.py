@@ -253,7 +253,9 @@ def _checked(stretch: Stretch, prob: GridProblem, x: np.ndarray, check, engine: 
     """The law x of a stretch, checked at its controller samples (``check``, see
     :func:`plan_stretch`), repaired where a sample exceeds a limit, and time-scaled exactly if
     anything remains. ``quintic``: a rest-to-rest move's quintic (:func:`faster_rest`), returned
-    as soon as it is faster than the law repaired so far."""
+    as soon as it is faster than the law repaired so far: a repaired law is not checked where
+    the quintic beats it (clean, faster_rest would take the quintic; over a limit, the next
+    round would), and the quintic sees the same laws in the same order either way."""
     u = prob.u
     scale = np.ones(u.size - 1)
     law = grid_law(u, x, lim)
@@ -269,6 +271,8 @@ def _checked(stretch: Stretch, prob: GridProblem, x: np.ndarray, check, engine: 
         rounds, partial = (rounds + 1, partial) if chk.complete else (rounds, partial + 1)
         law = grid_law(u, topp(prob, scale=scale, engine=engine, state=passes), lim, like=law)
         ps = PlannedStretch(stretch, law, law.duration, repairs=rounds + partial)
+        if quintic is not None and quintic.beats(ps):
+            return quintic.alt  # (before its check: whatever it finds, the quintic is chosen)
         chk = check(ps, previous=chk, stop_after=stop_after(rounds, partial))
     if quintic is not None and chk.bad_t.size and quintic.beats(ps):
         return quintic.alt  # (before the time scaling: it would only slow this law)

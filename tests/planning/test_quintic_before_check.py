@@ -26,7 +26,7 @@ def test_no_law_the_quintic_beats_is_checked(machine, jerk_lim, stretches, feed)
         base = partial(check_samples, t0=0.0, rate_hz=machine.rate_hz, kin=kin, lim=jerk_lim)
         checked = []
 
-        def check(ps, **k):
+        def check(ps, checked=checked, base=base, **k):
             checked.append(ps)
             return base(ps, **k)
 

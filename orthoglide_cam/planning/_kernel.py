@@ -555,6 +555,24 @@ def _scaled(C, ptr, xmax0, scale, C_out, xmax_out):  # pragma: no cover - compil
         xmax_out[i] = w if (w <= c or w != w) else c
 
 
+def _splice_rows(ptr, seg_start, A, B, C, A2, B2, C2, outA, outB, outC):  # pragma: no cover - compiled
+    """A refinement's rows (``grid.refine_problem``, its numpy the reference): output interval j's
+    rows ``out[ptr[j]:ptr[j + 1]]`` are copied from ``seg_start[j]`` on in the old rows (A, B, C)
+    followed by the new ones (A2, B2, C2), as if the two were joined: the same values, without
+    the joined copies and the gathers over every row."""
+    n_old = A.size
+    for j in range(ptr.size - 1):
+        p, s = ptr[j], seg_start[j]
+        m = ptr[j + 1] - p
+        if s >= n_old:
+            s -= n_old
+            for r in range(m):
+                outA[p + r], outB[p + r], outC[p + r] = A2[s + r], B2[s + r], C2[s + r]
+        else:
+            for r in range(m):
+                outA[p + r], outB[p + r], outC[p + r] = A[s + r], B[s + r], C[s + r]
+
+
 #: Each kernel's one signature (its arguments' types; numba infers the result's), and what each
 #: entry point calls (compiled first, on its first use: ``_numba.Kernels``).
 _A, _I, _F2 = "float64[::1]", "int64[::1]", "float64[:, ::1]"
@@ -569,6 +587,7 @@ _KERNELS = Kernels(globals(), {
     "_kernel_window": f"({_A}, {_A}, {_A}, {_I}, {_A}, {_A}, float64)",
     "_passes": f"({_A}, {_A}, {_A}, {_I}, {_A}, {_A}, float64, float64, boolean)",
     "_scaled": f"({_A}, {_I}, {_A}, {_A}, {_A}, {_A})",
+    "_splice_rows": f"({_I}, {_I}, {_A}, {_A}, {_A}, {_A}, {_A}, {_A}, {_A}, {_A}, {_A})",
     "_node_bound_one": f"({_A}, {_A}, {_A}, int64, int64, float64, {_A}, {_A}, int8[::1])",
     "_back_marked": f"({_A}, {_A}, {_A}, {_I}, {_A}, {_A}, float64, {_A}, boolean[::1], boolean[::1])",
     "_passes_update": f"({_A}, {_A}, {_A}, {_I}, {_A}, {_A}, float64, float64, boolean, {_A}, {_A}, {_A}, {_A}, {_I}, "
@@ -579,12 +598,14 @@ _KERNELS = Kernels(globals(), {
     "_kernel_window": ("_newton_mvc", "_node_bound_one", "_node_bounds", "_backward", "_forward"),
     "_passes": ("_newton_mvc", "_node_bound_one", "_node_bounds", "_backward", "_forward"),
     "_passes_update": ("_newton_mvc", "_node_bound_one", "_back_marked"),
-}, tiers={"_compact_points": 4.5e5})  # (bit for bit compact_rows: compiled once 450,000 intervals
+}, tiers={"_compact_points": 4.5e5, "_splice_rows": 2e6})  # (bit for bit compact_rows: compiled once 450,000 intervals
 # went through the reference, about the 3 s its compilation costs (2 s before the point quantities
-# were made in it); the TOPP passes are not tiered: their reference agrees to 1e-10 only)
+# were made in it); a refinement's splice once 2,000,000 rows went through its numpy, about its
+# compilation's time; the TOPP passes are not tiered: their reference agrees to 1e-10 only)
 kernel = _KERNELS.get("_kernel")
 kernel_window = _KERNELS.get("_kernel_window")
 passes = _KERNELS.get("_passes")
 scaled = _KERNELS.get("_scaled")
 passes_update = _KERNELS.get("_passes_update")
 compact_points = _KERNELS.get("_compact_points")
+splice_rows = _KERNELS.get("_splice_rows")

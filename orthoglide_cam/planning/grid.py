@@ -18,7 +18,7 @@ from ..kinematics import Kinematics
 from ..limits import Limits
 from ..path import Path, PrimKind, use_compiled
 from ..path.blends import BLEND_PROBE, blend_derivatives
-from ._kernel import compact_points
+from ._kernel import compact_points, splice_rows
 from .compaction import compact_rows
 from .laws import PlanningError
 
@@ -410,10 +410,7 @@ def refine_problem(prob: GridProblem, x: np.ndarray, path: Path, kin, lim: Limit
     seg_start[old_pos], seg_len[old_pos] = prob.ptr[:-1][keep], np.diff(prob.ptr)[keep]
     seg_start[new_pos], seg_len[new_pos] = n_old_rows + ptr2[:-1], np.diff(ptr2)
     ptr = np.concatenate([[0], np.cumsum(seg_len)])
-    src = np.arange(ptr[-1]) - np.repeat(ptr[:-1], seg_len) + np.repeat(seg_start, seg_len)
-    A = np.concatenate([prob.A, A2])[src]
-    B = np.concatenate([prob.B, B2])[src]
-    C = np.concatenate([prob.C, C2])[src]
+    A, B, C = _spliced(ptr, seg_start, seg_len, (prob.A, prob.B, prob.C), (A2, B2, C2), engine)
     u = np.empty(total + 1)
     u[pos[:-1][keep]] = prob.u[:-1][keep]
     u[new_pos] = sa
@@ -422,6 +419,21 @@ def refine_problem(prob: GridProblem, x: np.ndarray, path: Path, kin, lim: Limit
     xmax[:-1] = np.minimum(xmax[:-1], mvc)
     return GridProblem(u, np.diff(u), A, B, C, xmax, ptr, xs, xe, mvc)
 
+
+
+def _spliced(ptr: np.ndarray, seg_start: np.ndarray, seg_len: np.ndarray, old: tuple, new: tuple, engine: str):
+    """Rows (A, B, C) of a refined grid: output interval j's ``seg_len[j]`` rows (from ``ptr[j]``)
+    are those from ``seg_start[j]`` on of the old rows followed by the new ones. ``engine``: by
+    the compiled kernel (``_kernel._splice_rows``: interval by interval) or by a gather over the
+    joined rows (the reference), the same values."""
+    if use_compiled(engine, splice_rows, int(ptr[-1])):
+        out = tuple(np.empty(ptr[-1]) for _ in old)
+        rows = (np.ascontiguousarray(M, dtype=float) for M in (*old, *new))
+        splice_rows(np.ascontiguousarray(ptr, dtype=np.int64), np.ascontiguousarray(seg_start, dtype=np.int64),
+                    *rows, *out)
+        return out
+    src = np.arange(ptr[-1]) - np.repeat(ptr[:-1], seg_len) + np.repeat(seg_start, seg_len)
+    return tuple(np.concatenate([o, n])[src] for o, n in zip(old, new))
 
 
 def concat_problems(a: GridProblem, b: GridProblem) -> GridProblem:

@@ -83,25 +83,23 @@ def _topp_kept(prob: GridProblem, x_start: float, x_end: float, scale, window: b
         new_end, restart = x_end != st.x_end, x_start != st.x_start
         if changed.size == 0 and not new_end and not restart:
             return (st.x.copy(), st.same) if window else st.x.copy()
-        counts = np.diff(prob.ptr)[changed]
-        rows = np.repeat(prob.ptr[changed] - np.cumsum(counts) + counts, counts) + np.arange(int(counts.sum()))
+        starts = prob.ptr[changed]  # (what follows costs the changed intervals, not the grid)
+        counts = prob.ptr[changed + 1] - starts
+        rows = np.repeat(starts - np.cumsum(counts) + counts, counts) + np.arange(int(counts.sum()))
         st.C[rows] = prob.C[rows] * np.repeat(scale[changed], counts)
-        mark = np.zeros(n1 + 1, bool)
-        mark[changed] = True
-        mark[changed + 1] = True
-        nodes = np.flatnonzero(mark)
+        nodes = np.union1d(changed, changed + 1)  # (the changed intervals' ends, increasing)
         xm = prob.xmax[nodes]
         inner = nodes[nodes < n1]
         xm[:inner.size] = np.minimum(xm[:inner.size], prob.xmax[inner] * scale[inner] ** 2)  # (nodes increase)
         after = nodes > 0
         xm[after] = np.minimum(xm[after], prob.xmax[nodes[after]] * scale[nodes[after] - 1] ** 2)
         st.xmax_in[nodes] = xm
-        if new_end:  # (the last node's controllable speed again, and back from it)
-            mark[n1] = True
-            nodes = np.flatnonzero(mark)
+        if new_end and (nodes.size == 0 or nodes[-1] != n1):  # (the last node's K again, and back from it)
+            nodes = np.append(nodes, n1)
         passes_update(prob.A, prob.B, st.C, prob.ptr, prob.du, st.xmax_in, x_start, x_end, window, st.xmax, st.K0,
                       st.K1, st.x, nodes.astype(np.int64), restart)
-        st.scale, st.x_start, st.x_end = scale.copy(), x_start, x_end
+        st.scale[changed] = scale[changed]  # (its own copy, made from scratch below)
+        st.x_start, st.x_end = x_start, x_end
         st.updates += 1
     else:
         C, xmax = scaled_problem(prob, scale)

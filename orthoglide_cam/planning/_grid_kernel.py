@@ -57,8 +57,8 @@ def _range_min(src, lo, hi):  # pragma: no cover - compiled
 
 def _erode(u, x, radius, breaks):  # pragma: no cover - compiled
     """:func:`orthoglide_cam.planning.jerk.erode` (its numpy code the reference): each node's range
-    ``[u - radius, u + radius]`` found by galloping out from the node (the same indices as
-    numpy's searchsorted there), clipped to its section between the ``breaks``, whose ends bound
+    ``[u - radius, u + radius]`` found by galloping out from the node before's (the same indices
+    as numpy's searchsorted there), clipped to its section between the ``breaks``, whose ends bound
     only themselves; then the range minima, and the least of those and x."""
     n = u.size
     lo = np.empty(n, np.int64)
@@ -69,13 +69,15 @@ def _erode(u, x, radius, breaks):  # pragma: no cover - compiled
     for j in range(breaks.size):
         src[breaks[j]] = np.inf
     k = 0  # breaks at or before node i
+    ga, gb = 0, 1  # (the node before's searches: this one's guesses)
     for i in range(n):
         while k < breaks.size and breaks[k] <= i:
             k += 1
         first = breaks[k - 1] if k > 0 else 0
         last = breaks[k] if k < breaks.size else n - 1
-        a = _left(u, u[i] - radius[i], i)
-        b = _right(u, u[i] + radius[i], i) - 1
+        ga = _left(u, u[i] - radius[i], i, ga)
+        gb = _right(u, u[i] + radius[i], i, gb)
+        a, b = ga, gb - 1
         a = a if a > first else first
         b = b if b < last else last
         lo[i] = a
@@ -87,17 +89,28 @@ def _erode(u, x, radius, breaks):  # pragma: no cover - compiled
     return out
 
 
-def _left(u, v, i):  # pragma: no cover - compiled
+def _left(u, v, i, g):  # pragma: no cover - compiled
     """``np.searchsorted(u, v, side="left")`` for a v <= u[i] (or NaN): the first j with
-    ``u[j] >= v``, searched for from i down by doubling steps, then by bisection."""
+    ``u[j] >= v``, searched for from the guess g (clipped to [0, i]; the node before's, whose
+    range starts near this one's) by doubling steps, down or up, then by bisection."""
     if not u[i] >= v:  # NaN: numpy sorts it last
         return u.size if v != v else i + 1
+    j = g if g < i else i
+    if j < 0:
+        j = 0
     step = 1
-    top = i  # u[top] >= v
-    while top - step >= 0 and u[top - step] >= v:
-        top -= step
-        step *= 2
-    low = top - step if top - step >= 0 else -1  # u[low] < v (or the start)
+    if u[j] >= v:  # at or before the guess
+        top = j  # u[top] >= v
+        while top - step >= 0 and u[top - step] >= v:
+            top -= step
+            step *= 2
+        low = top - step if top - step >= 0 else -1  # u[low] < v (or the start)
+    else:  # after it (at most i)
+        low = j
+        while low + step < i and u[low + step] < v:
+            low += step
+            step *= 2
+        top = low + step if low + step < i else i
     while top - low > 1:
         mid = (low + top) // 2
         if u[mid] >= v:
@@ -107,20 +120,30 @@ def _left(u, v, i):  # pragma: no cover - compiled
     return top
 
 
-def _right(u, v, i):  # pragma: no cover - compiled
+def _right(u, v, i, g):  # pragma: no cover - compiled
     """``np.searchsorted(u, v, side="right")`` for a v >= u[i]: the first j with ``u[j] > v``,
-    searched for from i up by doubling steps, then by bisection."""
+    searched for from the guess g (clipped to [i + 1, n]) as :func:`_left`."""
     n = u.size
     if v != v:
         return n
     if u[i] > v:
         return i
+    j = g if g > i + 1 else i + 1
+    if j > n:
+        j = n
     step = 1
-    low = i  # u[low] <= v
-    while low + step < n and u[low + step] <= v:
-        low += step
-        step *= 2
-    top = low + step if low + step < n else n  # u[top] > v (or the end)
+    if j < n and not u[j] > v:  # after the guess
+        low = j  # u[low] <= v
+        while low + step < n and u[low + step] <= v:
+            low += step
+            step *= 2
+        top = low + step if low + step < n else n  # u[top] > v (or the end)
+    else:  # at or before it (after i: u[i] <= v)
+        top = j
+        while top - step > i and u[top - step] > v:
+            top -= step
+            step *= 2
+        low = top - step if top - step > i else i
     while top - low > 1:
         mid = (low + top) // 2
         if u[mid] <= v:
@@ -165,8 +188,8 @@ _I, _A = "int64[::1]", "float64[::1]"
 #: in the kernel's compile time.
 _KERNELS = Kernels(globals(), {
     "_range_min": f"({_A}, {_I}, {_I})",
-    "_left": f"({_A}, float64, int64)",
-    "_right": f"({_A}, float64, int64)",
+    "_left": f"({_A}, float64, int64, int64)",
+    "_right": f"({_A}, float64, int64, int64)",
     "_erode": f"({_A}, {_A}, {_A}, {_I})",
     "_jerk_worst": f"(float64[:, ::1], float64[:, ::1], {_I}, {_A}, float64, float64, {_A})",
 }, "the jerk bounds' kernels", calls={"_erode": ("_range_min", "_left", "_right")},

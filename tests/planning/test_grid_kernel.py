@@ -149,8 +149,13 @@ def test_the_galloping_searches_are_searchsorteds():
     left, right = _copy("_left"), _copy("_right")
     for i in rng.integers(0, u.size, 300):
         for r in (0.0, 0.5, 1.0, 3.0, 1e3):
-            assert left(u, u[i] - r, i) == np.searchsorted(u, u[i] - r, side="left")
-            assert right(u, u[i] + r, i) == np.searchsorted(u, u[i] + r, side="right")
+            want_lo = np.searchsorted(u, u[i] - r, side="left")
+            want_hi = np.searchsorted(u, u[i] + r, side="right")
+            # from any guess: none, the answer itself or next to it, far on either side, out of range
+            for g in (-5, 0, i, want_lo - 1, want_lo, want_lo + 1, want_hi - 1, want_hi, want_hi + 1,
+                      int(rng.integers(0, u.size)), u.size, u.size + 7):
+                assert left(u, u[i] - r, i, g) == want_lo
+                assert right(u, u[i] + r, i, g) == want_hi
 
 
 def _jerk_speed_bound_twice(path, u, kin, lim):

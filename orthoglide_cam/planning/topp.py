@@ -8,6 +8,8 @@ numpy/Python reference here (:func:`topp_numpy`), which give the same law to rou
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..path import use_compiled
@@ -15,7 +17,7 @@ from ._kernel import kernel, kernel_window, passes, passes_update, scaled
 from .compaction import max_feasible_x
 from .grid import GridProblem
 
-__all__ = ["topp", "topp_numpy", "Passes"]
+__all__ = ["topp", "topp_numpy", "Passes", "head_passes"]
 
 
 class Passes:
@@ -111,6 +113,36 @@ def _topp_kept(prob: GridProblem, x_start: float, x_end: float, scale, window: b
         st.same = int(neq[0]) if neq.size else st.K0.size
         return st.x.copy(), st.same
     return st.x.copy()
+
+
+def head_passes(st: Passes, head: GridProblem, x_start: float, scale: np.ndarray) -> Passes | None:
+    """The kept passes of ``head``, the first k intervals of the problem of ``st`` (a window's
+    passes, see :func:`topp`), planned alone to end at the window's controllable speed there
+    (``st.K0[k]``), from ``x_start`` under the same ``scale`` (k,): taken from those of ``st``
+    (the same rows, node bounds, controllable speeds and law up to node k; the last node's bound,
+    which has no interval after it, made as the passes make it), so that the passes of ``head``
+    after a repair are updated, not made from scratch: the same values, bit for bit. None where
+    ``st`` holds no such passes."""
+    k = head.du.size
+    if (k < 1 or st.prob is None or not st.window or st.x is None or st.x_start != x_start
+            or st.scale.size < k or not np.array_equal(st.scale[:k], scale)):
+        return None
+    C, xmax_in = scaled_problem(head, np.asarray(scale, dtype=float))
+    r = int(head.ptr[-1])
+    if not (np.array_equal(C, st.C[:r]) and np.array_equal(xmax_in[:k], st.xmax_in[:k])):
+        return None
+    xmax = st.xmax[:k + 1].copy()
+    xmax[k] = 0.0 if xmax_in[k] < 0.0 else xmax_in[k]  # (_kernel._node_bounds' last node)
+    x_end = float(st.K0[k])
+    kk = x_end if x_end < xmax[k] else float(xmax[k])  # (_kernel._backward's first step)
+    if kk != x_end or math.copysign(1.0, kk) != math.copysign(1.0, x_end):
+        return None
+    out = Passes()
+    out.prob, out.window, out.x_start, out.x_end = head, False, x_start, x_end
+    out.scale, out.C, out.xmax_in, out.xmax = np.array(scale, dtype=float), C, xmax_in, xmax
+    out.K0 = st.K0[:k + 1].copy()
+    out.K1, out.x = out.K0, st.x[:k + 1].copy()
+    return out
 
 
 def scaled_problem(prob: GridProblem, scale: np.ndarray, engine: str = "auto") -> tuple[np.ndarray, np.ndarray]:

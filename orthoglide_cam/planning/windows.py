@@ -19,7 +19,7 @@ from .grid import (MAX_GRID_INTERVALS, GridProblem, build_problem, concat_proble
 from .jerk import jerk_bounds
 from .laws import FilteredLaw, GridLaw, PlannedStretch, PlanningError, filter_time, guard_duration
 from .planner import PLAN_MARGIN, REPAIR_ROUNDS, join_paths, plan_within_reach, repair_factors, stop_after
-from .topp import Passes, topp
+from .topp import Passes, head_passes, topp
 
 __all__ = ["RunPlanner", "WholeRunPlanner", "MAX_WINDOW_PIECES", "UNIFORM_ROUNDS", "WIDEN_ROUNDS", "SEGMENT_ROUNDS"]
 
@@ -263,6 +263,8 @@ class RunPlanner:
         else:
             self.path = path.take(c, len(path))
             self.prob = slice_problem(prob, jc)
+            if state is not None and state.prob is prob:  # (planned again, it is updated from these)
+                self.pending.passes = head_passes(state, self.pending.prob, self.pending.x_start, self.pending.scale)
         return released
 
     def _ease_pending_end(self, law, chk: SampleCheck) -> None:

@@ -89,17 +89,21 @@ def _topp_kept(prob: GridProblem, x_start: float, x_end: float, scale, window: b
         counts = prob.ptr[changed + 1] - starts
         rows = np.repeat(starts - np.cumsum(counts) + counts, counts) + np.arange(int(counts.sum()))
         st.C[rows] = prob.C[rows] * np.repeat(scale[changed], counts)
-        nodes = np.union1d(changed, changed + 1)  # (the changed intervals' ends, increasing)
+        mark = np.zeros(n1 + 1, bool)  # (the changed intervals' ends)
+        mark[changed] = True
+        mark[changed + 1] = True
+        nodes = np.flatnonzero(mark)
         xm = prob.xmax[nodes]
         inner = nodes[nodes < n1]
         xm[:inner.size] = np.minimum(xm[:inner.size], prob.xmax[inner] * scale[inner] ** 2)  # (nodes increase)
         after = nodes > 0
         xm[after] = np.minimum(xm[after], prob.xmax[nodes[after]] * scale[nodes[after] - 1] ** 2)
         st.xmax_in[nodes] = xm
-        if new_end and (nodes.size == 0 or nodes[-1] != n1):  # (the last node's K again, and back from it)
-            nodes = np.append(nodes, n1)
+        if new_end:  # (the last node's controllable speed again, and back from it)
+            mark[n1] = True
+            nodes = np.flatnonzero(mark)
         passes_update(prob.A, prob.B, st.C, prob.ptr, prob.du, st.xmax_in, x_start, x_end, window, st.xmax, st.K0,
-                      st.K1, st.x, nodes.astype(np.int64), restart)
+                      st.K1, st.x, np.ascontiguousarray(nodes, dtype=np.int64), restart)
         st.scale[changed] = scale[changed]  # (its own copy, made from scratch below)
         st.x_start, st.x_end = x_start, x_end
         st.updates += 1

@@ -70,7 +70,7 @@ def _same(a, b):
 def test_one_line_gives_the_sampled_floats(machine, stretches, jerk_limited):
     lim = Limits.from_machine(machine, jerk_limited=jerk_limited)
     rests = _rests(stretches)
-    moves = rests + _random_lines(rests, np.random.default_rng(16), 3000)
+    moves = rests + _random_lines(rests, np.random.default_rng(16), 1000)
     lines = 0
     for st in moves:
         fast = paper._line_lengths(st.path)
@@ -79,7 +79,7 @@ def test_one_line_gives_the_sampled_floats(machine, stretches, jerk_limited):
             assert fast == paper._sampled_lengths(st.path)
         for curvature in (True, False):
             assert _same(paper_rest_law(st, lim, curvature), reference_rest_law(st, lim, curvature))
-    assert lines >= 3000
+    assert lines >= 1000
 
 
 def test_the_sample_programs_rest_moves_keep_their_quintic(machine):

@@ -76,7 +76,8 @@ def main() -> None:
     print(f"{'tree':<40} {'plan jerk':>9} {'free':>7} {'ratio':>6}   (best of {args.rounds} rounds, CPU s)")
     for i, t in enumerate(trees):
         j, f = min(times[(i, "j")]), min(times[(i, "f")])
-        print(f"{t[-40:]:<40} {j:>9.3f} {f:>7.3f} {j / f:>6.3f}   jerk runs: {' '.join(f'{x:.2f}' for x in times[(i, 'j')])}")
+        print(f"{t[-40:]:<40} {j:>9.3f} {f:>7.3f} {j / f:>6.3f}   jerk runs: {' '.join(f'{x:.2f}' for x in times[(i, 'j')])}"
+              f"; free runs: {' '.join(f'{x:.2f}' for x in times[(i, 'f')])}")
 
 
 if __name__ == "__main__":

@@ -34,7 +34,7 @@ import numpy as np
 
 from ._csv_kernel import FIELD_BYTES
 from .atomic import worker_ignores_signals
-from .csv_text import csv_blocks, format_into
+from .csv_text import NOT_INTEGRAL, csv_blocks, format_into, integral
 from .npz_stream import drop_cached, drop_futures, page_aligned, pwrite_all, start_writeback
 
 __all__ = ["CsvStream", "PIECE_ROWS", "PENDING_PIECES", "FORMATTERS", "KICK_BYTES", "THREADED", "DIRECT",
@@ -110,11 +110,16 @@ class CsvStream:
                 self._direct = os.open(path, os.O_WRONLY | os.O_DIRECT)
 
     def write(self, rows: np.ndarray, owned: bool = False) -> None:
-        """Queue float64 rows (n, ncol) (checked by the caller) for formatting and writing;
-        ``owned``: the caller hands them over and never changes them again (no copy)."""
+        """Queue float64 rows (n, ncol) for formatting and writing; ``owned``: the caller hands
+        them over and never changes them again (no copy), and the formatting threads check that
+        column ``int_column`` holds whole numbers (a ValueError raised by a later write or by
+        :meth:`finish`); otherwise the caller has checked it."""
         if not rows.shape[0]:
             return
+        check = owned and self._int_column is not None  # (the caller's rows, checked by the threads)
         if not self._staged:
+            if check and not integral(rows[:, self._int_column]):
+                raise ValueError(NOT_INTEGRAL)
             self.finish()
             self._format_and_write(rows)
             return
@@ -129,7 +134,7 @@ class CsvStream:
                 self._work.popleft()
             self._slots.acquire()  # (released once the piece's text is appended)
             try:
-                self._work.append(self._formatters.submit(self._piece, self._queued, rows[i:i + PIECE_ROWS]))
+                self._work.append(self._formatters.submit(self._piece, self._queued, rows[i:i + PIECE_ROWS], check))
             except BaseException:
                 self._slots.release()
                 raise
@@ -141,12 +146,14 @@ class CsvStream:
 
     # -- the threads' work (staged) --------------------------------------------------------------
 
-    def _piece(self, index: int, rows: np.ndarray) -> None:
+    def _piece(self, index: int, rows: np.ndarray, check: bool = False) -> None:
         """A formatting thread's work: the text of piece ``index`` into a buffer of its own, then,
         if it is the next in order, appended to the staged text with the pieces after it that
         are ready (the thread that formats the earlier piece appends it otherwise)."""
         done: tuple[np.ndarray, int] | None = None
         try:
+            if check and not integral(rows[:, self._int_column]):
+                raise ValueError(NOT_INTEGRAL)
             done = self._format(rows)
         except BaseException as e:
             with self._lock:

@@ -260,6 +260,10 @@ def _format_block(x2: np.ndarray, int_col: int | None) -> bytes:
     return W.tobytes().translate(None, b"\0")
 
 
+#: The error of a table chunk whose line column (an integer column) is not whole numbers.
+NOT_INTEGRAL = "the 'line' column holds a value that is not a finite integer"
+
+
 def integral(values: np.ndarray) -> bool:
     """Whether every value is a whole number below 2**62 in magnitude (so, finite)."""
     c = np.ascontiguousarray(values)  # one pass over a strided column, then contiguous ones

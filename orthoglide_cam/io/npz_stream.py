@@ -35,6 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from .atomic import temp_name, worker_ignores_signals
+from .csv_text import NOT_INTEGRAL, integral
 from .npz import ALIGN, NpzLayout, column_dtypes, crc32_combine, summary_npy, write_npz
 from .spool import SPOOL_ROWS, ColumnGather
 
@@ -176,9 +177,10 @@ class NpzStream(ColumnGather):
     """The npz file of rows received in chunks, written in place into ``path`` (an existing empty
     file): :meth:`add` rows, then :meth:`finish` once, then :meth:`close`."""
 
-    def __init__(self, path: Path, *, n_columns: int, spool_rows: int = SPOOL_ROWS):
+    def __init__(self, path: Path, *, n_columns: int, spool_rows: int = SPOOL_ROWS, int_column: int | None = None):
         if spool_rows < 1:
             raise ValueError(f"spool_rows must be at least 1, got {spool_rows}")
+        self._int_column = int_column  # (checked whole numbers in the rows handed over: see add)
         if n_columns > _MAX_COLUMNS:
             raise ValueError(f"at most {_MAX_COLUMNS} columns, got {n_columns}")
         self.spool_rows = int(spool_rows)
@@ -218,7 +220,8 @@ class NpzStream(ColumnGather):
     def add(self, a: np.ndarray, owned: bool = False) -> None:
         """Take rows: a float64 array (n, n_columns); ``owned``: handed over, never changed by
         the caller again, so the writing thread gathers them into columns itself (at most
-        :data:`PENDING_ROWS` wait), instead of the caller's thread."""
+        :data:`PENDING_ROWS` wait), instead of the caller's thread, and checks that column
+        ``int_column`` holds whole numbers (a ValueError raised by a later add or finish)."""
         if not owned:
             self._wait_queued()  # (the rows handed over before these gathered first)
             super().add(a)
@@ -227,8 +230,14 @@ class NpzStream(ColumnGather):
             rows, fut = self._queued.popleft()
             fut.result()
             self._queued_rows -= rows
-        self._queued.append((a.shape[0], self._executor().submit(super().add, a)))
+        self._queued.append((a.shape[0], self._executor().submit(self._gather, a)))
         self._queued_rows += a.shape[0]
+
+    def _gather(self, a: np.ndarray) -> None:
+        """The gathering thread's work on rows handed over: their integer column checked, then gathered."""
+        if self._int_column is not None and not integral(a[:, self._int_column]):
+            raise ValueError(NOT_INTEGRAL)
+        ColumnGather.add(self, a)
 
     def _wait_queued(self) -> None:
         while self._queued:

@@ -27,7 +27,7 @@ import numpy as np
 from ..table import COLUMNS, COLUMNS_WITH_JERK, LINE_COLUMN
 from .atomic import atomic_path
 from .csv_stream import CsvStream
-from .csv_text import integral
+from .csv_text import NOT_INTEGRAL, integral
 from .formats import FORMATS, format_of
 from .mat import assemble_mat
 from .npz import assemble_npz
@@ -37,12 +37,13 @@ from .spool import SPOOL_ROWS, ColumnSpool
 __all__ = ["TableWriter", "open_table_writer"]
 
 
-def _check_chunk(chunk: Any, width: int) -> np.ndarray:
+def _check_chunk(chunk: Any, width: int, lines: bool = True) -> np.ndarray:
+    """The chunk as float64 rows (n, width), its shape checked and, with ``lines``, its line column."""
     a = np.asarray(chunk, dtype=np.float64)
     if a.ndim != 2 or a.shape[1] != width:
         raise ValueError(f"a table chunk has shape (n, {width}); got {a.shape}")
-    if not integral(a[:, LINE_COLUMN]):
-        raise ValueError("the 'line' column holds a value that is not a finite integer")
+    if lines and not integral(a[:, LINE_COLUMN]):
+        raise ValueError(NOT_INTEGRAL)
     return a
 
 
@@ -84,7 +85,8 @@ class TableWriter:
                 self._csv = CsvStream(self._f, LINE_COLUMN, header=(",".join(self.columns) + "\n").encode(),
                                       path=self._tmp)
             elif fmt == "npz" and collapse_supported(self.path.parent):
-                self._spool = NpzStream(self._tmp, spool_rows=spool_rows, n_columns=len(self.columns))
+                self._spool = NpzStream(self._tmp, spool_rows=spool_rows, n_columns=len(self.columns),
+                                        int_column=LINE_COLUMN)
             else:
                 self._spool = ColumnSpool(self.path, spool_rows=spool_rows, n_columns=len(self.columns))
         except BaseException as e:
@@ -106,10 +108,14 @@ class TableWriter:
 
         ``owned``: the caller hands the rows over and never changes them afterwards (it may still
         read them): the writer's threads take them as they are instead of a copy (csv), or gather
-        them into columns themselves (npz streamed in place)."""
+        them into columns themselves (npz streamed in place), and check their line column there
+        (its strided read is a twentieth of the caller's sampling): a chunk whose line is not a
+        whole number then raises its ValueError at a later :meth:`write` or at :meth:`close`,
+        and the file is discarded all the same."""
         if self._closed:
             raise ValueError("write to a closed TableWriter")
-        a = _check_chunk(chunk, len(self.columns))
+        threaded = owned and (self._csv is not None or isinstance(self._spool, NpzStream))
+        a = _check_chunk(chunk, len(self.columns), lines=not threaded)
         if self._csv is not None:
             self._csv.write(a, owned=owned)
         elif isinstance(self._spool, NpzStream):

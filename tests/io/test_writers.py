@@ -176,6 +176,28 @@ def test_csv_rows_are_copied_when_queued(tmp_path, rows_of, write):
     assert p.read_bytes() == write(tmp_path / "u.csv", "csv", a).read_bytes()
 
 
+@pytest.mark.parametrize("form, threaded", [("csv", True), ("csv", False), ("npz", True), ("mat", True)])
+def test_a_bad_line_in_rows_handed_over_is_refused_and_nothing_is_left(tmp_path, monkeypatch, rows_of, form,
+                                                                        threaded):
+    """Rows handed over (owned=True) have their line column checked by the writer's threads (csv,
+    npz in place), by the caller's thread otherwise (csv unthreaded, mat): a value that is not a
+    whole number, in a chunk after good ones, is a ValueError by the end of the block at the
+    latest, and the file that was there stays as it was, no temporary left."""
+    from orthoglide_cam.io import csv_stream
+
+    monkeypatch.setattr(csv_stream, "THREADED", threaded)
+    p = tmp_path / f"t.{form}"
+    p.write_bytes(b"the earlier run's")
+    for bad_value in (2.5, np.nan, np.inf, 2.0**62):
+        a = rows_of(30_000, seed=11)
+        a[25_000, COLUMNS.index("line")] = bad_value
+        with pytest.raises(ValueError, match="'line' column"):
+            with open_table_writer(p, form) as w:
+                for at in range(0, 30_000, 8_192):
+                    w.write(a[at:at + 8_192].copy(), owned=True)
+        assert sorted(os.listdir(tmp_path)) == [p.name] and p.read_bytes() == b"the earlier run's", bad_value
+
+
 @pytest.mark.parametrize("fmt", ["csv", "npz", "mat"])
 def test_rows_handed_over_give_the_same_file(tmp_path, rows_of, write, fmt):
     """write(rows, owned=True): the rows taken as they are (csv) or gathered into columns by the

@@ -167,7 +167,9 @@ def _ratio_rows(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, lim: L
                   *f[0], a0, q0, *jerk_args, out[:k + nj], cons)
     if not jerk_on:
         return _RATIOS[:k], out
-    _end_jerks(ps, t_local, Acc, qdd if joints else None, kin, lim, rate_hz, engine, out[k:k + nj], rest, end, q_end)
+    if tail:  # (the last sample's change to the rest at the end: _jerk_rows' part after the kernel's rows)
+        _jerk_rows(ps, t_local, Acc, qdd if joints else None, kin, lim, rate_hz, engine, rows=out[k:k + nj], end=end,
+                   q_end=q_end)
     return _RATIOS[:k] + _JERKS[:nj] + (Ratio.CONSISTENCY,), out
 
 
@@ -197,15 +199,6 @@ def _factors(lim: Limits, rate_hz: float | None) -> tuple:
         _FACTORS.clear()
     _FACTORS[key] = (lim, (ratios, jerks))
     return ratios, jerks
-
-
-def _end_jerks(ps: PlannedStretch, t_local: np.ndarray, Acc: np.ndarray, qdd: np.ndarray | None, kin: Kinematics,
-               lim: Limits, rate_hz: float, engine: str, rows: np.ndarray, rest: tuple[bool, bool], end: tuple | None,
-               q_end: np.ndarray | None) -> None:
-    """The compiled kernel's jerk rows (k, n) with the last sample's change to the rest at the end
-    of a law at rest after it (:func:`_jerk_rows`: the same values, its part after the rows)."""
-    if rest[1] and float(t_local[-1]) + 1.0 / rate_hz >= ps.duration:
-        _jerk_rows(ps, t_local, Acc, qdd, kin, lim, rate_hz, engine, rows=rows, end=end, q_end=q_end)
 
 
 def _at_rest(law) -> tuple[bool, bool]:

@@ -6,8 +6,12 @@ import numpy as np
 import pytest
 
 from orthoglide_cam.gcode import read_program
+from orthoglide_cam.kinematics import Kinematics
 from orthoglide_cam.limits import Limits
 from orthoglide_cam.path import PathBuilder
+from orthoglide_cam.planning.grid import build_problem, make_grid
+from orthoglide_cam.planning.jerk import jerk_bounds
+from orthoglide_cam.planning.planner import PLAN_MARGIN
 
 
 def _lissajous(n: int, tilt_deg: float, feed_mm_min: float, exact_stop: bool) -> str:
@@ -60,3 +64,14 @@ def run_stretch(stretches):
         return next(s for s in stretches(n, tilt_deg=tilt_deg) if s.path is not None and len(s.path) > 1)
 
     return run_stretch
+
+
+@pytest.fixture(scope="session")
+def prob(machine, jerk_lim, run_stretch):
+    """The grid problem of a 120-move blended run with its jerk bounds (the TOPP passes' tests';
+    read only: built once)."""
+    st = run_stretch(120, tilt_deg=20)
+    kin = Kinematics(machine.leg_length_m, st.tool_length_m)
+    p = build_problem(st.path, make_grid(st.path), kin, jerk_lim, PLAN_MARGIN)
+    jerk_bounds(p, st.path, kin, jerk_lim)
+    return p

@@ -9,23 +9,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from orthoglide_cam.kinematics import Kinematics
 from orthoglide_cam.planning import _kernel
-from orthoglide_cam.planning.grid import build_problem, make_grid
-from orthoglide_cam.planning.jerk import jerk_bounds
-from orthoglide_cam.planning.planner import PLAN_MARGIN
 from orthoglide_cam.planning.topp import Passes, topp
 
 needs_numba = pytest.mark.skipif(_kernel.passes is None, reason="numba not installed: only the reference engine")
-
-
-@pytest.fixture(scope="module")
-def prob(machine, jerk_lim, run_stretch):
-    st = run_stretch(120, tilt_deg=20)
-    kin = Kinematics(machine.leg_length_m, st.tool_length_m)
-    p = build_problem(st.path, make_grid(st.path), kin, jerk_lim, PLAN_MARGIN)
-    jerk_bounds(p, st.path, kin, jerk_lim)
-    return p
 
 
 def repairs(n: int, rounds: int, seed: int):

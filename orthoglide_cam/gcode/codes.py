@@ -34,12 +34,13 @@ for _c in CYCLES:
 AXIS_USERS = frozenset({100, 280, 300, 520, 920})
 #: The G codes (x10) that are refused, with the message that says why.
 G_REFUSED: dict[int, str] = {
-    50: "G05 cubic splines are not supported",
-    51: "G05.1 quadratic splines are not supported",
+    50: "G05 cubic splines are not supported (G05 P10000 or G05 P0 alone on a block, Fanuc's HPCC switch, is passed over)",
+    51: "G05.1 quadratic splines are not supported (G05.1 Q1 or Q0 alone on a block, Fanuc's AI contour control, is passed over)",
     52: "G05.2 NURBS are not supported",
     53: "G05.3 NURBS are not supported",
     70: "lathe diameter mode G07 is not supported",
-    80: "lathe radius mode G08 is not supported",
+    80: "lathe radius mode G08 is not supported (G08 P1 or P0 alone on a block, Fanuc's preview control, is passed over)",
+    1870: "G187 (Haas's smoothness setting) is passed over only alone on its block: G187, G187 P1 to P3, with an E (corner tolerance) or not",
     330: "spindle-synchronized motion G33 is not supported",
     331: "rigid tapping G33.1 is not supported",
     431: "dynamic tool length offset G43.1 is not supported",

@@ -24,6 +24,7 @@ from . import cycles, offsets
 from .repost import Reposter
 from .blocks import rotary_message, sort_words
 from .codes import AXIS_USERS, CYCLE_USES, CYCLES, g_name
+from .lookahead import controller_switch
 from .dialect import DEFAULT_DIALECT, Dialect
 from .lexer import Word
 from .modes import Block, arc_words, check_letters, comp_words, word_uses
@@ -105,6 +106,10 @@ class Interpreter:
         st = self.st
         st.words_seen = True
         st.blocks += 1
+        switch = controller_switch(words, line)
+        if switch is not None:  # (a Fanuc or Haas look-ahead switch: moves nothing)
+            st.warnings.append(switch)
+            return
         if self.repost is not None:
             words = self.repost.strip(words, st, lambda m, w: self._err(m, line, w))
             if not words:

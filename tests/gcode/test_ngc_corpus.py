@@ -64,7 +64,7 @@ def test_daisy():
 def test_systems_up_to_its_spline():
     with pytest.raises(GCodeError) as e:
         read_ngc(corpus("systems.ngc"), start_pose=ZERO)
-    assert str(e.value).endswith("systems.ngc:15:1: G05.1 quadratic splines are not supported")
+    assert "systems.ngc:15:1: G05.1 quadratic splines are not supported" in str(e.value)
     # the lines before the spline, read alone: G00 Z#1 = 0.1; X[2019*#3+#5] Y[1098*#3+#6]
     # with #3 = 0.00012: X 0.24228, Y 0.13176; G01 Z[0-#2] = -0.01 at F#4 = 100 per minute. The
     # file states no unit: the machine's default, mm here (LinuxCNC: its configuration's)

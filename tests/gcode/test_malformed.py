@@ -96,7 +96,8 @@ def check_cli_outcome(case: dict, path: Path, code: int, stderr: str, out: Path)
     assert code == case["exit"], stderr
     files = sorted(os.listdir(out)) if out.exists() else []
     stem = path.stem
-    lines = [ln for ln in stderr.splitlines() if ln.strip()]
+    # (a cold numba cache's one-line notice, when a kernel's first compilation runs long, is no error)
+    lines = [ln for ln in stderr.splitlines() if ln.strip() and not re.fullmatch(r"compiling .* \(once\) \.\.\.", ln)]
     if code == 2:
         assert len(lines) == 1, stderr
         assert lines[0].startswith(f"orthoglide-cam: {path}:{case['line']}:{case['column']}: "), lines[0]

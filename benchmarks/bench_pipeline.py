@@ -20,7 +20,10 @@ writer), and with the rows handed over to the writer (``write(chunk, owned=True)
 with ``--baselines`` the npz and csv tables by the previous writers (npz assembled from a
 spool file at the end, csv formatted in the caller's thread) and the csv thread's text through the
 page cache instead of O_DIRECT and formatted by one thread, and, with ``--csv-numpy``, the csv
-table by the numpy reference formatter; each with the process's CPU time (all threads); without
+table by the numpy reference formatter; each with the process's CPU time (all threads); and the
+disk's share: as many bytes as each table written alone (zeros, in O_DIRECT writes of 4 MiB),
+and written so by a thread while the check runs (the least the disk allows a conversion under
+the pipeline's load: on a virtual machine the disk's rate falls when both cores are busy); without
 PROGRAM, on the hour program of benchmarks/bench_memory.py (5.4 M samples).
 """
 
@@ -185,6 +188,47 @@ def settle() -> None:
     time.sleep(1.0)
 
 
+def write_alone(folder: str, nbytes: int) -> None:
+    """Write ``nbytes`` of zeros to a new file in ``folder`` as the csv writer writes its text
+    (O_DIRECT where the file system takes it, in writes of ``csv_stream.STAGE_BYTES``; else
+    through the page cache, then fsync), then remove it: the disk's share of a conversion."""
+    import mmap
+
+    block = csv_stream.STAGE_BYTES
+    buf = mmap.mmap(-1, block)  # (page-aligned, zeros)
+    f = Path(folder) / "disk.bin"
+    flags = os.O_WRONLY | os.O_CREAT | os.O_TRUNC
+    try:
+        fd, direct = os.open(f, flags | getattr(os, "O_DIRECT", 0)), hasattr(os, "O_DIRECT")
+    except OSError:
+        fd, direct = os.open(f, flags), False
+    try:
+        for at in range(0, nbytes, block):
+            try:
+                os.pwrite(fd, buf, at)
+            except OSError:  # (O_DIRECT refused after all: tmpfs)
+                os.close(fd)
+                fd, direct = os.open(f, os.O_WRONLY), False
+                os.pwrite(fd, buf, at)
+        if not direct:
+            os.fsync(fd)
+    finally:
+        os.close(fd)
+        f.unlink()
+
+
+def beside(fn, other) -> None:
+    """``fn()`` in this thread while ``other()`` runs in another (both to their end)."""
+    import threading
+
+    t = threading.Thread(target=other)
+    t.start()
+    try:
+        fn()
+    finally:
+        t.join()
+
+
 def issue17(path: Path, repeat: int, csv_numpy: bool = False, baselines: bool = False) -> None:
     """Issue 17's ratios on one program, each against its baseline in the same run (best of
     repeat; wall time, and the process's CPU time, all threads, beside it)."""
@@ -221,10 +265,18 @@ def issue17(path: Path, repeat: int, csv_numpy: bool = False, baselines: bool = 
             best["ik"] = [min(best.get("ik", [ik])[0], ik), 0.0]
             timed("drop", lambda: run(read_program(path, start_pose=m.home_pose), m, Settings(),
                                       sink=lambda chunk: None))  # the rows handed to a sink that drops them
-            convert("npz", "npz")
+            npz_mb = convert("npz", "npz")
             size_mb = convert("csv", "csv")
             convert("npz", "npz owned", owned=True)
             convert("csv", "csv owned", owned=True)
+            # the disk's share: the tables' bytes written alone, and beside a check (the pipeline's load)
+            check = lambda: run(read_program(path, start_pose=m.home_pose), m, Settings())  # noqa: E731
+            sizes = {"csv": int(size_mb * 1e6), "npz": int(npz_mb * 1e6)}
+            for fmt, nbytes in sizes.items():
+                timed(f"disk {fmt}", lambda: write_alone(d, nbytes))
+                settle()
+                timed(f"disk {fmt} beside", lambda: beside(check, lambda: write_alone(d, nbytes)))
+                settle()
             if baselines:
                 convert("csv", "csv cached", csv_through_cache)
                 convert("csv", "csv unsplit", csv_unsplit)
@@ -238,6 +290,12 @@ def issue17(path: Path, repeat: int, csv_numpy: bool = False, baselines: bool = 
         w, c = best[key]
         print(f"{label} {w:.2f} s (CPU {c:.2f} s) / check: ratio {w / ck:.2f}{note}")
 
+    def disk(fmt):
+        w, wb = best[f"disk {fmt}"][0], best[f"disk {fmt} beside"][0]
+        print(f"  its bytes written alone (zeros, O_DIRECT writes of 4 MiB) {w:.2f} s, and beside a check "
+              f"{wb:.2f} s / check: ratio {wb / ck:.2f} (the least this disk allows; the conversion over it "
+              f"{best[f'{fmt} owned'][0] / wb:.2f})")
+
     print(f"{path.name}: {samples:,} samples, best of {repeat}")
     print(f"check {ck:.2f} s (CPU {best['check'][1]:.2f} s); plain numpy IGM with rates and accelerations of as many "
           f"samples {best['igm'][0]:.2f} s: ratio {ck / best['igm'][0]:.1f} (issue 17: 11.5-14.5 before, floor 3); "
@@ -246,11 +304,13 @@ def issue17(path: Path, repeat: int, csv_numpy: bool = False, baselines: bool = 
     line("convert --format npz (the rows handed over, as convert does: write(chunk, owned=True))", "npz owned",
          " (issue 17: 35 s / 25 s before, floor 1.3)")
     line("  the rows copied by the writer (write(chunk))", "npz")
+    disk("npz")
     if baselines:
         line("  npz assembled from the spool file at the end (the previous writer)", "npz before")
     line(f"convert --format csv ({size_mb:,.0f} MB; the rows handed over, as convert does)", "csv owned",
          " (issue 17: 38 s, doc, before; floor 2.5)")
     line("  the rows copied by the writer (write(chunk))", "csv")
+    disk("csv")
     if baselines:
         line("  the csv thread's text through the page cache (no O_DIRECT)", "csv cached")
         line("  the csv pieces formatted by one thread (not two)", "csv unsplit")

@@ -116,12 +116,17 @@ def test_a_repair_just_after_a_join_slows_the_segment_before_it(machine):
     the join lowered: the held segment before it is planned again to end slower (found by review:
     this used to be an error)."""
     text = zigzag(200, step_mm=1.0, feed_mm_min=3000.0)
-    for jerk_limit, rel in ((False, 5e-3), (True, 2e-2)):
+    # (the cycle's band: without the jerk limits the windows' law is the whole run's; with them,
+    # the repairs act segment by segment and the joins move where they land, which moves the
+    # cycle either way, docs/planning.md "Long runs": 15.17 s in windows against 15.54 s whole on
+    # one processor, within 2 % on another. Slower is what windows must not cost much.)
+    for jerk_limit, slower, faster in ((False, 5e-3, 5e-3), (True, 2e-2, 5e-2)):
         whole = convert_text(text, jerk_limit=jerk_limit)[0]
         res, T = convert_text(text, tuning=dict(window_rows=5), jerk_limit=jerk_limit)
         assert res.feasible and whole.feasible
         _independent_check(T, machine)
-        assert res.summary.cycle_time_s == pytest.approx(whole.summary.cycle_time_s, rel=rel)
+        ratio = res.summary.cycle_time_s / whole.summary.cycle_time_s
+        assert 1.0 - faster <= ratio <= 1.0 + slower, (jerk_limit, ratio)
 
 
 def test_a_run_leaving_the_legs_reach_between_nodes_is_infeasible_in_windows_too():

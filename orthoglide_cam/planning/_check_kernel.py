@@ -35,7 +35,9 @@ def _ratios(V, A, qd, qdd, feed_tip, feed_ang, idx, speed_scale, tip_speed, inv_
     keep the order of the values (rounded or not), so the larger of two changes' shares against
     the same limit is the share of the larger change: the angles' share is max(|d alpha''|,
     |d beta''|) / s x inv (one division, not two), and the joints' that of each group of joints
-    with the same limit (the machine's: the two angles, the three legs).
+    with the same limit; the machine's groups (the two angles theta1, theta2, then the three legs
+    rho1 to rho3) written out, the general case's operations in its order (the same values): its
+    loops over the groups take the samples' loop an eighth longer.
 
     With the jerks, ``consistency`` (n,) (empty: none) receives the sampling consistency's share
     (``shares.consistency_row``, its numpy reference ``shares._consistency_numpy``): the residual
@@ -55,7 +57,7 @@ def _ratios(V, A, qd, qdd, feed_tip, feed_ang, idx, speed_scale, tip_speed, inv_
                 g[j] = g[h]
                 break
     big = np.empty(5)  # each group's largest change (at its first joint)
-    legs_angles = g[0] == 0 and g[1] == 0 and g[2] == 0 and g[3] == 3 and g[4] == 3
+    angles_legs = g[0] == 0 and g[1] == 0 and g[2] == 2 and g[3] == 2 and g[4] == 2  # (the machine's)
     p0, p1, p2, p3, p4 = q_before[0], q_before[1], q_before[2], q_before[3], q_before[4]
     e0, e1, e2, e3, e4 = qd_before[0], qd_before[1], qd_before[2], qd_before[3], qd_before[4]
     b0, b1, b2, b3, b4 = a_before[0], a_before[1], a_before[2], a_before[3], a_before[4]
@@ -95,14 +97,14 @@ def _ratios(V, A, qd, qdd, feed_tip, feed_ang, idx, speed_scale, tip_speed, inv_
         a, b = abs(A[i, 3] - b3), abs(A[i, 4] - b4)
         out[r, i] = np.sqrt((x * x + z * z) + y * y) * inv_tip_jerk  # einsum's order
         out[r + 1, i] = ((a if (a >= b or a != a) else b) / s) * inv_ang_jerk
-        if joints and legs_angles:
+        if joints and angles_legs:  # (the general case's operations for these groups, in its order)
             d0, d1, d2 = abs(qdd[i, 0] - p0), abs(qdd[i, 1] - p1), abs(qdd[i, 2] - p2)
             d3, d4 = abs(qdd[i, 3] - p3), abs(qdd[i, 4] - p4)
             d0 = d0 if (d0 >= d1 or d0 != d0) else d1
-            d0 = d0 if (d0 >= d2 or d0 != d0) else d2
-            d3 = d3 if (d3 >= d4 or d3 != d3) else d4
+            d2 = d2 if (d2 >= d3 or d2 != d2) else d3
+            d2 = d2 if (d2 >= d4 or d2 != d2) else d4
             m = (d0 / s) * inv_joint_jerk[0]
-            v = (d3 / s) * inv_joint_jerk[3]
+            v = (d2 / s) * inv_joint_jerk[2]
             out[r + 2, i] = m if (m >= v or m != m) else v
         elif joints:
             for j in range(5):

@@ -176,12 +176,15 @@ def test_the_jerk_shares_are_the_reference_bit_for_bit(filtered, jerk_lim, joint
 
 
 @pytest.mark.parametrize("uniform", [True, False])
-@pytest.mark.parametrize("limits", ["distinct", "grouped", "unlimited"])
-def test_the_jerk_rows_of_the_ratios_kernel_are_the_reference_bit_for_bit(uniform, limits):
+@pytest.mark.parametrize("limits", ["distinct", "grouped", "legs first", "unlimited"])
+def test_the_jerk_rows_of_the_ratios_kernel_are_the_reference_bit_for_bit(uniform, limits, jerk_lim):
     """The jerk rows of the kernel ``_ratios`` (one division per group of joints with the same
-    limit: the machine's two angles and three legs; every limit its own; a joint without a
-    limit, inverse 0) against ``checks._jerk_rows``'s numpy operations, with changes of every
-    size, none, and NaN; its other rows as without the jerks."""
+    limit: the machine's two angles and three legs, written out; other groups, every limit its
+    own, a joint without a limit, inverse 0: the general case) against ``checks._jerk_rows``'s
+    numpy operations, with changes of every size, none, and NaN; its other rows as without the
+    jerks."""
+    jj = jerk_lim.joint_jerk  # (the groups written out are the machine's: theta1, theta2; rho1 to rho3)
+    assert jj[0] == jj[1] != jj[2] and jj[2] == jj[3] == jj[4]
     rng = np.random.default_rng(16)
     n = 1000
     A, qdd = rng.normal(0, 3.0, (n, 5)), rng.normal(0, 4.0, (n, 5))
@@ -197,6 +200,7 @@ def test_the_jerk_rows_of_the_ratios_kernel_are_the_reference_bit_for_bit(unifor
     span[0] = 2e-4
     inv_tip, inv_ang = 1 / 50.0, 1 / 900.0
     inv_joint = {"distinct": 1 / rng.uniform(10.0, 100.0, 5), "grouped": 1 / np.array([13500.0, 13500.0, 650.0, 650.0, 650.0]),
+                 "legs first": 1 / np.array([650.0, 650.0, 650.0, 13500.0, 13500.0]),
                  "unlimited": np.array([1 / 13500.0, 0.0, 1 / 650.0, 0.0, 1 / 650.0])}[limits]
     dA = (A - np.concatenate([a0[None], A[:-1]])) / span[:, None]
     dq = (qdd - np.concatenate([q0[None], qdd[:-1]])) / span[:, None]

@@ -119,19 +119,23 @@ def _ratio_rows(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, lim: L
     if not use_compiled(engine, ratios_kernel, t_local.shape[0]):
         r = sample_ratios_numpy(ps, t_local, kin, lim, joints, keep, rate_hz, t_before)
         return tuple(r), np.array(list(r.values())).reshape(len(r), t_local.shape[0])
-    before = q_before = end = q_end = None
-    jerk_on = bool(lim.jerk_limited and rate_hz is not None and t_local.size)
+    q_before = end = q_end = None
+    n = t_local.shape[0]
+    jerk_on = bool(lim.jerk_limited and rate_hz is not None and n)
     f = _factors(lim, rate_hz if jerk_on else None)
     if jerk_on:
         # the sample before the first (see _jerk_rows) sampled and projected with the others, and
         # so is the end of a law at rest after it, where the last sample is near it
         rest = _at_rest(ps.law)
         tail = rest[1] and float(t_local[-1]) + 1.0 / rate_hz >= ps.duration
-        t_ext = np.concatenate([[_time_before(ps, t_local, rate_hz, t_before, rest)], t_local,
-                                [ps.duration] if tail else []])
+        t_ext = np.empty(n + (2 if tail else 1))
+        t_ext[0] = _time_before(ps, t_local, rate_hz, t_before, rest)
+        t_ext[1:n + 1] = t_local
+        if tail:
+            t_ext[-1] = ps.duration
         ext = sample_motion(ps, t_ext, engine)
-        inner = slice(1, -1 if tail else None)
-        before, motion = tuple(a[:1] for a in ext), tuple(a[inner] for a in ext)
+        inner = slice(1, n + 1)
+        motion = tuple(a[inner] for a in ext)
         end = tuple(a[-1:] for a in ext) if tail else None
     else:
         motion = sample_motion(ps, t_local, engine)
@@ -139,11 +143,11 @@ def _ratio_rows(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, lim: L
     qd = qdd = _NONE
     qd_before = None
     if joints:
-        if before is None:
+        if not jerk_on:
             block = sample_block(ps, t_local, kin, motion, engine)
         else:
             jm = kin.joint_motion(*ext[:3], engine=engine)
-            q_before, qd_before = jm.qddot[:1], jm.qdot[:1]
+            q_before, qd_before = jm.qddot[0], jm.qdot[0]
             q_end = jm.qddot[-1] if end is not None else None
             block = (t_local, *motion, _joint_slice(jm, inner))
         qd, qdd = block[-1].qdot, block[-1].qddot
@@ -153,11 +157,11 @@ def _ratio_rows(ps: PlannedStretch, t_local: np.ndarray, kin: Kinematics, lim: L
     k = 7 if joints else 5
     nj = (3 if joints else 2) if jerk_on else 0
     # (the jerk's rows after the ratios, the consistency's last)
-    out = np.empty((k + nj + (1 if jerk_on else 0), t_local.shape[0]))
+    out = np.empty((k + nj + (1 if jerk_on else 0), n))
     if jerk_on:  # (the jerks and the consistency in the same pass, from the sample before the first)
-        a0, q0 = _f(before[2][0]), (_f(q_before[0]) if joints else _ZERO5)
-        jerk_args = (_spans(ps, t_local, rate_hz, rest), *f[1][:3], _f(before[1][0]),
-                     _f(qd_before[0]) if joints else _ZERO5, *f[1][3:])
+        a0, q0 = _f(ext[2][0]), (_f(q_before) if joints else _ZERO5)
+        jerk_args = (_kernel_spans(t_local, rate_hz, rest), *f[1][:3], _f(ext[1][0]),
+                     _f(qd_before) if joints else _ZERO5, *f[1][3:])
         cons = out[-1]
     else:
         a0, q0, cons = _ZERO5, _ZERO5, _NO_SPAN
@@ -234,6 +238,27 @@ def _spans(ps: PlannedStretch, t_local: np.ndarray, rate_hz: float,
     if (_at_rest(ps.law) if rest is None else rest)[0] and t_first - dt < 0.0:
         span[0] = max(t_first, 1e-300)  # (a sample at the very start: no change from the rest)
     return span
+
+
+#: One period per sample at each rate [s] (rate -> (m,)), for :func:`_kernel_spans`: sliced, never
+#: written (numba's signatures take writable arrays only, so it is not marked read-only).
+_PERIODS: dict = {}
+
+
+def _kernel_spans(t_local: np.ndarray, rate_hz: float, rest: tuple[bool, bool]) -> np.ndarray:
+    """:func:`_spans`' values for the ratios kernel, which only reads them: where no sample is
+    measured from the rest before the law (all but a law's first block), a slice of one array of
+    periods kept per rate, not an array filled again for every piece (a check's jerk-limited
+    pieces are three times as many as its pieces without the jerks)."""
+    n, dt = t_local.size, 1.0 / rate_hz
+    if rest[0] and float(t_local[0]) - dt < 0.0:
+        return _spans(None, t_local, rate_hz, rest)
+    periods = _PERIODS.get(rate_hz)
+    if periods is None or periods.size < n:
+        if len(_PERIODS) >= 8:  # (a rate or two in a process; bounded all the same)
+            _PERIODS.clear()
+        periods = _PERIODS[rate_hz] = np.full(max(n, 1 << 16), dt)
+    return periods[:n]
 
 
 def _jerk_rows(ps: PlannedStretch, t_local: np.ndarray, Acc: np.ndarray, qdd: np.ndarray | None, kin: Kinematics,

@@ -258,3 +258,16 @@ def test_the_quintic_law_kernel_samples_and_locates_as_the_references(planned):
         t = np.concatenate([sample_times(0.123, law.duration, 1500.0), [0.0, law.duration, law.duration + 0.01]])
         for x, y in zip(sample_motion(q, t, "compiled"), sample_stretch(q, t)):
             np.testing.assert_array_equal(x, y)
+
+
+def test_the_kernels_spans_are_the_spans(planned):
+    """``shares._kernel_spans`` (a slice of periods kept per rate) gives ``_spans``' values: from
+    the rest before a law, inside it, and longer than the periods kept so far."""
+    from orthoglide_cam.planning.shares import _kernel_spans, _spans
+
+    ps, _ = planned
+    for rest in ((True, True), (False, True)):
+        for t in (np.arange(5) / 1500.0, 0.01 + np.arange(300) / 1500.0, np.arange(70000) / 1500.0,
+                  np.arange(3) / 1000.0):
+            for rate in (1500.0, 1000.0):
+                np.testing.assert_array_equal(_kernel_spans(t, rate, rest), _spans(ps, t, rate, rest))

@@ -40,11 +40,11 @@ _SWITCHES: dict[int, tuple[str, dict[str, frozenset | None], frozenset]] = {
 def controller_switch(words: Sequence[Word], line: int) -> str | None:
     """The warning for a block that is one of the controls' look-ahead or smoothing switches
     (module docstring), or None for any other block (read as usual)."""
-    rest = [w for w in words if w.letter != "N"]
-    if not rest or rest[0].letter != "G" or any(w.letter == "G" for w in rest[1:]):
+    rest = words[1:] if words and words[0].letter == "N" else words
+    if not rest or rest[0].letter != "G" or not 5.0 <= rest[0].value <= 187.0:  # (most blocks: at once)
         return None
     code = gcode10(rest[0].value)
-    if code not in _SWITCHES:
+    if code not in _SWITCHES or any(w.letter in "GN" for w in rest[1:]):
         return None
     name, allowed, needed = _SWITCHES[code]
     letters = [w.letter for w in rest[1:]]

@@ -12,27 +12,21 @@ import pytest
 
 import orthoglide_cam as oc
 from orthoglide_cam.limits import Limits
-from orthoglide_cam.path import PrimKind, StretchKind, tip_curvature
+from orthoglide_cam.path import PrimKind, StretchKind
 from orthoglide_cam.planning import paper
-from orthoglide_cam.planning.paper import paper_rest_law, quintic_duration
+from orthoglide_cam.planning.paper import paper_rest_law
 from orthoglide_cam.run import build_stretches
 
 
 def reference_rest_law(stretch, lim, curvature=True):
-    """paper_rest_law as it was: the path evaluated at 65 points whatever it is."""
-    path = stretch.path
-    uu = path.u0[0] + np.linspace(0.0, path.length, 65)
-    _, D1, D2 = path.evaluate(uu)
-    tip_len = float(np.trapezoid(np.linalg.norm(D1[:, :3], axis=1), uu))
-    ang_len = float(np.trapezoid(np.linalg.norm(D1[:, 3:], axis=1), uu))
-    kappa = float(tip_curvature(D1, D2).max())
-    if stretch.rapid:
-        vT, vR = lim.tip_speed, lim.ang_speed
-    else:
-        vT = min(float(path.feed_tip_m_s[0]) * lim.speed_scale, lim.tip_speed)
-        vR = min(float(path.feed_ang_rad_s[0]) * lim.speed_scale, lim.ang_speed)
-    tf = quintic_duration(tip_len, ang_len, vT, lim.tip_accel, vR, lim.ang_accel, kappa if curvature else 0.0)
-    return paper.QuinticLaw(path.length, tf, float(path.u0[0]))
+    """paper_rest_law as it was: its lengths from the path evaluated at 65 points whatever it is
+    (``paper._sampled_lengths``, the one-line shortcut switched off)."""
+    shortcut = paper._line_lengths
+    paper._line_lengths = lambda path: None
+    try:
+        return paper_rest_law(stretch, lim, curvature)
+    finally:
+        paper._line_lengths = shortcut
 
 
 def _rests(stretches):

@@ -141,7 +141,8 @@ def test_signals_at_random_moments_always_exit_interrupted_leaving_nothing(tmp_p
 
     The machine's speed varies under the other tests' load, so a run may end before its signal
     is sent: that draw is not counted, and the next delays are drawn from the shorter work time
-    seen (up to 36 draws for 12 signals that met a live process)."""
+    seen, a run that finished although the signal met it too (up to 36 draws for 12 signals
+    that met a live process)."""
     work = _work_time_s(tmp_path, cmd, fmt)
     rng = random.Random(f"{cmd}-{fmt}")
     met = late = 0
@@ -156,6 +157,7 @@ def test_signals_at_random_moments_always_exit_interrupted_leaving_nothing(tmp_p
         met += 1
         if _finished(res, cmd, fmt):
             late += 1
+            work = min(work, delay)  # (its work ended about then: the machine ran faster than measured)
         else:
             _assert_interrupted(res, signum, (cmd, fmt, delay))
         if met == 12:

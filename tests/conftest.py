@@ -1,11 +1,20 @@
 """Fixtures shared by the tests; program helpers live in programs.py."""
 
+import signal
+
 import pytest
 from click.testing import CliRunner
 
 from orthoglide_cam.cli import cli
 from orthoglide_cam.machine import default_machine
 from programs import PAPER_LINEAR
+
+# A shell without job control starts its background commands (``pytest &``, nohup, some CI
+# runners) with SIGINT ignored, and every process they start inherits that: the tests of what an
+# interrupt does would see none. An interactive user's Ctrl-C is what they test, so the suite
+# (and the processes it starts) takes Python's own handler back.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @pytest.fixture(scope="session")

@@ -9,12 +9,14 @@ from orthoglide_cam.cli import cli
 from orthoglide_cam.machine import default_machine
 from programs import PAPER_LINEAR
 
-# A shell without job control starts its background commands (``pytest &``, nohup, some CI
-# runners) with SIGINT ignored, and every process they start inherits that: the tests of what an
-# interrupt does would see none. An interactive user's Ctrl-C is what they test, so the suite
-# (and the processes it starts) takes Python's own handler back.
-if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
-    signal.signal(signal.SIGINT, signal.default_int_handler)
+# A shell without job control starts its background commands (``pytest &``, some CI runners)
+# with SIGINT ignored, nohup with SIGHUP ignored, and every process they start inherits that: the
+# tests of what a signal does would see none. A user's Ctrl-C or closed terminal is what they
+# test, so the suite (and the processes it starts) takes Python's own dispositions back.
+for _signum, _handler in ((signal.SIGINT, signal.default_int_handler), (signal.SIGHUP, signal.SIG_DFL),
+                          (signal.SIGTERM, signal.SIG_DFL)):
+    if signal.getsignal(_signum) is signal.SIG_IGN:
+        signal.signal(_signum, _handler)
 
 
 @pytest.fixture(scope="session")

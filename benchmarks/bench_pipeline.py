@@ -3,6 +3,7 @@
     .venv/bin/python benchmarks/bench_pipeline.py                       # the finishing sample
     .venv/bin/python benchmarks/bench_pipeline.py PROGRAM.ngc --repeat 3
     .venv/bin/python benchmarks/bench_pipeline.py --issue17 [PROGRAM.ngc] --repeat 1   # the hour program
+    .venv/bin/python benchmarks/bench_pipeline.py --csv-queue 3,32 --repeat 3           # csv writer's queue depths
 
 Stages, in one process after imports and a warm-up run (numba's kernel compiled and cached):
 read (G-code to moves), path (moves, arcs, blends), the time law alone (grid, constraints,
@@ -25,6 +26,11 @@ disk's share: as many bytes as each table written alone (zeros, in O_DIRECT writ
 and written so by a thread while the check runs (the least the disk allows a conversion under
 the pipeline's load: on a virtual machine the disk's rate falls when both cores are busy); without
 PROGRAM, on the hour program of benchmarks/bench_memory.py (5.4 M samples).
+
+``--csv-queue N,M,...`` converts the program (the hour program by default) to csv with the csv
+writer's queue ``csv_stream.PENDING_PIECES`` set to each depth in turn, ``--repeat`` rounds, each
+round a ``check`` then every depth: wall time, the process's CPU time and the time the pipeline's
+thread waited in the writer's ``write`` (the queue full), each round's figures side by side.
 """
 
 from __future__ import annotations
@@ -319,6 +325,43 @@ def issue17(path: Path, repeat: int, csv_numpy: bool = False, baselines: bool = 
         line("  csv with the numpy reference formatter", "csv numpy")
 
 
+def csv_queue(path: Path, depths: list[int], repeat: int) -> None:
+    """Conversions to csv with the writer's queue at each depth, taking turns (see the module's doc)."""
+    m = default_machine()
+    format_csv_rows(np.zeros((1, 32)), engine="compiled")
+    real_write = csv_stream.CsvStream.write
+    waited = [0.0]
+
+    def write(self, rows, owned=False):
+        t = time.perf_counter()
+        real_write(self, rows, owned)
+        waited[0] += time.perf_counter() - t
+
+    default = csv_stream.PENDING_PIECES
+    print(f"{path.name}: csv conversions, the rows handed over (as convert does); wall s / process CPU s / "
+          f"s waited in write, per queue depth (pieces of {csv_stream.PIECE_ROWS:,} rows; default {default})")
+    print("round  check s  " + "  ".join(f"{f'depth {n}':>20s}" for n in depths))
+    try:
+        csv_stream.CsvStream.write = write
+        with tempfile.TemporaryDirectory() as d:
+            for r in range(repeat):
+                t = time.perf_counter()
+                run(read_program(path, start_pose=m.home_pose), m, Settings())
+                cells = [f"{r + 1:5d}  {time.perf_counter() - t:7.2f}"]
+                for n in depths:
+                    csv_stream.PENDING_PIECES, waited[0] = n, 0.0
+                    t, c = time.perf_counter(), time.process_time()
+                    with open_table_writer(Path(d) / "t.csv", "csv") as w:
+                        run(read_program(path, start_pose=m.home_pose), m, Settings(),
+                            sink=lambda chunk: w.write(chunk, owned=True))
+                    cells.append(f"{time.perf_counter() - t:6.2f} /{time.process_time() - c:6.2f} /{waited[0]:6.2f}")
+                    (Path(d) / "t.csv").unlink()
+                    settle()
+                print("  ".join(cells), flush=True)
+    finally:
+        csv_stream.CsvStream.write, csv_stream.PENDING_PIECES = real_write, default
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("program", nargs="?", type=Path, default=None,
@@ -329,8 +372,10 @@ def main(argv=None) -> int:
     ap.add_argument("--csv-numpy", action="store_true", help="--issue17: also csv by the numpy reference formatter")
     ap.add_argument("--baselines", action="store_true",
                     help="--issue17: also npz and csv by the previous writers (spool file, csv in the caller's thread)")
+    ap.add_argument("--csv-queue", default=None, metavar="N,M,...",
+                    help="csv conversions with the writer's queue at these depths, taking turns (default program: the hour program)")
     args = ap.parse_args(argv)
-    if args.issue17:
+    if args.issue17 or args.csv_queue:
         with tempfile.TemporaryDirectory() as d:
             program = args.program
             if program is None:
@@ -338,7 +383,10 @@ def main(argv=None) -> int:
                 from bench_memory import make_program  # noqa: E402 (a sibling script)
                 program = Path(d) / "hour.ngc"
                 make_program(program, 51430, 0.7, 600.0)  # 36 m of 0.7 mm moves at 10 mm/s: an hour
-            issue17(program, args.repeat, args.csv_numpy, args.baselines)
+            if args.csv_queue:
+                csv_queue(program, [int(n) for n in args.csv_queue.split(",")], args.repeat)
+            else:
+                issue17(program, args.repeat, args.csv_numpy, args.baselines)
         return 0
     if args.program is None:
         args.program = Path(str(resources.files("orthoglide_cam").joinpath("samples/finishing_5axis.ngc")))

@@ -10,10 +10,13 @@ no bytes object per block); a writing thread takes the pieces' text in order int
 staging buffer and, each :data:`STAGE_BYTES`, hands its whole pages to an I/O thread that
 writes them with ``O_DIRECT`` (no page cache: the kernel's copy and its pages cost as much CPU
 as the formatting) while it fills the other buffer; the last partial page goes through the page
-cache at the end. At most :data:`PENDING_PIECES` pieces are queued or formatted but not yet
-taken (then :meth:`CsvStream.write` waits: memory stays bounded), so any thread free to format
-does, whichever chunk its piece is of: on two cores the formatting takes whatever the caller's
-sampling leaves of both. Where the file system refuses ``O_DIRECT``, the same buffers are
+cache at the end. At most :data:`PENDING_PIECES` pieces of rows are queued or formatted but not
+yet taken (then :meth:`CsvStream.write` waits: memory stays bounded), and of those at most
+:data:`TEXT_AHEAD` are formatted ahead of the writing order (the text, 2.5 times the rows'
+bytes, is what the disk waits for; the rows are what the caller must not wait to hand over): so
+while the caller computes the next rows, between bursts of them (a window of the planner), the
+disk goes on writing the ones queued, and any thread free to format does, whichever chunk its
+piece is of: on two cores the formatting takes whatever the caller's sampling leaves of both. Where the file system refuses ``O_DIRECT``, the same buffers are
 written through the cache, whose pages are dropped as they reach the disk. The pieces are
 written in order, so the file is byte for byte the one a plain loop writes; the first error of
 a thread (a full disk) is raised by the next :meth:`write` or by :meth:`finish`.
@@ -37,7 +40,7 @@ from .atomic import worker_ignores_signals
 from .csv_text import NOT_INTEGRAL, csv_blocks, format_into, integral
 from .npz_stream import drop_cached, drop_futures, page_aligned, pwrite_all, start_writeback
 
-__all__ = ["CsvStream", "PIECE_ROWS", "PENDING_PIECES", "FORMATTERS", "KICK_BYTES", "THREADED", "DIRECT",
+__all__ = ["CsvStream", "PIECE_ROWS", "PENDING_PIECES", "TEXT_AHEAD", "FORMATTERS", "KICK_BYTES", "THREADED", "DIRECT",
            "STAGE_BYTES", "STAGES", "ENGINE"]
 
 #: Rows formatted at a time by one thread, into a buffer of its own (room for 4,096 x 32 x 25
@@ -46,9 +49,16 @@ __all__ = ["CsvStream", "PIECE_ROWS", "PENDING_PIECES", "FORMATTERS", "KICK_BYTE
 #: interval (5 ms): beside a thread running Python, two formatters did 18 M fields/s in pieces
 #: of 2,048 rows, 26 M in pieces of 8,192 (which cost 10 MB more, for no clear gain in a run).
 PIECE_ROWS = 4096
-#: Pieces queued or formatted but not yet written out at most (each holds its rows and a buffer
-#: for its text).
-PENDING_PIECES = 3
+#: Pieces queued or formatted but not yet written out at most (each holds its rows: 1 MiB at 32
+#: columns). The pipeline hands its rows over in bursts (a window's, once planned and checked),
+#: and the disk writes the queued ones while it plans the next: with 3 pieces the hour program's
+#: csv conversion waited 9.4 to 12.7 s of 17 to 24 s in :meth:`CsvStream.write`, with 32 pieces
+#: 3.3 to 5.2 s of 14 to 17 s, for 29 MB more at most (``benchmarks/bench_pipeline.py --csv-queue
+#: 3,32``; docs/performance.md).
+PENDING_PIECES = 32
+#: Of the pieces pending, at most this many are formatted ahead of the one whose text is being
+#: staged (each into a buffer of its own, 3.3 MB at 32 columns); the others wait as rows.
+TEXT_AHEAD = 3
 #: Threads that format the pieces (1: the writing order's own pace; 2: as many as this machine's
 #: cores, so that whatever the caller's thread leaves of them is used).
 FORMATTERS = 2
@@ -96,6 +106,9 @@ class CsvStream:
         self._work: collections.deque[Future] = collections.deque()  # the pieces' formatting, in order
         self._slots = threading.Semaphore(PENDING_PIECES)
         self._lock = threading.Lock()  # over what follows: the staged text and its order
+        # _next moved on, or an error: a piece may be formatted. (A lock of its own: the one above is
+        # held through a wait for the disk, when the pieces ahead are to be formatted all the same.)
+        self._turn = threading.Condition(threading.Lock())
         self._queued = 0  # pieces queued so far
         self._next = 0  # the next piece whose text is appended
         self._ready: dict[int, tuple[np.ndarray, int] | None] = {}  # formatted before their turn
@@ -151,35 +164,47 @@ class CsvStream:
         if it is the next in order, appended to the staged text with the pieces after it that
         are ready (the thread that formats the earlier piece appends it otherwise)."""
         done: tuple[np.ndarray, int] | None = None
+        with self._turn:  # (the piece next in order always may: whichever thread holds it goes on)
+            while index >= self._next + TEXT_AHEAD and self._error is None:
+                self._turn.wait()
         try:
-            if check and not integral(rows[:, self._int_column]):
-                raise ValueError(NOT_INTEGRAL)
-            done = self._format(rows)
+            if self._error is None:
+                if check and not integral(rows[:, self._int_column]):
+                    raise ValueError(NOT_INTEGRAL)
+                done = self._format(rows)
         except BaseException as e:
             with self._lock:
                 if self._error is None:
                     self._error = e
+            self._moved_on()
         with self._lock:
             self._ready[index] = done
             while self._next in self._ready:
                 item = self._ready.pop(self._next)
                 self._next += 1
+                self._moved_on()
                 try:
                     if item is not None and self._error is None:
                         self._append(item[0][:item[1]])
                 except BaseException as e:
                     self._error = e
+                    self._moved_on()
                 finally:
                     if item is not None:
                         self._free.put(item[0])
                     self._slots.release()
+
+    def _moved_on(self) -> None:
+        """Wake the threads waiting to format a piece (``_next`` grew, or an error was set)."""
+        with self._turn:
+            self._turn.notify_all()
 
     def _format(self, rows: np.ndarray) -> tuple[np.ndarray, int]:
         """The text of rows into a buffer of the pool's: (buffer, length)."""
         need = PIECE_ROWS * rows.shape[1] * FIELD_BYTES
         try:
             buf = self._free.get_nowait()
-        except queue.Empty:  # (at most PENDING_PIECES made, in pages of their own; the rows' width is the stream's)
+        except queue.Empty:  # (at most TEXT_AHEAD made, in pages of their own; the rows' width is the stream's)
             buf = page_aligned((need,), np.uint8)
         scratch = getattr(self._local, "scratch", None)
         if scratch is None or scratch.size < 2 * rows.size:
@@ -278,7 +303,8 @@ class CsvStream:
         threads."""
         if not self._staged:
             return
-        self._error = self._error or _Closed()  # (what is still formatted is not appended)
+        self._error = self._error or _Closed()  # (what is still formatted is not appended, nor what waits formatted)
+        self._moved_on()
         drop_futures(self._work)
         self._work.clear()
         with contextlib.suppress(Exception):

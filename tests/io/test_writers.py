@@ -290,3 +290,47 @@ def test_csv_pieces_formatted_out_of_order_are_written_in_order(tmp_path, monkey
     monkeypatch.setattr(csv_stream, "PIECE_ROWS", 100)
     monkeypatch.setattr(csv_stream, "format_into", uneven)
     assert write(tmp_path / "t.csv", "csv", a, chunk=700).read_bytes() == want
+
+
+def test_csv_rows_wait_as_rows_while_the_disk_is_held_up(tmp_path, monkeypatch, rows_of):
+    """With the disk held up (the first piece's text stuck in its staging), the caller still hands
+    over its pieces without waiting (up to PENDING_PIECES), only TEXT_AHEAD of them are formatted
+    beyond the one being written (a text buffer each: the rest wait as rows, though four threads
+    are free to format them), and once the disk goes on the file is the same."""
+    import threading
+    import time
+
+    from orthoglide_cam.io import csv_stream
+
+    held = threading.Event()
+    real_pwrite, real_format = csv_stream.pwrite_all, csv_stream.format_into
+    formatted, buffers = [], set()
+
+    def held_disk(fd, data, offset):
+        held.wait(10)
+        return real_pwrite(fd, data, offset)
+
+    def counted(rows, col, buf, *args):
+        formatted.append(rows.shape[0])
+        buffers.add(buf.ctypes.data)
+        return real_format(rows, col, buf, *args)
+
+    for name, value in (("PIECE_ROWS", 50), ("STAGE_BYTES", 8192), ("PENDING_PIECES", 12), ("TEXT_AHEAD", 2), ("FORMATTERS", 4),
+                        ("pwrite_all", held_disk), ("format_into", counted)):
+        monkeypatch.setattr(csv_stream, name, value)
+    a = rows_of(500, seed=12)
+    p = tmp_path / "t.csv"
+    with open_table_writer(p, "csv") as w:
+        start = time.perf_counter()
+        w.write(a)  # 10 pieces, the first stuck in its write
+        handed_s = time.perf_counter() - start
+        deadline = time.perf_counter() + 5
+        while len(formatted) < 3 and time.perf_counter() < deadline:
+            time.sleep(0.01)
+        time.sleep(0.2)  # (time to format more, were any allowed)
+        ahead, made = len(formatted), len(buffers)
+        held.set()
+    assert handed_s < 5  # (not held until the disk went on)
+    assert (ahead, made) == (3, 3)  # the piece being written and TEXT_AHEAD after it
+    want = b"".join([(",".join(COLUMNS) + "\n").encode(), format_csv_rows(a)])
+    assert p.read_bytes() == want

@@ -1,6 +1,8 @@
 """Fixtures shared by the tests; program helpers live in programs.py."""
 
+import os
 import signal
+import sys
 
 import pytest
 from click.testing import CliRunner
@@ -8,6 +10,15 @@ from click.testing import CliRunner
 from orthoglide_cam.cli import cli
 from orthoglide_cam.machine import default_machine
 from programs import PAPER_LINEAR
+
+# Where PYTHONDONTWRITEBYTECODE is set (some containers and CI images), every process the suite
+# starts (each worker, each real CLI process: hundreds) would compile the package's sources again,
+# 0.5 s of the 1.1 s an import of its CLI and figures takes, and pytest would rewrite every test
+# module in each worker. The suite keeps the byte code as Python does by default (in the
+# ignored __pycache__ folders).
+if sys.dont_write_bytecode or os.environ.get("PYTHONDONTWRITEBYTECODE"):
+    sys.dont_write_bytecode = False
+    os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
 
 # A shell without job control starts its background commands (``pytest &``, some CI runners)
 # with SIGINT ignored, nohup with SIGHUP ignored, and every process they start inherits that: the

@@ -30,8 +30,12 @@ def _gone(pid: int) -> bool:
 
 
 @pytest.mark.xdist_group("reference_pngs")
-@pytest.mark.parametrize("parallel", [True, False], ids=["two processes", "one"])
+@pytest.mark.parametrize("parallel", [True, pytest.param(False, marks=pytest.mark.slow)], ids=["two processes", "one"])
 def test_the_same_png_files_as_write_plots(tmp_path, synthetic, full_summary, reference_pngs, parallel):
+    """The drawing process's PNG files are write_plots' (the fixture), byte for byte. Fast tier:
+    the drawing process forking once more, as start_plots makes it (``_fork`` is False only for
+    an EarlyPlots made by hand: start_plots forks where it can, or starts none); slow tier: its
+    figures all drawn by the one drawing process too."""
     table = synthetic(3000)
     want = reference_pngs  # write_plots(table, full_summary, ..., "p", "png", parallel=False)
     with start_plots("png", parallel=True) as early:
@@ -183,10 +187,12 @@ def test_a_drawer_that_failed_while_preparing_ignores_what_it_is_fed():
             d.run("the job")
 
 
-@pytest.mark.parametrize("fmt", ["png", "pdf"])
+@pytest.mark.parametrize("fmt", ["png", pytest.param("pdf", marks=pytest.mark.slow)])
 def test_the_figures_of_rows_added_are_those_of_their_digest(tmp_path, synthetic, full_summary, fmt):
     """EarlyPlots.add, chunk by chunk, then send(None): the drawing process draws its digest of
-    the rows added, the same files as write_plots of the digest made here."""
+    the rows added, the same files as write_plots of the digest made here. The digest is taken
+    before the format matters (the table of a job sent with it, drawn as a PDF, is
+    test_the_same_pdf_as_write_plots): the PDF of the digest is the slow tier's."""
     from orthoglide_cam.plots import TableDigest
 
     rows = synthetic(30_000).contract.data

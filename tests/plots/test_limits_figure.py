@@ -6,6 +6,7 @@ from __future__ import annotations
 from .conftest import set_lines
 
 import numpy as np
+import pytest
 
 from orthoglide_cam.plots import TableDigest, figure_limits
 from orthoglide_cam.plots.limits_figure import JERK_VIEW, PEAK_GID, jerk_ratios
@@ -71,13 +72,18 @@ def test_jerk_panel_is_clipped_and_marks_the_peaks_beyond(synthetic):
     assert max(len(ln.get_xdata()) for ln in jerk.get_lines()) < 1000  # envelopes, not 200,000 points
 
 
-def test_a_digest_in_chunks_draws_the_figure_of_the_table_digested_whole(synthetic):
-    t = synthetic(60_000)
-    t["rho3_ddot_m_s2"][40_001:] += 3.0
-    whole = TableDigest(max_bins=128)
+# 12,000 rows in 64 bins (about 190 rows a bin, as 60,000 in 128: the slow tier's): single rows
+# added 12,000 times, not 60,000 (2.4 s of CPU)
+@pytest.mark.parametrize("n, bins", [(12_000, 64), pytest.param(60_000, 128, marks=pytest.mark.slow)])
+def test_a_digest_in_chunks_draws_the_figure_of_the_table_digested_whole(synthetic, n, bins):
+    """Whatever the chunks (single rows, pieces shorter or longer than a bin's rows, a few long
+    ones), the digest is the whole table's, and so its limits figure."""
+    t = synthetic(n)
+    t["rho3_ddot_m_s2"][2 * n // 3 + 1:] += 3.0
+    whole = TableDigest(max_bins=bins)
     whole.add(t)
-    for step in (1, 999, 4096, 17_333):
-        d = TableDigest(max_bins=128)
+    for step in (1, 999, 4096, 17_333 * n // 60_000):
+        d = TableDigest(max_bins=bins)
         for i in range(0, len(t), step):
             d.add(t[i:i + step])
         a, b = whole.table(), d.table()

@@ -19,13 +19,15 @@ def test_public_names():
 
 
 def test_no_pyplot_and_no_display():
+    """Every figure drawn in the process that looks at sys.modules (parallel=False: a forked
+    process would draw half of them)."""
     code = (
         "import sys, tempfile, numpy as np\n"
         "import orthoglide_cam.plots as p\n"
         "from orthoglide_cam.table import Table, column_index\n"
         "rows = np.zeros((300, 32)); rows[:, column_index('t_s')] = np.arange(300) / 1500\n"
         "rows[:, column_index('x_m')] = np.linspace(0, 0.01, 300)\n"
-        "p.write_plots(Table(rows), None, tempfile.mkdtemp(), 's', 'png')\n"
+        "p.write_plots(Table(rows), None, tempfile.mkdtemp(), 's', 'png', parallel=False)\n"
         "print('matplotlib.pyplot' in sys.modules)\n"
     )
     env = dict(os.environ)

@@ -100,10 +100,14 @@ def test_the_child_ignores_interrupts_and_this_process_stops_it(tmp_path, synthe
     assert os.listdir(tmp_path) == []
 
 
-@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT to the group"])
+@pytest.mark.parametrize("signum", [pytest.param(signal.SIGTERM, marks=pytest.mark.slow), signal.SIGINT],
+                         ids=["SIGTERM", "SIGINT to the group"])
 def test_a_signal_while_drawing_leaves_no_figure(tmp_path, synthetic, signum):
     """``orthoglide-cam plot``, signalled once its figures' temporaries exist (all are made before
-    any figure is drawn): the exit code of the signal, and no figure nor temporary left."""
+    any figure is drawn): the exit code of the signal, and no figure nor temporary left. Fast
+    tier: Ctrl-C to the group (both processes get it, the child ignores it); SIGTERM to the
+    command alone in the slow tier (its exit code is tests/cli/test_signals.py's, this process
+    stopping the child on an interrupt test_the_child_ignores_interrupts_and_this_process_stops_it)."""
     import subprocess
 
     from orthoglide_cam.io import open_table_writer

@@ -26,7 +26,8 @@ def _check_png_figures(paths, folder, stem):
     assert sorted(os.listdir(folder)) == sorted(p.name for p in paths)
 
 
-@pytest.mark.parametrize("summary", ["none", "empty"])
+# (the four figures drawn with an empty summary in the fast tier: test_constant_table_draws)
+@pytest.mark.parametrize("summary", ["none", pytest.param("empty", marks=pytest.mark.slow)])
 def test_png_figures(tmp_path, synthetic, summary):
     _check_png_figures(write_plots(synthetic(), None if summary == "none" else {}, tmp_path, "part", "png"),
                        tmp_path, "part")
@@ -64,7 +65,9 @@ def test_none_writes_nothing_and_bad_format_is_refused(tmp_path, synthetic):
     assert os.listdir(tmp_path) == []
 
 
-@pytest.mark.parametrize("n", [1, 2, 7])
+# 1 and 2 rows: the figures' edges (one sample: no time span; two: one step); 7, which takes
+# their branches of 2, in the slow tier
+@pytest.mark.parametrize("n", [1, 2, pytest.param(7, marks=pytest.mark.slow)])
 def test_tiny_tables_draw(tmp_path, synthetic, n):
     assert len(write_plots(synthetic(n), None, tmp_path, "tiny", "png")) == 4
 
@@ -77,11 +80,23 @@ def test_constant_table_draws(tmp_path, synthetic):
     assert len(write_plots(Table(rows), {}, tmp_path, "rest", "pdf")) == 1
 
 
+def _blank(table, summary=None):
+    """A figure drawn in no time: an empty page of its own."""
+    from orthoglide_cam.plots.draw import new_figure
+
+    return new_figure((2.0, 1.5))
+
+
 def test_failed_figure_leaves_no_file(tmp_path, synthetic):
+    """The last figure fails after the others are drawn (and, in PNG, written to their
+    temporaries): no file, no temporary. What write_plots does with the files does not depend on
+    what the figures show, so the others are blank pages (tip, joints, limits: their names, so
+    that the PNG figures are shared out between two processes as the real ones are)."""
+
     def boom(table, summary=None):
         raise RuntimeError("drawing failed")
 
-    figures = {**FIGURE_BUILDERS, "path": boom}
+    figures = {**{n: _blank for n in FIGURE_BUILDERS}, "path": boom}
     with pytest.raises(RuntimeError):
         write_plots(synthetic(), None, tmp_path, "p", "pdf", figures=figures)
     assert os.listdir(tmp_path) == []
@@ -103,11 +118,16 @@ def test_long_table_files_stay_small(tmp_path, synthetic, n):
         assert p.stat().st_size < 1_000_000
 
 
-def test_plot_table_from_a_file(tmp_path, synthetic, full_summary):
+@pytest.mark.xdist_group("full_pdf")
+def test_plot_table_from_a_file(tmp_path, synthetic, full_summary, full_pdf):
+    """The table and the summary read from the file, plotted beside it: the report of that table
+    and summary (the fixture's, byte for byte)."""
     with open_table_writer(tmp_path / "part.npz", "npz", summary=full_summary) as w:
-        w.write(synthetic(800))
+        w.write(synthetic(3000))
     paths = plot_table(tmp_path / "part.npz", fmt="pdf")
     assert paths == [tmp_path / "part.report.pdf"]
+    (want,), _ = full_pdf  # write_plots(synthetic(3000), full_summary, ..., "part", "pdf")
+    assert paths[0].read_bytes() == want.read_bytes()
 
 
 def test_summary_page_names_approach_return_and_joints_at_rest(synthetic, full_summary):

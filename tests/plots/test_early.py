@@ -66,8 +66,23 @@ def _raise(table, summary=None):
     raise ValueError("drawing failed")
 
 
+def _blank(table, summary=None):
+    """A figure drawn in no time: an empty page of its own."""
+    from orthoglide_cam.plots.draw import new_figure
+
+    return new_figure((2.0, 1.5))
+
+
+def _blanks(monkeypatch):
+    """Every figure a blank page (before the fork: the drawing processes have them): what the
+    drawing processes do with an error or a death does not depend on what the figures show."""
+    for name in report.FIGURES:
+        monkeypatch.setitem(report.FIGURE_BUILDERS, name, _blank)
+
+
 @pytest.mark.parametrize("where", ["tip", "joints"], ids=["in the second drawing process", "in the first"])
 def test_an_error_in_either_drawing_process_writes_nothing(tmp_path, synthetic, monkeypatch, where):
+    _blanks(monkeypatch)
     monkeypatch.setitem(report.FIGURE_BUILDERS, where, _raise)  # (before the fork: the processes have it)
     with start_plots("png", parallel=True) as early:
         with pytest.raises(ValueError, match="drawing failed"):
@@ -91,6 +106,7 @@ def test_a_killed_drawing_process_is_an_error(tmp_path, synthetic, monkeypatch):
     def die(table, summary=None):
         os.kill(os.getpid(), signal.SIGKILL)
 
+    _blanks(monkeypatch)
     monkeypatch.setitem(report.FIGURE_BUILDERS, "joints", die)  # drawn by the first drawing process
     with start_plots("png", parallel=True) as early:
         with pytest.raises(RuntimeError, match="killed by SIGKILL"):
@@ -142,12 +158,31 @@ def test_a_drawer_answers_its_job_and_nothing_without_one():
 
 
 def test_convert_files_draws_the_same_figures_either_way(tmp_path, monkeypatch):
-    """convert_files with its early drawing process and without (where none can be forked)."""
-    from orthoglide_cam import api
+    """convert_files with its early drawing process and without (where none can be forked).
 
+    Its table (12,100 rows) reaches the drawing process in two pieces (DIGEST_SLICE rows, then
+    the rest) and is longer than a digest's block (4 x its bins: binned, not kept whole): the
+    drawing process's digest of the rows added (EarlyPlots.add, then send(None)) draws the files
+    of the digest made here, as test_the_figures_of_rows_added_are_those_of_their_digest checks
+    on the EarlyPlots alone (the slow tier's)."""
+    from orthoglide_cam import api
+    from orthoglide_cam.plots import TableDigest
+
+    started, added = [], []
+
+    def start_plots(fmt):  # (the EarlyPlots of the conversion, each piece it is sent counted)
+        early = report.start_plots(fmt)
+        add = early.add
+        early.add = lambda rows: (added.append(rows.shape[0]), add(rows))[1]
+        started.append(early)
+        return early
+
+    monkeypatch.setattr(api, "start_plots", start_plots)
     prog = tmp_path / "part.ngc"
     prog.write_text("G21 G90 G17\nG1 X10 Y0 Z-80 F600\nG1 X20 Y10\nG2 X30 Y0 I5 J-5\nG1 X0 Y0\nM2\n")
     early = api.convert_files(prog, tmp_path / "early", format="npz")
+    (drawer,) = started
+    assert len(added) >= 2 and drawer.rows == sum(added) == early.summary.samples > 4 * TableDigest().max_bins
     monkeypatch.setattr(api, "start_plots", lambda fmt: None)
     here = api.convert_files(prog, tmp_path / "here", format="npz")
     assert [p.name for p in early.figures] == [p.name for p in here.figures] and len(here.figures) == 4
@@ -187,12 +222,13 @@ def test_a_drawer_that_failed_while_preparing_ignores_what_it_is_fed():
             d.run("the job")
 
 
-@pytest.mark.parametrize("fmt", ["png", pytest.param("pdf", marks=pytest.mark.slow)])
+@pytest.mark.slow
+@pytest.mark.parametrize("fmt", ["png", "pdf"])
 def test_the_figures_of_rows_added_are_those_of_their_digest(tmp_path, synthetic, full_summary, fmt):
     """EarlyPlots.add, chunk by chunk, then send(None): the drawing process draws its digest of
-    the rows added, the same files as write_plots of the digest made here. The digest is taken
-    before the format matters (the table of a job sent with it, drawn as a PDF, is
-    test_the_same_pdf_as_write_plots): the PDF of the digest is the slow tier's."""
+    the rows added, the same files as write_plots of the digest made here. (The fast tier's:
+    test_convert_files_draws_the_same_figures_either_way, whose conversion does just that, in
+    two pieces of a table the digest bins, the PNG files.)"""
     from orthoglide_cam.plots import TableDigest
 
     rows = synthetic(30_000).contract.data

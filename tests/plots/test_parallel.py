@@ -48,15 +48,27 @@ def test_the_same_files_as_one_process(tmp_path, synthetic, full_summary, refere
         assert a.read_bytes() == b.read_bytes()
 
 
-def _failing_in(where: str, how):
-    """The figures, "tip" (drawn by the child: see test_split_by_cost) or "joints" (drawn here)
-    replaced by one that calls ``how()`` first."""
+def _blank(table, summary=None):
+    """A figure drawn in no time: an empty page of its own."""
+    from orthoglide_cam.plots.draw import new_figure
+
+    return new_figure((2.0, 1.5))
+
+
+#: The figures' names, each a blank page: what two processes do with the files and with an
+#: error or a signal does not depend on what the figures show (the same names: the same split)
+BLANKS = {n: _blank for n in FIGURE_BUILDERS}
+
+
+def _failing_in(where: str, how, base=FIGURE_BUILDERS):
+    """The figures of ``base``, "tip" (drawn by the child: see test_split_by_cost) or "joints"
+    (drawn here) replaced by one that calls ``how()`` first."""
 
     def build(table, summary=None):
         how()
-        return FIGURE_BUILDERS[where](table, summary)
+        return base[where](table, summary)
 
-    return {**FIGURE_BUILDERS, where: build}
+    return {**base, where: build}
 
 
 def _raise():
@@ -66,7 +78,8 @@ def _raise():
 @pytest.mark.parametrize("where", ["tip", "joints"], ids=["in the child", "here"])
 def test_an_error_anywhere_writes_nothing(tmp_path, synthetic, where):
     with pytest.raises(ValueError, match="drawing failed"):
-        write_plots(synthetic(500), None, tmp_path, "p", "png", figures=_failing_in(where, _raise), parallel=True)
+        write_plots(synthetic(500), None, tmp_path, "p", "png", figures=_failing_in(where, _raise, BLANKS),
+                    parallel=True)
     assert os.listdir(tmp_path) == []  # no figure, no temporary
 
 
@@ -76,7 +89,8 @@ def test_a_killed_child_is_an_error(tmp_path, synthetic):
             os.kill(os.getpid(), signal.SIGKILL)
 
     with pytest.raises(RuntimeError, match="killed by SIGKILL"):
-        write_plots(synthetic(500), None, tmp_path, "p", "png", figures=_failing_in("tip", die), parallel=True)
+        write_plots(synthetic(500), None, tmp_path, "p", "png", figures=_failing_in("tip", die, BLANKS),
+                    parallel=True)
     assert os.listdir(tmp_path) == []
 
 

@@ -26,8 +26,10 @@ def _check_png_figures(paths, folder, stem):
     assert sorted(os.listdir(folder)) == sorted(p.name for p in paths)
 
 
-# (the four figures drawn with an empty summary in the fast tier: test_constant_table_draws)
-@pytest.mark.parametrize("summary", ["none", pytest.param("empty", marks=pytest.mark.slow)])
+# fast tier: the PNG files of a table without a summary are test_long_table_files_stay_small's,
+# the four figures drawn with an empty summary test_constant_table_draws'
+@pytest.mark.slow
+@pytest.mark.parametrize("summary", ["none", "empty"])
 def test_png_figures(tmp_path, synthetic, summary):
     _check_png_figures(write_plots(synthetic(), None if summary == "none" else {}, tmp_path, "part", "png"),
                        tmp_path, "part")
@@ -48,7 +50,10 @@ def _check_pdf_report(paths, folder):
     assert os.listdir(folder) == ["part.report.pdf"]
 
 
+@pytest.mark.slow
 def test_pdf_report_without_summary(tmp_path, synthetic):
+    """(The fast tier's: test_constant_table_draws, a report without a summary's data, and
+    test_summary_page_without_summary, its first page's peaks of a moving table.)"""
     _check_pdf_report(write_plots(synthetic(), None, tmp_path, "part", "pdf"), tmp_path)
 
 
@@ -73,11 +78,23 @@ def test_tiny_tables_draw(tmp_path, synthetic, n):
 
 
 def test_constant_table_draws(tmp_path, synthetic):
+    """A table at rest, and an empty summary: the report, its pages and no other file."""
     rows = np.asarray(synthetic(500)).copy()
     for k in COLUMNS:
         if k not in ("t_s", "line"):
             rows[:, column_index(k)] = 0.0
-    assert len(write_plots(Table(rows), {}, tmp_path, "rest", "pdf")) == 1
+    _check_pdf_report(write_plots(Table(rows), {}, tmp_path, "part", "pdf"), tmp_path)
+
+
+def test_summary_page_without_summary(synthetic):
+    """Without a summary, the first page's peak shares are the table's own, each with its line."""
+    from orthoglide_cam.plots.report import _issue_lines, _overview_lines
+
+    over = _overview_lines(synthetic(3000), None)
+    rows = [ln for ln in over if ln.startswith("  ") and "%" in ln]
+    assert len(rows) == 5 and all(ln.count("%") == 2 and ln.count("line ") == 2 for ln in rows), over
+    assert "does not move" not in "\n".join(over)
+    assert _issue_lines(None)[:2] == ["warnings (0)", "  none"]
 
 
 def _blank(table, summary=None):
@@ -114,7 +131,10 @@ def test_a_chosen_figure_only(tmp_path, synthetic):
 # 40,000 rows: ten times the points a curve keeps (plots.digest.MAX_POINTS), decimated as 400,000 are
 @pytest.mark.parametrize("n", [40_000, pytest.param(400_000, marks=pytest.mark.slow)])
 def test_long_table_files_stay_small(tmp_path, synthetic, n):
-    for p in write_plots(synthetic(n), None, tmp_path, "long", "png"):
+    """And the PNG files of a table without a summary (test_png_figures' checks)."""
+    paths = write_plots(synthetic(n), None, tmp_path, "long", "png")
+    _check_png_figures(paths, tmp_path, "long")
+    for p in paths:
         assert p.stat().st_size < 1_000_000
 
 

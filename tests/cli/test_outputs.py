@@ -7,6 +7,7 @@ import hashlib
 import json
 import os
 import re
+import shutil
 import subprocess
 import sys
 import time
@@ -77,7 +78,29 @@ def test_unreadable_rerun_removes_every_output_of_the_stem(part):
     assert names(out) == ["other.csv"]  # nothing describes a program that was not converted
 
 
-def test_rerun_in_another_format_or_plots_removes_the_others(part):
+@pytest.mark.xdist_group("converted_with_figures")
+def test_rerun_in_another_format_or_plots_removes_the_others(converted_with_figures, tmp_path):
+    """From a run's csv and PNG figures (conftest's, copied: not drawn again), a run in npz with
+    the pdf report removes the csv and the four PNGs; one in csv without figures, the npz and
+    the report (the slow twin draws the PNGs of its own npz run too)."""
+    _, done = converted_with_figures
+    out = tmp_path / "out"
+    shutil.copytree(done, out)
+    prog = tmp_path / "lin.ngc"
+    prog.write_text(PAPER_LINEAR)
+    assert names(out) == ["lin.csv", "lin.joints.png", "lin.limits.png", "lin.path.png", "lin.summary.json",
+                          "lin.tip.png"]
+    assert invoke("convert", prog, "-o", out, "--format", "npz", "--plots", "pdf").exit_code == 0
+    assert names(out) == ["lin.npz", "lin.report.pdf", "lin.summary.json"]
+    # every file a run writes is one of the stem's outputs (the list the removal uses)
+    assert set(names(out)) <= set(api.output_names("lin"))
+    assert invoke("convert", prog, "-o", out, "--plots", "none").exit_code == 0
+    assert names(out) == ["lin.csv", "lin.summary.json"]
+    assert [o["file"] for o in summary(out, "lin")["outputs"]] == ["lin.csv"]
+
+
+@pytest.mark.slow  # the PNG figures and the report drawn: about 8 s
+def test_rerun_in_another_format_then_other_plots_removes_the_others(part):
     prog, out = part
     assert invoke("convert", prog, "-o", out, "--format", "npz").exit_code == 0
     assert names(out) == ["part.joints.png", "part.limits.png", "part.npz", "part.path.png", "part.summary.json",

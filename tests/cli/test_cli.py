@@ -21,6 +21,7 @@ from orthoglide_cam.machine import default_machine, load_machine
 from orthoglide_cam.run import Violation
 from orthoglide_cam.io import read_table
 from programs import PAPER_LINEAR, zigzag
+from test_docs_commands import STUB_PDF, unrasterized
 
 SAMPLES = Path(str(resources.files("orthoglide_cam").joinpath("samples")))
 
@@ -201,13 +202,27 @@ def test_negative_coordinates_are_values_not_options():
     assert d["beta_deg"] == pytest.approx(-20)
 
 
-def test_excursion_between_valid_poses_is_found_in_the_samples_and_drawn(tmp_path):
-    """Both end points in range, the arc between them bulges out of the wrist-centre cube."""
+def _excursion(tmp_path):
     prog = write(tmp_path, "arc.ngc", "G21 G90 G17 G61\nG01 X100 Y0 Z-150 F3000\nG03 X100 Y0 I-260 J0\nM30\n")
     out = tmp_path / "out"
     r = invoke("convert", prog, "-o", out, "--plots", "pdf")
     assert r.exit_code == 1 and "arc.ngc:3: wrist centre" in r.output
     assert sorted(p.name for p in out.iterdir()) == ["arc.report.pdf", "arc.summary.json"]
+    return out / "arc.report.pdf"
+
+
+def test_excursion_between_valid_poses_is_found_in_the_samples_and_drawn(tmp_path, monkeypatch):
+    """Both end points in range, the arc between them bulges out of the wrist-centre cube. The
+    report's figures are built from the infeasible table (its violations marked) but not
+    rasterized (test_docs_commands.unrasterized; the slow twin draws it; this file's plot test
+    draws a report)."""
+    with unrasterized(monkeypatch):
+        assert _excursion(tmp_path).read_bytes() == STUB_PDF
+
+
+@pytest.mark.slow  # the report drawn: about 4 s
+def test_excursion_between_valid_poses_is_found_in_the_samples_and_drawn_in_the_report(tmp_path):
+    assert _excursion(tmp_path).stat().st_size > 10_000
 
 
 def test_a_violation_on_no_program_line_says_where_it_is(capsys):

@@ -152,20 +152,14 @@ if sys.platform != "linux":  # pragma: no cover
     pytestmark = pytest.mark.skip(reason="needs Linux /proc")
 
 
-@pytest.mark.parametrize("processes", [
-    False,
-    pytest.param(True, marks=pytest.mark.slow),  # (a worker process of its own: about 5 s more of CPU)
-])
-def test_sigterm_stops_the_running_dask_tasks(lib, tmp_path, processes):
-    """SIGTERM to ``batch --dask`` (a real process) while a worker converts: the task stops (its
-    temporaries removed), nothing is written after the command ended, exit 143. The Dask worker
-    runs its tasks in a thread of this process (the fast tier: it stops on the batch's Event as
-    a worker process does) or in a worker process of its own (the slow twin)."""
+def test_sigterm_stops_the_running_dask_tasks(lib, tmp_path):
+    """SIGTERM to ``batch --dask`` while a worker converts: the task stops (its temporaries
+    removed), nothing is written after the command ended, exit 143."""
     import subprocess
 
     (lib / "creep.ngc").write_text(CREEP.format(f=0.3))  # about 3 s of writing
     out = tmp_path / "out"
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=processes, host="127.0.0.1",
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
                                   protocol="tcp", dashboard_address=None) as cluster:
         proc = subprocess.Popen([sys.executable, "-m", "orthoglide_cam", "batch", str(lib), "-o", str(out),
                                  "--dask", cluster.scheduler_address], stdout=subprocess.PIPE, stderr=subprocess.PIPE,

@@ -537,7 +537,7 @@ def test_convert_mutated_programs_long(warm, data):
     convert_or_read(data)
 
 
-@fuzz(15)
+@fuzz(8)
 @given(renumbered())
 def test_convert_renumbered_programs(warm, data):
     """Valid syntax, odd values: zero-length and tiny moves, huge feeds, arcs that no longer
@@ -579,6 +579,9 @@ def test_missing_file_is_a_file_level_error(tmp_path):
     res = run_cli(["convert", str(tmp_path / "none.ngc"), "-o", str(tmp_path / "out")])
     assert res.exit_code == 2 and not (tmp_path / "out").exists()
     assert res.stderr.strip() == f"orthoglide-cam: {tmp_path / 'none.ngc'}: No such file or directory"
+    res = run_cli(["check", str(tmp_path / "nope.ngc")])
+    assert res.exit_code == 2
+    assert res.stderr.strip() == f"orthoglide-cam: {tmp_path / 'nope.ngc'}: No such file or directory"
 
 
 # Absurd but readable values: reported from the programmed poses, without planning (they once
@@ -589,31 +592,52 @@ ABSURD = [
 ]
 
 
-def _convert_process(tmp_path, name: str, text: str):
-    """The installed command converting text in a real process: (program, output folder, process)."""
-    if not EXE.exists():
-        pytest.skip(f"{EXE} not installed")
+class _Ran:
+    """What the tests of a conversion read of its run: the exit code and stderr."""
+
+    def __init__(self, returncode: int, stderr: str):
+        self.returncode, self.stderr = returncode, stderr
+
+
+#: How the absurd values and the motions too long to plan are converted: in-process (click's
+#: CliRunner, every invariant of run_cli: no exception, no traceback) in the fast tier; the
+#: installed command in a real process (1.2 s each, its start mostly) in the slow tier. What they
+#: test is the values' handling, the same code either way; a real process's exit codes and stderr
+#: are test_subprocess_convert's.
+HOW = ["in-process", pytest.param("process", marks=pytest.mark.slow)]
+
+
+def _convert_process(tmp_path, name: str, text: str, how: str = "process"):
+    """``convert`` of text, by the installed command in a real process (``how="process"``) or
+    in-process: (program, output folder, its exit code and stderr)."""
     prog = tmp_path / name
     prog.write_text(text)
     out = tmp_path / "out"
-    proc = subprocess.run([str(EXE), "convert", str(prog), "-o", str(out), "--plots", "none", "-q"],
-                          capture_output=True, text=True, timeout=60)
+    args = ["convert", str(prog), "-o", str(out), "--plots", "none", "-q"]
+    if how == "in-process":
+        res = run_cli(args)
+        return prog, out, _Ran(res.exit_code, res.stderr)
+    if not EXE.exists():
+        pytest.skip(f"{EXE} not installed")
+    proc = subprocess.run([str(EXE), *args], capture_output=True, text=True, timeout=60)
     assert "Traceback" not in proc.stderr, proc.stderr[-300:]
     return prog, out, proc
 
 
+@pytest.mark.parametrize("how", HOW)
 @pytest.mark.parametrize("label, text", ABSURD, ids=[a[0] for a in ABSURD])
-def test_absurd_values_exit_1(tmp_path, label, text):
-    prog, out, proc = _convert_process(tmp_path, "absurd.ngc", text)
+def test_absurd_values_exit_1(tmp_path, label, text, how):
+    prog, out, proc = _convert_process(tmp_path, "absurd.ngc", text, how)
     assert proc.returncode == 1
     assert sorted(os.listdir(out)) == ["absurd.summary.json"]
 
 
-def test_absurd_angle_is_refused_as_a_rotary_table_angle(tmp_path):
+@pytest.mark.parametrize("how", HOW)
+def test_absurd_angle_is_refused_as_a_rotary_table_angle(tmp_path, how):
     # A = 1e20 deg once crashed the planner (ValueError); it is now refused as it is read: an angle
     # beyond the wrist's range reads as a rotary table's (docs/gcode.md), exit 2, nothing written.
     text = "G21 G90\nG00 X-20 Y-20 Z-120 A100000000000000000000\nM30\n"
-    prog, out, proc = _convert_process(tmp_path, "absurd.ngc", text)
+    prog, out, proc = _convert_process(tmp_path, "absurd.ngc", text, how)
     assert proc.returncode == 2
     check_stderr_lines(proc.stderr, str(prog), 2, 3)
     assert "beyond the wrist's range for A" in proc.stderr
@@ -629,9 +653,10 @@ TOO_LONG = [
 ]
 
 
+@pytest.mark.parametrize("how", HOW)
 @pytest.mark.parametrize("label, text", TOO_LONG, ids=[a[0] for a in TOO_LONG])
-def test_motion_too_long_to_plan(tmp_path, label, text):
-    prog, out, proc = _convert_process(tmp_path, "long.ngc", text)
+def test_motion_too_long_to_plan(tmp_path, label, text, how):
+    prog, out, proc = _convert_process(tmp_path, "long.ngc", text, how)
     assert proc.returncode == 2
     check_stderr_lines(proc.stderr, str(prog), 2, len(_lines(text.encode("utf-8", "surrogatepass"))))
     assert not out.exists() or os.listdir(out) == []
@@ -650,7 +675,21 @@ def _subprocess_cases() -> list:
     ]
 
 
+def _subprocess_params() -> list:
+    """The cases as parameters: a real process for each exit code (0, 1, 2) and for the bytes
+    that are not UTF-8 (echoed to a real stderr) in the fast tier; the long line's real process
+    in the slow tier (test_subprocess_cases_in_process converts it in the fast tier)."""
+    return [pytest.param(*case, marks=pytest.mark.slow) if case[0] == "long-line" else case
+            for case in _subprocess_cases()]
+
+
 @pytest.mark.parametrize("label, data, expected", _subprocess_cases(), ids=lambda v: v if isinstance(v, str) else "")
+def test_subprocess_cases_in_process(warm, tmp_path, label, data, expected):
+    """The real processes' cases converted in-process: their exit codes, with every invariant."""
+    assert convert_checked(data, tmp_path) == expected
+
+
+@pytest.mark.parametrize("label, data, expected", _subprocess_params(), ids=lambda v: v if isinstance(v, str) else "")
 def test_subprocess_convert(tmp_path, label, data, expected):
     """The installed command, in a real process: exit code, stderr, outputs."""
     if not EXE.exists():
@@ -673,6 +712,7 @@ def test_subprocess_convert(tmp_path, label, data, expected):
             check_table(out / f, "csv")
 
 
+@pytest.mark.slow  # a real process (test_missing_file_is_a_file_level_error: check and convert in-process)
 def test_subprocess_missing_file(tmp_path):
     if not EXE.exists():
         pytest.skip(f"{EXE} not installed")

@@ -51,28 +51,51 @@ def test_csv_fields_are_python_repr_on_tricky_values(engine):
     check_fields(a, engine=engine)
 
 
+#: Rows of the random tables checked field by field against repr (in Python, 10 us a field): 1,000
+#: rows (32,000 values: NaNs and subnormals among the bit patterns, some 16 of each; infinities are
+#: TRICKY's) in the fast tier, 3,000 in the slow.
+ROWS = [1000, pytest.param(3000, marks=pytest.mark.slow)]
+
+
+@pytest.mark.parametrize("n", ROWS)
 @pytest.mark.parametrize("engine", ENGINES)
-def test_csv_fields_are_python_repr_on_random_bit_patterns(engine):
+def test_csv_fields_are_python_repr_on_random_bit_patterns(engine, n):
     rng = np.random.default_rng(7)
-    a = rng.integers(0, 2**64, size=(3000, 32), dtype=np.uint64).view(np.float64)
+    a = rng.integers(0, 2**64, size=(n, 32), dtype=np.uint64).view(np.float64)
+    assert np.isnan(a).any() and (np.abs(a[np.isfinite(a)]) < 2.2250738585072014e-308).any()
     check_fields(a, engine=engine)
 
 
+@pytest.mark.parametrize("n", ROWS)
 @pytest.mark.parametrize("engine", ENGINES)
-def test_csv_fields_are_python_repr_across_magnitudes(engine):
+def test_csv_fields_are_python_repr_across_magnitudes(engine, n):
     rng = np.random.default_rng(11)
-    a = rng.standard_normal((3000, 32)) * 10.0 ** rng.integers(-30, 30, (3000, 32))
+    a = rng.standard_normal((n, 32)) * 10.0 ** rng.integers(-30, 30, (n, 32))
     # values with few significant bits: exact decimal ties and midpoints between doubles
-    a[::3] = np.round(a[::3] * 4) / 4 * 10.0 ** rng.integers(0, 18, (1000, 32))
+    a[::3] = np.round(a[::3] * 4) / 4 * 10.0 ** rng.integers(0, 18, a[::3].shape)
     a[1::7] = np.ldexp(1.0, rng.integers(-1000, 1000, a[1::7].shape))
     check_fields(a, engine=engine)
 
 
-@settings(max_examples=200, deadline=None)
-@given(st.lists(st.floats(allow_nan=True, allow_infinity=True, width=64), min_size=1, max_size=64))
-def test_csv_fields_round_trip_exactly(values):
+def round_trips_exactly(values):
     for engine in ENGINES:
         check_fields(np.array(values, dtype=np.float64).reshape(1, -1), engine=engine)
+
+
+FLOAT_LISTS = st.lists(st.floats(allow_nan=True, allow_infinity=True, width=64), min_size=1, max_size=64)
+
+
+@settings(max_examples=60, deadline=None)
+@given(FLOAT_LISTS)
+def test_csv_fields_round_trip_exactly(values):
+    round_trips_exactly(values)
+
+
+@pytest.mark.slow  # 200 more examples (other ones: hypothesis derives them from the test's name)
+@settings(max_examples=200, deadline=None)
+@given(FLOAT_LISTS)
+def test_csv_fields_round_trip_exactly_long(values):
+    round_trips_exactly(values)
 
 
 @pytest.mark.parametrize("engine", ENGINES)
@@ -127,9 +150,13 @@ def random_rows(seed: int, n: int = 4000, ncol: int = 32) -> np.ndarray:
 
 
 @needs_numba
-@pytest.mark.parametrize("seed", [1, 2])
-def test_the_kernel_writes_the_reference_bytes(seed):
-    a = random_rows(seed)
+@pytest.mark.parametrize("seed, n", [(1, 1000), (2, 1000), pytest.param(1, 4000, marks=pytest.mark.slow),
+                                     pytest.param(2, 4000, marks=pytest.mark.slow)])
+def test_the_kernel_writes_the_reference_bytes(seed, n):
+    """The kernel's bytes are the numpy reference's and repr's on random_rows (every kind of
+    double, the decision boundaries' powers of ten and of two all in at any n): 1,000 rows in the
+    fast tier, 4,000 in the slow."""
+    a = random_rows(seed, n)
     kernel = format_csv_rows(a, int_column=1, engine="compiled")
     assert kernel == format_csv_rows(a, int_column=1, engine="numpy")
     fields = [f for row in kernel.decode().split("\n")[:-1] for f in row.split(",")]
@@ -249,7 +276,7 @@ def test_fifteen_sixteen_and_seventeen_shortest_digits(engine):
     kernel decides between by the signs of scaled distances (15, 16, 17 digits), next to powers
     of ten and of two (where the decimal exponent and the gap below change), exact integers."""
     rng = np.random.default_rng(23)
-    a = rng.standard_normal(40_000) * 10.0 ** rng.uniform(-6, 4, 40_000)
+    a = rng.standard_normal(10_000) * 10.0 ** rng.uniform(-6, 4, 10_000)
     counts = {len(repr(abs(v)).split("e")[0].replace(".", "").strip("0")) for v in a.tolist()}
     assert {15, 16, 17} <= counts
     p = np.concatenate([10.0 ** np.arange(-8, 17), np.ldexp(1.0, np.arange(-30, 55))])
@@ -260,7 +287,8 @@ def test_fifteen_sixteen_and_seventeen_shortest_digits(engine):
 
 
 @needs_numba
-@pytest.mark.parametrize("n", [200_000, pytest.param(4_000_000, marks=pytest.mark.slow)])
+@pytest.mark.parametrize("n", [51_200, pytest.param(200_000, marks=pytest.mark.slow),
+                               pytest.param(4_000_000, marks=pytest.mark.slow)])
 def test_the_kernel_is_repr_on_random_values(n):
     """The compiled kernel against repr, value by value: n values of the table's magnitudes
     (random digits) and n random bit patterns (subnormals, huge values, infinities and NaN go

@@ -49,18 +49,23 @@ def _stream(path, chunk_bytes=4096):
                          max_blocks=10**6, chunk_bytes=chunk_bytes)
 
 
-@pytest.mark.parametrize("name", sorted(PROGRAMS))
-def test_streamed_run_equals_the_whole_program_run(tmp_path, name):
+#: The windows of the streamed runs: 64 rows (many joins) for every program, and 2048 (few joins:
+#: curve's 3,000 rows in two windows) for "curve" in the fast tier, for the others in the slow.
+WINDOWS = [(name, 64) for name in sorted(PROGRAMS)] + [
+    (name, 2048) if name == "curve" else pytest.param(name, 2048, marks=pytest.mark.slow) for name in sorted(PROGRAMS)]
+
+
+@pytest.mark.parametrize("name, window", WINDOWS)
+def test_streamed_run_equals_the_whole_program_run(tmp_path, name, window):
     path = tmp_path / f"{name}.ngc"
     path.write_text(PROGRAMS[name])
     whole = read_program(path, start_pose=M.home_pose, dialect=api.dialect_of(M))
-    for window in (64, 2048):
-        s_whole, t_whole = _run(whole, window_rows=window)
-        s_stream, t_stream = _run(_stream(path), window_rows=window)
-        assert s_stream == s_whole
-        assert (t_whole is None) == (t_stream is None)
-        if t_whole is not None:
-            assert t_stream.shape == t_whole.shape and t_stream.tobytes() == t_whole.tobytes()
+    s_whole, t_whole = _run(whole, window_rows=window)
+    s_stream, t_stream = _run(_stream(path), window_rows=window)
+    assert s_stream == s_whole
+    assert (t_whole is None) == (t_stream is None)
+    if t_whole is not None:
+        assert t_stream.shape == t_whole.shape and t_stream.tobytes() == t_whole.tobytes()
 
 
 def test_the_stream_is_streamed_or_read_whole(tmp_path):
@@ -72,9 +77,13 @@ def test_the_stream_is_streamed_or_read_whole(tmp_path):
         assert isinstance(pipe.program, StreamedProgram) == (kind is StreamedProgram), name
 
 
-def test_rows_held_stay_bounded(tmp_path):
+@pytest.mark.parametrize("lines", [7000, pytest.param(12000, marks=pytest.mark.slow)])
+def test_rows_held_stay_bounded(tmp_path, lines):
+    """Rows held while a long program streams stay within two windows, a margin and a piece of
+    the text: 7,000 lines (about 140 pieces of 2 KiB, more than 50 pulls) in the fast tier,
+    12,000 in the slow."""
     path = tmp_path / "long.ngc"
-    path.write_text("G21 G90 G94 G64 P0.01\nG00 X0 Y0 Z-80\n" + _curve(12000) + "M30\n")
+    path.write_text("G21 G90 G94 G64 P0.01\nG00 X0 Y0 Z-80\n" + _curve(lines) + "M30\n")
     pipe = Pipeline(_stream(path, chunk_bytes=2048), M, Settings(), window_rows=64)
     pipe.check_size()
     rows = pipe.program.end.rows
@@ -135,23 +144,32 @@ def test_convert_files_streams_and_writes_what_the_whole_program_gives(tmp_path)
     assert table["rho1_m"].tobytes() == whole.table["rho1_m"].tobytes()
 
 
-def test_a_reposted_program_streams_as_it_reads_whole(tmp_path):
+@pytest.mark.parametrize("lines", [1000, pytest.param(2500, marks=pytest.mark.slow)])
+def test_a_reposted_program_streams_as_it_reads_whole(tmp_path, lines):
+    """A program posted for a table (xyzac, great circles) streams to the table it gives read
+    whole: 1,000 lines (about ten pieces of 4 KiB, many windows of 64 rows) in the fast tier,
+    2,500 in the slow."""
     path = tmp_path / "ac.ngc"
     path.write_text("G21 G90 G94 G64 P0.01\nG00 X0 Y0 Z-80 A0 C0\n" + "".join(
         f"G01 X{10 * math.sin(i / 50):.4f} Y{5 * math.cos(i / 70):.4f} A{8 * math.sin(i / 90):.3f} "
-        f"C{(i * 0.7) % 360:.3f} F1200\n" for i in range(2500)) + "M30\n")
+        f"C{(i * 0.7) % 360:.3f} F1200\n" for i in range(lines)) + "M30\n")
     dialect = api.dialect_of(M, posted_for="xyzac")
     whole = read_program(path, start_pose=M.home_pose, dialect=dialect)
     stream = ProgramStream(path, start_pose=M.home_pose, origin_m=(0.0, 0.0, 0.0), dialect=dialect,
                            max_blocks=10**6, chunk_bytes=4096)
-    assert whole.great_circle.all()
+    assert whole.great_circle.all() and path.stat().st_size > 9 * 4096
     s_whole, t_whole = _run(whole, window_rows=64)
     s_stream, t_stream = _run(stream, window_rows=64)
     assert s_stream == s_whole and t_stream.tobytes() == t_whole.tobytes()
 
 
-@pytest.mark.parametrize("name", ["curve", "arcs_rests", "language_late", "comp_late"])
+@pytest.mark.parametrize("name", ["arcs_rests", "comp_late", pytest.param("curve", marks=pytest.mark.slow),
+                                  pytest.param("language_late", marks=pytest.mark.slow)])
 def test_origin_auto_streamed_places_and_runs_as_read_whole(tmp_path, name, monkeypatch):
+    """--origin auto: a program that streams is placed in one reading of its text and runs as
+    read whole; one that is read whole is placed as before. The fast tier has one of each
+    (arcs_rests streams, with arcs whose extremes count; comp_late does not), the slow the
+    other two."""
     path = tmp_path / f"{name}.ngc"
     path.write_text(PROGRAMS[name].replace("G00 X0 Y0 Z-80", "G00 X0 Y0 Z0"))
     whole = api.read(path, M, origin_m="auto")

@@ -154,20 +154,33 @@ def test_the_convert_command(tmp_path):
 
 
 @pytest.mark.xdist_group("converted_with_figures")
-def test_the_convert_command_without_the_flag(converted_with_figures, tmp_path):
-    """Without --with-jerk: the 32 columns (conftest's ``convert lin.ngc -o out``: csv, PNG figures)."""
+def test_the_convert_command_without_the_flag(converted_with_figures):
+    """Without --with-jerk: the 32 columns (conftest's ``convert lin.ngc -o out``: csv, PNG
+    figures). ``plot`` of such a csv is tests/cli/test_cli.py's test_plot_redraws_an_existing_table
+    in the fast tier, and the twin below's in the slow."""
+    r, out = converted_with_figures
+    _check_csv_figures_and_plot(r, out / "lin.csv", COLUMNS, None)
+
+
+@pytest.mark.slow  # the figures of a 32-column csv drawn again (5 s)
+@pytest.mark.xdist_group("converted_with_figures")
+def test_the_convert_command_without_the_flag_and_plot(converted_with_figures, tmp_path):
     r, out = converted_with_figures
     _check_csv_figures_and_plot(r, out / "lin.csv", COLUMNS, tmp_path / "figs")
 
 
 def _check_csv_figures_and_plot(r, csv, columns, figs):
-    """The conversion's exit code, its csv's header, its figures, and ``plot`` of the csv."""
+    """The conversion's exit code, its csv's header, its figures, and ``plot`` of the csv (into
+    figs; not without)."""
     assert r.exit_code == 0, r.output
     header = csv.read_text().splitlines()[0].split(",")
     assert header == list(columns)
     assert list(csv.parent.glob("*.png"))
+    if figs is None:
+        return
     r = CliRunner().invoke(cli, ["plot", str(csv), "-o", str(figs)], catch_exceptions=False)
     assert r.exit_code == 0, r.output
+    assert list(figs.glob("*.png"))
 
 
 def test_the_batch_command(tmp_path):

@@ -73,10 +73,11 @@ def read_all_ways(data: bytes) -> tuple:
 
 
 # --- the reader -----------------------------------------------------------------------------------
-# Each fuzz test runs a third of its examples in the fast tier and a longer twin (``..._long``,
-# other examples: hypothesis derives them from the test's name) in the slow tier.
+# Each fuzz test runs a few of its examples in the fast tier (40 of random bytes and of G-code-like
+# text, their @examples always; 10 generated programs) and a longer twin (``..._long``, other
+# examples: hypothesis derives them from the test's name) in the slow tier.
 
-@fuzz(100)
+@fuzz(40)
 @given(st.binary(max_size=400))
 @example(b"\xff\xfe\x00G\x00 \x00X\x001")  # UTF-16
 @example(b"G0 X1\x00\nG0 X2")
@@ -93,7 +94,7 @@ def test_reader_random_bytes_long(data):
     read_all_ways(data)
 
 
-@fuzz(100)
+@fuzz(40)
 @given(gcodeish)
 @example("G1 X1 F" + "9" * 400)
 @example("G91 G0 X" + "9" * 99 + "\n" * 3 + "G0 X" + "9" * 99)
@@ -131,7 +132,7 @@ def test_reader_mutated_programs(data):
     read_all_ways(data)
 
 
-@fuzz(20)
+@fuzz(10)
 @given(programs())
 def test_reader_reads_generated_programs(text):
     """The generator's programs are valid: they read (so the mutations start from good ones)."""
@@ -217,11 +218,23 @@ def test_surrogates_in_str_source():
 # --- the reader's bounds (issue 18): long lines, carriage returns -------------------------------
 
 
-@fuzz(60)
+@fuzz(25)
 @given(programs(), st.data())
 def test_a_cr_anywhere_is_a_line_end_or_an_error_never_a_merge(text, data):
     """A CR put anywhere in an LF program: the same program (a CR before a line end), or an
-    error; never another program read silently (two blocks joined, digits joined)."""
+    error; never another program read silently (two blocks joined, digits joined). 25 examples
+    here, 60 in the slow tier's twin."""
+    a_cr_is_a_line_end_or_an_error(text, data)
+
+
+@pytest.mark.slow  # long fuzzing: 60 more
+@fuzz(60)
+@given(programs(), st.data())
+def test_a_cr_anywhere_is_a_line_end_or_an_error_never_a_merge_long(text, data):
+    a_cr_is_a_line_end_or_an_error(text, data)
+
+
+def a_cr_is_a_line_end_or_an_error(text, data) -> None:
     raw = text.encode()
     if b"\r" in raw or b"\n" not in raw:
         return

@@ -128,9 +128,12 @@ def test_cli(case, tmp_path):
 # --- a sample through the installed command ------------------------------------------------------
 
 #: What a real process adds to the in-process runs above: bytes that are not text in the message
-#: it writes to a real stderr, and the exit code of a violation. (Exit 0, exit 2 on plain and long
-#: lines and on random bytes: tests/test_fuzz.py's real processes.)
-SAMPLE = ["non_utf8_byte.ngc", "nul_byte.ngc", "out_of_workspace_x.ngc"]
+#: it writes to a real stderr (non_utf8_byte's U+FFFD), and the exit code of a violation. (Exit 0,
+#: exit 1 out of the workspace, exit 2 on plain lines and on random bytes: tests/test_fuzz.py's real
+#: processes, in the fast tier; so the NUL byte, escaped as ASCII in its message, and the violation
+#: here are in the slow tier.)
+SAMPLE = ["non_utf8_byte.ngc", pytest.param("nul_byte.ngc", marks=pytest.mark.slow),
+          pytest.param("out_of_workspace_x.ngc", marks=pytest.mark.slow)]
 
 
 @pytest.mark.parametrize("file", SAMPLE)

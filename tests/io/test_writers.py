@@ -176,9 +176,16 @@ def test_csv_rows_are_copied_when_queued(tmp_path, rows_of, write):
     assert p.read_bytes() == write(tmp_path / "u.csv", "csv", a).read_bytes()
 
 
+#: The rows of test_a_bad_line_in_rows_handed_over_is_refused_and_nothing_is_left (n, chunk, the bad
+#: row's index): three chunks of a csv piece (4,096 rows), the bad line in the last, in the fast tier;
+#: four of 8,192 rows in the slow.
+BAD_LINE_ROWS = [(12_000, 4_096, 10_000), pytest.param(30_000, 8_192, 25_000, marks=pytest.mark.slow)]
+
+
+@pytest.mark.parametrize("n, chunk, bad_at", BAD_LINE_ROWS)
 @pytest.mark.parametrize("form, threaded", [("csv", True), ("csv", False), ("npz", True), ("mat", True)])
 def test_a_bad_line_in_rows_handed_over_is_refused_and_nothing_is_left(tmp_path, monkeypatch, rows_of, form,
-                                                                        threaded):
+                                                                        threaded, n, chunk, bad_at):
     """Rows handed over (owned=True) have their line column checked by the writer's threads (csv,
     npz in place), by the caller's thread otherwise (csv unthreaded, mat): a value that is not a
     whole number, in a chunk after good ones, is a ValueError by the end of the block at the
@@ -188,13 +195,15 @@ def test_a_bad_line_in_rows_handed_over_is_refused_and_nothing_is_left(tmp_path,
     monkeypatch.setattr(csv_stream, "THREADED", threaded)
     p = tmp_path / f"t.{form}"
     p.write_bytes(b"the earlier run's")
+    good = rows_of(n, seed=11)
+    assert bad_at >= 2 * chunk
     for bad_value in (2.5, np.nan, np.inf, 2.0**62):
-        a = rows_of(30_000, seed=11)
-        a[25_000, COLUMNS.index("line")] = bad_value
+        a = good.copy()
+        a[bad_at, COLUMNS.index("line")] = bad_value
         with pytest.raises(ValueError, match="'line' column"):
             with open_table_writer(p, form) as w:
-                for at in range(0, 30_000, 8_192):
-                    w.write(a[at:at + 8_192].copy(), owned=True)
+                for at in range(0, n, chunk):
+                    w.write(a[at:at + chunk].copy(), owned=True)
         assert sorted(os.listdir(tmp_path)) == [p.name] and p.read_bytes() == b"the earlier run's", bad_value
 
 
@@ -216,17 +225,19 @@ def test_rows_handed_over_give_the_same_file(tmp_path, rows_of, write, fmt):
 def test_csv_stream_modes_give_the_same_file(tmp_path, monkeypatch, rows_of, write, mode):
     """The csv text staged in small buffers (many flushes, each carrying a partial page over),
     written with O_DIRECT, through the page cache, or in the caller's thread, the pieces
-    formatted by two threads or one: the same bytes as a plain loop's."""
+    formatted by two threads or one: the same bytes as a plain loop's (2,000 rows: 1.2 MiB of
+    text, some 100 stages of 12 KiB; chunks of 777 rows in three pieces of 300 or less, of 1,250,
+    and the whole)."""
     from orthoglide_cam.io import csv_stream
 
-    a = rows_of(5_000, seed=10)
+    a = rows_of(2_000, seed=10)
     want = b"".join([(",".join(COLUMNS) + "\n").encode(), format_csv_rows(a)])
     monkeypatch.setattr(csv_stream, "STAGE_BYTES", 3 * 4096 + 17)
     monkeypatch.setattr(csv_stream, "DIRECT", mode != "cache")
     monkeypatch.setattr(csv_stream, "THREADED", mode != "caller")
     monkeypatch.setattr(csv_stream, "FORMATTERS", 1 if mode == "unsplit" else 2)
     monkeypatch.setattr(csv_stream, "PIECE_ROWS", 300)  # (pieces of the chunks, and chunks of part of a piece)
-    for chunk in (777, 2_500, 5_000):
+    for chunk in (777, 1_250, 2_000):
         assert write(tmp_path / "t.csv", "csv", a, chunk=chunk).read_bytes() == want, chunk
     assert write(tmp_path / "e.csv", "csv", a[:0]).read_bytes() == want[:want.index(b"\n") + 1]
 

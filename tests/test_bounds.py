@@ -213,9 +213,27 @@ _NUMBER_TEXT = st.one_of(st.floats().map(repr), st.integers(-10**400, 10**400).m
 _OPTIONS = [(p.opts[-1], p) for p in cli.commands["check"].params if isinstance(p.type, BoundedFloat)]
 
 
-@hyp_settings(max_examples=200, deadline=None, derandomize=True, database=None)
-@given(option=st.sampled_from(_OPTIONS), text=_NUMBER_TEXT)
+# 60 examples each in the fast tier, 200 in the slow tier's twins (``..._long``, other examples:
+# hypothesis derives them from the test's name).
+_OPTION_VALUES = dict(option=st.sampled_from(_OPTIONS), text=_NUMBER_TEXT)
+_SETTING_VALUES = dict(field=st.sampled_from(["rate_hz", "speed_scale", "tolerance_m"]),
+                       value=st.one_of(st.floats(), st.integers(-10**30, 10**30), st.booleans(), st.none()))
+
+
+@hyp_settings(max_examples=60, deadline=None, derandomize=True, database=None)
+@given(**_OPTION_VALUES)
 def test_fuzz_option_values_are_within_their_bound_or_refused(option, text):
+    option_value_within_its_bound_or_refused(option, text)
+
+
+@pytest.mark.slow
+@hyp_settings(max_examples=200, deadline=None, derandomize=True, database=None)
+@given(**_OPTION_VALUES)
+def test_fuzz_option_values_are_within_their_bound_or_refused_long(option, text):
+    option_value_within_its_bound_or_refused(option, text)
+
+
+def option_value_within_its_bound_or_refused(option, text):
     flag, param = option
     try:
         v = param.type.convert(text, param, None)
@@ -225,10 +243,20 @@ def test_fuzz_option_values_are_within_their_bound_or_refused(option, text):
     assert param.type.bound.contains(v)
 
 
-@hyp_settings(max_examples=200, deadline=None, derandomize=True, database=None)
-@given(field=st.sampled_from(["rate_hz", "speed_scale", "tolerance_m"]),
-       value=st.one_of(st.floats(), st.integers(-10**30, 10**30), st.booleans(), st.none()))
+@hyp_settings(max_examples=60, deadline=None, derandomize=True, database=None)
+@given(**_SETTING_VALUES)
 def test_fuzz_settings_are_within_their_bound_or_refused(field, value):
+    setting_within_its_bound_or_refused(field, value)
+
+
+@pytest.mark.slow
+@hyp_settings(max_examples=200, deadline=None, derandomize=True, database=None)
+@given(**_SETTING_VALUES)
+def test_fuzz_settings_are_within_their_bound_or_refused_long(field, value):
+    setting_within_its_bound_or_refused(field, value)
+
+
+def setting_within_its_bound_or_refused(field, value):
     try:
         s = Settings(**{field: value})
     except SettingsError as e:

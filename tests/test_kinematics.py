@@ -130,10 +130,31 @@ ROUND_TRIP = 1e-12  # m and rad
 angle = st.floats(-45 * DEG, 45 * DEG)
 
 
-@pytest.mark.parametrize("kin", [DEFAULT, SMALL], ids=["default", "small"])
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(u=st.tuples(*[st.floats(0.0, 1.0)] * 3), a=angle, b=angle)
+# The round trips of single poses: 100 examples each in the fast tier (test_round_trips_on_a_large_batch
+# takes 100,000 random poses through both), 300 in the slow tier's twins (``..._long``, other
+# examples: hypothesis derives them from the test's name).
+KINS = pytest.mark.parametrize("kin", [DEFAULT, SMALL], ids=["default", "small"])
+HEALTH = [HealthCheck.function_scoped_fixture]
+POSES = dict(u=st.tuples(*[st.floats(0.0, 1.0)] * 3), a=angle, b=angle)
+JOINTS = dict(th1=angle, th2=st.floats(-54.7356 * DEG, 54.7356 * DEG), u=st.tuples(*[st.floats(0.0, 1.0)] * 3))
+
+
+@KINS
+@settings(max_examples=100, deadline=None, suppress_health_check=HEALTH)
+@given(**POSES)
 def test_direct_of_inverse_is_identity(kin, u, a, b):
+    direct_of_inverse_is_identity(kin, u, a, b)
+
+
+@pytest.mark.slow
+@KINS
+@settings(max_examples=300, deadline=None, suppress_health_check=HEALTH)
+@given(**POSES)
+def test_direct_of_inverse_is_identity_long(kin, u, a, b):
+    direct_of_inverse_is_identity(kin, u, a, b)
+
+
+def direct_of_inverse_is_identity(kin, u, a, b):
     lo, hi = cube(kin)
     c = lo + (hi - lo) * np.array(u)
     pose = tip_of(kin, c, a, b)
@@ -141,10 +162,22 @@ def test_direct_of_inverse_is_identity(kin, u, a, b):
     np.testing.assert_allclose(back, pose, rtol=0, atol=ROUND_TRIP)
 
 
-@pytest.mark.parametrize("kin", [DEFAULT, SMALL], ids=["default", "small"])
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(th1=angle, th2=st.floats(-54.7356 * DEG, 54.7356 * DEG), u=st.tuples(*[st.floats(0.0, 1.0)] * 3))
+@KINS
+@settings(max_examples=100, deadline=None, suppress_health_check=HEALTH)
+@given(**JOINTS)
 def test_inverse_of_direct_is_identity(kin, th1, th2, u):
+    inverse_of_direct_is_identity(kin, th1, th2, u)
+
+
+@pytest.mark.slow
+@KINS
+@settings(max_examples=300, deadline=None, suppress_health_check=HEALTH)
+@given(**JOINTS)
+def test_inverse_of_direct_is_identity_long(kin, th1, th2, u):
+    inverse_of_direct_is_identity(kin, th1, th2, u)
+
+
+def inverse_of_direct_is_identity(kin, th1, th2, u):
     # joints anywhere in the default joint box, scaled to the machine: [L/sqrt 6, L (1 + 1/sqrt 18)]
     L = kin.leg_length_m
     lo, hi = L / math.sqrt(6), L * (1 + 1 / math.sqrt(18))

@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from orthoglide_cam.limits import Limits
 from orthoglide_cam.machine import default_machine
@@ -43,12 +44,16 @@ def reference_flag(kept: dict, mask, quantity, value, limit, lines, t) -> None:
             rec["value"], rec["time_s"] = v, ts
 
 
-def test_full_set_keeps_the_earliest_as_a_search_would():
+@pytest.mark.parametrize("blocks", [30, pytest.param(60, marks=pytest.mark.slow)])
+def test_full_set_keeps_the_earliest_as_a_search_would(blocks):
+    """Blocks of 400 samples against the reference (a Python search, 3 s for 60 blocks): 30 in
+    the fast tier (every kind of block below, the lines narrowed from the 21st, the cap reached
+    by then), 60 in the slow."""
     rng = np.random.default_rng(17)
     checks = C.SampleChecks(HARD, HARD, M.rate_hz)
     kept: dict = {}
     t0 = 0.0
-    for block in range(60):
+    for block in range(blocks):
         n = 400
         # times mostly increasing, with blocks that go back (another stretch's samples), programmed
         # poses (NaN), and lines that come back with worse values later
@@ -67,6 +72,8 @@ def test_full_set_keeps_the_earliest_as_a_search_would():
         got = [(r.line, r.quantity, r.value, r.time_s) for r in checks.violations()]
         want = [(r["line"], r["quantity"], r["value"], r["time_s"]) for r in sorted(kept.values(), key=C._order)]
         assert got == want, block
+        if block == 20:
+            assert len(kept) == C.MAX_VIOLATIONS  # the cap is reached before the lines narrow
     assert len(kept) == C.MAX_VIOLATIONS  # the cap was reached and exercised
 
 

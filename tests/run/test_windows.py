@@ -44,11 +44,13 @@ def test_windowed_plan_holds_every_limit_and_matches_the_whole(machine, jerk_lim
         assert max(r.jerk for r in s.jerk_ratio.values()) <= 1.0 + 1e-9
 
 
-def test_a_stopping_distance_longer_than_the_window(monkeypatch, machine):
+@pytest.mark.parametrize("points, arc_rad", [(1000, 0.25), pytest.param(2000, 0.5, marks=pytest.mark.slow)])
+def test_a_stopping_distance_longer_than_the_window(monkeypatch, machine, points, arc_rad):
     """Tiny steps at a high feed on a gentle curve: a piece is much shorter than the stopping
     distance, so the window grows to MAX_WINDOW_PIECES and commits its first half anyway
-    (slower than planned whole, still safe)."""
-    th = np.linspace(0.0, 0.5, 2000)
+    (slower than planned whole, still safe). The fast tier's curve is half the slow tier's, with
+    the same steps (0.025 mm) and corners: 38 forced commits, 77 on the whole one."""
+    th = np.linspace(0.0, arc_rad, points)
     pts = np.column_stack([-100 + 100 * np.sin(th), -60 + 40 * (1 - np.cos(th))])
     text = ("G21 G90 G64 P0.01\nG00 X%.4f Y%.4f Z-150\nG01 F30000\n" % tuple(pts[0])
             + "".join("X%.4f Y%.4f\n" % tuple(p) for p in pts[1:]) + "M30\n")
@@ -72,8 +74,9 @@ def test_a_stopping_distance_longer_than_the_window(monkeypatch, machine):
     # The polyline's 2,000 corners of 0.014 deg, 0.025 mm apart, each a blend of 0.0125 mm: along
     # them the curvature swings between 0 and twice the curve's every 0.025 mm, so at 0.5 m/s the
     # tip's acceleration would change by metres per second squared from one sample to the next;
-    # within the jerk limits the run is about 3 times slower (a program that wants this curve at
-    # speed should give it as arcs, or as fewer, longer moves).
+    # within the jerk limits the run is about 3 times slower (2.5 on the half curve, whose start
+    # and stop weigh more; a program that wants this curve at speed should give it as arcs, or as
+    # fewer, longer moves).
     assert res.summary.cycle_time_s < jerk.summary.cycle_time_s < 4.0 * res.summary.cycle_time_s
 
 

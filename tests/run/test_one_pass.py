@@ -174,14 +174,24 @@ def test_each_sample_is_projected_once(monkeypatch, tuning):
         assert beyond > 0  # the case does compute some samples again
 
 
+#: The keep bounds compared with everything kept: nothing kept, one block kept (the rest computed
+#: again). The finishing sample planned whole with nothing kept (a third run of its 120,605
+#: samples, 2 s) is in the slow tier: the fast one has its one block kept (test_each_sample_is_
+#: projected_once's run), and nothing kept on the windowed runs, the paper's whole runs and the pocket.
+KEEPS = [pytest.param(*c, (0, pchecks.CHECK_BLOCK), id=f"{c[0]}-{c[1].planner}-{c[2]}") for c in CASES[1:]] + [
+    pytest.param(*CASES[0], (pchecks.CHECK_BLOCK,), id=f"{CASES[0][0]}-{CASES[0][1].planner}-{CASES[0][2]}"),
+    pytest.param(*CASES[0], (0,), id=f"{CASES[0][0]}-{CASES[0][1].planner}-{CASES[0][2]}-nothing-kept",
+                 marks=pytest.mark.slow)]
+
+
 @pytest.mark.xdist_group("one_pass_finishing")  # after test_each_sample_is_projected_once: its runs
-@pytest.mark.parametrize("name,settings,tuning", CASES, ids=[f"{c[0]}-{c[1].planner}-{c[2]}" for c in CASES])
-def test_table_does_not_depend_on_what_the_check_kept(monkeypatch, name, settings, tuning):
+@pytest.mark.parametrize("name,settings,tuning,keeps", KEEPS)
+def test_table_does_not_depend_on_what_the_check_kept(monkeypatch, name, settings, tuning, keeps):
     ref, seen, s_ref = _shared(name, settings, tuning, None) or table(sample(name), settings, **tuning)
     assert all(kept for _, _, kept in seen)  # every law was checked with the joints
     if tuning.get("window_rows") == 64:
         assert any(rep > 0 for rep, _, _ in seen)  # a repaired law is among them
-    for keep_max in (0, pchecks.CHECK_BLOCK):  # nothing kept; one block kept (the rest computed again)
+    for keep_max in keeps:
         set_keep(monkeypatch, keep_max)
         got, _, s_got = _shared(name, settings, tuning, keep_max) or table(sample(name), settings, **tuning)
         assert got.shape == ref.shape

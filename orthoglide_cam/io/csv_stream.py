@@ -16,8 +16,9 @@ yet taken (then :meth:`CsvStream.write` waits: memory stays bounded), and of tho
 bytes, is what the disk waits for; the rows are what the caller must not wait to hand over): so
 while the caller computes the next rows, between bursts of them (a window of the planner), the
 disk goes on writing the ones queued, and any thread free to format does, whichever chunk its
-piece is of: on two cores the formatting takes whatever the caller's sampling leaves of both. Where the file system refuses ``O_DIRECT``, the same buffers are
-written through the cache, whose pages are dropped as they reach the disk. The pieces are
+piece is of: on two cores the formatting takes whatever the caller's sampling leaves of both.
+Where the file system refuses ``O_DIRECT``, the same buffers are written through the cache,
+whose pages are dropped as they reach the disk. The pieces are
 written in order, so the file is byte for byte the one a plain loop writes; the first error of
 a thread (a full disk) is raised by the next :meth:`write` or by :meth:`finish`.
 """
@@ -53,7 +54,7 @@ PIECE_ROWS = 4096
 #: columns). The pipeline hands its rows over in bursts (a window's, once planned and checked),
 #: and the disk writes the queued ones while it plans the next: with 3 pieces the hour program's
 #: csv conversion waited 9.4 to 12.7 s of 17 to 24 s in :meth:`CsvStream.write`, with 32 pieces
-#: 3.3 to 5.2 s of 14 to 17 s, for 29 MB more at most (``benchmarks/bench_pipeline.py --csv-queue
+#: 3.3 to 5.2 s of 14 to 17 s, for about 30 MB more at most (``benchmarks/bench_pipeline.py --csv-queue
 #: 3,32``; docs/performance.md).
 PENDING_PIECES = 32
 #: Of the pieces pending, at most this many are formatted ahead of the one whose text is being
@@ -204,7 +205,8 @@ class CsvStream:
         need = PIECE_ROWS * rows.shape[1] * FIELD_BYTES
         try:
             buf = self._free.get_nowait()
-        except queue.Empty:  # (at most TEXT_AHEAD made, in pages of their own; the rows' width is the stream's)
+        except queue.Empty:  # (at most TEXT_AHEAD + 1 made, those ahead and the one being staged,
+            # in pages of their own; the rows' width is the stream's)
             buf = page_aligned((need,), np.uint8)
         scratch = getattr(self._local, "scratch", None)
         if scratch is None or scratch.size < 2 * rows.size:
@@ -303,7 +305,8 @@ class CsvStream:
         threads."""
         if not self._staged:
             return
-        self._error = self._error or _Closed()  # (what is still formatted is not appended, nor what waits formatted)
+        # (what is formatted is not appended; what waits its turn is not formatted)
+        self._error = self._error or _Closed()
         self._moved_on()
         drop_futures(self._work)
         self._work.clear()

@@ -65,6 +65,14 @@ def full_summary():
     return copy.deepcopy(FULL_SUMMARY)
 
 
+def blank_figure(table, summary=None):
+    """A figure builder that draws in no time: an empty page of its own (for the tests of what is
+    done with the files, an error or a signal, which does not depend on what the figures show)."""
+    from orthoglide_cam.plots.draw import new_figure
+
+    return new_figure((2.0, 1.5))
+
+
 def set_lines(table: Table, lines) -> Table:
     """A copy of the table with its ``line`` column set (the Table's int64 line column is a copy)."""
     from orthoglide_cam.table import column_index

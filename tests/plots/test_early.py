@@ -15,6 +15,8 @@ import pytest
 from orthoglide_cam.plots import report, start_plots, write_plots
 from orthoglide_cam.plots.parallel import Drawer
 
+from .conftest import blank_figure
+
 pytestmark = pytest.mark.skipif(not hasattr(os, "fork") or not sys.platform.startswith("linux"),
                                 reason="figures fork on Linux only")
 ME = os.getpid()
@@ -66,18 +68,11 @@ def _raise(table, summary=None):
     raise ValueError("drawing failed")
 
 
-def _blank(table, summary=None):
-    """A figure drawn in no time: an empty page of its own."""
-    from orthoglide_cam.plots.draw import new_figure
-
-    return new_figure((2.0, 1.5))
-
-
 def _blanks(monkeypatch):
     """Every figure a blank page (before the fork: the drawing processes have them): what the
     drawing processes do with an error or a death does not depend on what the figures show."""
     for name in report.FIGURES:
-        monkeypatch.setitem(report.FIGURE_BUILDERS, name, _blank)
+        monkeypatch.setitem(report.FIGURE_BUILDERS, name, blank_figure)
 
 
 @pytest.mark.parametrize("where", ["tip", "joints"], ids=["in the second drawing process", "in the first"])

@@ -15,6 +15,8 @@ from orthoglide_cam.plots import write_plots
 from orthoglide_cam.plots.parallel import can_fork, split
 from orthoglide_cam.plots.report import FIGURE_BUILDERS
 
+from .conftest import blank_figure
+
 pytestmark = pytest.mark.skipif(not hasattr(os, "fork") or not sys.platform.startswith("linux"),
                                 reason="figures fork on Linux only")
 ME = os.getpid()
@@ -48,16 +50,9 @@ def test_the_same_files_as_one_process(tmp_path, synthetic, full_summary, refere
         assert a.read_bytes() == b.read_bytes()
 
 
-def _blank(table, summary=None):
-    """A figure drawn in no time: an empty page of its own."""
-    from orthoglide_cam.plots.draw import new_figure
-
-    return new_figure((2.0, 1.5))
-
-
 #: The figures' names, each a blank page: what two processes do with the files and with an
 #: error or a signal does not depend on what the figures show (the same names: the same split)
-BLANKS = {n: _blank for n in FIGURE_BUILDERS}
+BLANKS = {n: blank_figure for n in FIGURE_BUILDERS}
 
 
 def _failing_in(where: str, how, base=FIGURE_BUILDERS):

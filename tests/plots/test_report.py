@@ -13,6 +13,8 @@ from orthoglide_cam.plots import FIGURES, plot_table, write_plots
 from orthoglide_cam.plots.report import FIGURE_BUILDERS
 from orthoglide_cam.table import COLUMNS, Table, column_index
 
+from .conftest import blank_figure
+
 
 def count_pdf_pages(data: bytes) -> int:
     return len(re.findall(rb"/Type\s*/Page\b", data))
@@ -97,13 +99,6 @@ def test_summary_page_without_summary(synthetic):
     assert _issue_lines(None)[:2] == ["warnings (0)", "  none"]
 
 
-def _blank(table, summary=None):
-    """A figure drawn in no time: an empty page of its own."""
-    from orthoglide_cam.plots.draw import new_figure
-
-    return new_figure((2.0, 1.5))
-
-
 def test_failed_figure_leaves_no_file(tmp_path, synthetic):
     """The last figure fails after the others are drawn (and, in PNG, written to their
     temporaries): no file, no temporary. What write_plots does with the files does not depend on
@@ -113,7 +108,7 @@ def test_failed_figure_leaves_no_file(tmp_path, synthetic):
     def boom(table, summary=None):
         raise RuntimeError("drawing failed")
 
-    figures = {**{n: _blank for n in FIGURE_BUILDERS}, "path": boom}
+    figures = {**{n: blank_figure for n in FIGURE_BUILDERS}, "path": boom}
     with pytest.raises(RuntimeError):
         write_plots(synthetic(), None, tmp_path, "p", "pdf", figures=figures)
     assert os.listdir(tmp_path) == []
